@@ -1,0 +1,346 @@
+//! Running a simulation: settings, the driver, observers and the result.
+
+use crate::control::Controller;
+use crate::error::{check, Divergence, Field, ParamError};
+use crate::integrator::{Advance, Integrator, Scheme, System};
+use crate::ledger::{EnergyReport, Tally};
+use crate::model::Model;
+use crate::state::State;
+
+/// How to run: scheme, time step, duration, recording and stopping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSettings {
+    /// Integration scheme. Default [`Scheme::Symplectic`].
+    pub scheme: Scheme,
+    /// Time step `h`, in units of `t_c`. Default `1e-3` (the paper's).
+    pub dt: f64,
+    /// Duration, in units of `t_c`. Default 40.
+    pub t_end: f64,
+    /// Record a sample every this many steps (samples are `dt × record_every` apart). Default 10.
+    pub record_every: u64,
+    /// End the run as soon as the body is at rest (MODEL.md §5). Default `false`.
+    pub stop_at_rest: bool,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            scheme: Scheme::Symplectic,
+            dt: 1e-3,
+            t_end: 40.0,
+            record_every: 10,
+            stop_at_rest: false,
+        }
+    }
+}
+
+impl RunSettings {
+    /// Checks `dt > 0`, `t_end > 0` (both finite) and `record_every ≥ 1`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check(self.dt.is_finite() && self.dt > 0.0, Field::Dt, self.dt, "must be finite and > 0")?;
+        check(self.t_end.is_finite() && self.t_end > 0.0, Field::TEnd, self.t_end, "must be finite and > 0")?;
+        check(self.record_every >= 1, Field::RecordEvery, self.record_every, "must be >= 1")?;
+        let steps = self.t_end / self.dt;
+        check(
+            steps <= 1e12,
+            Field::Dt,
+            self.dt,
+            &format!("t_end / dt = {steps:.3e} steps is more than 1e12; use a larger dt"),
+        )
+    }
+
+    /// Number of fixed steps of a full run: `t_end / dt`, rounded up unless it is a whole number
+    /// to within rounding.
+    pub fn steps(&self) -> u64 {
+        let ratio = self.t_end / self.dt;
+        let nearest = ratio.round();
+        if (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0) {
+            nearest as u64
+        } else {
+            ratio.ceil() as u64
+        }
+    }
+
+    /// Time between recorded samples, `dt × record_every`.
+    pub fn sample_interval(&self) -> f64 {
+        self.dt * self.record_every as f64
+    }
+}
+
+/// Sees the state at every recorded sample. Observers do all the recording a run does; the
+/// integrators themselves keep nothing but the running counts.
+pub trait Observer {
+    /// A sample at time `t`: displacements, velocities and the (clamped) muscle tensions acting
+    /// at that state.
+    fn record(&mut self, t: f64, x: &[f64], v: &[f64], u: &[f64]);
+}
+
+/// An observer that keeps nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoRecord;
+
+impl Observer for NoRecord {
+    fn record(&mut self, _: f64, _: &[f64], _: &[f64], _: &[f64]) {}
+}
+
+/// An observer that keeps every sample in memory, row-major.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    /// Node count.
+    pub nodes: usize,
+    /// Segment count.
+    pub segments: usize,
+    /// Sample times (`T`).
+    pub t: Vec<f64>,
+    /// Displacements, `T × N`, row-major.
+    pub x: Vec<f64>,
+    /// Velocities, `T × N`, row-major.
+    pub v: Vec<f64>,
+    /// Muscle tensions, `T × segments`, row-major.
+    pub u: Vec<f64>,
+}
+
+impl Trajectory {
+    /// An empty trajectory for `model`.
+    pub fn new(model: &Model) -> Self {
+        Trajectory {
+            nodes: model.nodes(),
+            segments: model.segments().len(),
+            ..Self::default()
+        }
+    }
+    /// Number of samples `T`.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether no sample was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// Displacements of sample `k`.
+    pub fn x_at(&self, k: usize) -> &[f64] {
+        &self.x[k * self.nodes..(k + 1) * self.nodes]
+    }
+    /// Velocities of sample `k`.
+    pub fn v_at(&self, k: usize) -> &[f64] {
+        &self.v[k * self.nodes..(k + 1) * self.nodes]
+    }
+    /// Tensions of sample `k`.
+    pub fn u_at(&self, k: usize) -> &[f64] {
+        &self.u[k * self.segments..(k + 1) * self.segments]
+    }
+}
+
+impl Observer for Trajectory {
+    fn record(&mut self, t: f64, x: &[f64], v: &[f64], u: &[f64]) {
+        self.t.push(t);
+        self.x.extend_from_slice(x);
+        self.v.extend_from_slice(v);
+        self.u.extend_from_slice(u);
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Termination {
+    /// It reached `t_end`.
+    Completed,
+    /// The body came to rest and `stop_at_rest` was set.
+    AtRest,
+    /// The state stopped being finite.
+    Diverged(Divergence),
+}
+
+/// What a run produced: the final state and every count of MODEL.md §3 and §5.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// How the run ended.
+    pub termination: Termination,
+    /// The final (last finite) state.
+    pub state: State,
+    /// Steps taken.
+    pub steps: u64,
+    /// Events located (event-driven integrators; 0 for fixed-step ones).
+    pub events: u64,
+    /// Sliding episodes of each node.
+    pub movements_per_node: Vec<u64>,
+    /// Since when the body has been at rest, if it is at rest at the end.
+    pub rest_time: Option<f64>,
+    /// Mean displacement at the end minus mean displacement at the start.
+    pub centre_of_mass_displacement: f64,
+    /// The closed energy ledger.
+    pub energy: EnergyReport,
+}
+
+impl RunResult {
+    /// Movements of all nodes together.
+    pub fn movements(&self) -> u64 {
+        self.movements_per_node.iter().sum()
+    }
+    /// The divergence, if the run diverged.
+    pub fn divergence(&self) -> Option<&Divergence> {
+        match &self.termination {
+            Termination::Diverged(d) => Some(d),
+            _ => None,
+        }
+    }
+}
+
+/// A run in progress: a model, its controller, an integrator and the state they advance.
+///
+/// [`run`] drives one to the end; front ends that show a run as it goes (the web explorer, the
+/// Python bindings) call [`Simulation::advance_to`] themselves.
+pub struct Simulation<'a> {
+    model: &'a Model,
+    controller: &'a dyn Controller,
+    integrator: Box<dyn Integrator>,
+    state: State,
+    initial_com: f64,
+    tally: Tally,
+    settings: RunSettings,
+    termination: Option<Termination>,
+    u: Vec<f64>,
+}
+
+impl<'a> Simulation<'a> {
+    /// A run of `model` under `controller` from `initial` (see [`State::new`]) with `settings`.
+    pub fn new(
+        model: &'a Model,
+        controller: &'a dyn Controller,
+        initial: State,
+        settings: RunSettings,
+    ) -> Result<Self, ParamError> {
+        settings.validate()?;
+        check(
+            initial.x.len() == model.nodes() && initial.v.len() == model.nodes(),
+            Field::InitialX(None),
+            format!("a state of {} nodes", initial.x.len()),
+            &format!("the model has {} nodes", model.nodes()),
+        )?;
+        let integrator = settings.scheme.integrator(model, settings.dt)?;
+        Ok(Simulation {
+            model,
+            controller,
+            integrator,
+            initial_com: initial.centre_of_mass(),
+            tally: Tally::open(model, &initial),
+            state: initial,
+            settings,
+            termination: None,
+            u: vec![0.0; model.segments().len()],
+        })
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    /// The running counts.
+    pub fn tally(&self) -> &Tally {
+        &self.tally
+    }
+    /// The settings.
+    pub fn settings(&self) -> &RunSettings {
+        &self.settings
+    }
+    /// Whether the run has ended (reached `t_end`, stopped at rest, or diverged).
+    pub fn is_finished(&self) -> bool {
+        self.termination.is_some()
+    }
+
+    /// The clamped tensions at the current state.
+    pub fn tensions(&mut self) -> &[f64] {
+        let s = &self.state;
+        self.controller.tensions(self.model, s.t, &s.x, &s.v, &mut self.u);
+        self.model.clamp_tensions(&mut self.u);
+        &self.u
+    }
+
+    /// Advances to `t` (at most `t_end`); returns how the run stands.
+    pub fn advance_to(&mut self, t: f64) -> &Option<Termination> {
+        if self.termination.is_some() {
+            return &self.termination;
+        }
+        let t_end = self.settings.steps() as f64 * self.settings.dt;
+        let target = t.min(t_end);
+        let system = System {
+            model: self.model,
+            controller: self.controller,
+        };
+        let outcome = self.integrator.advance(
+            system,
+            &mut self.state,
+            &mut self.tally,
+            target,
+            self.settings.stop_at_rest,
+        );
+        self.termination = match outcome {
+            Advance::AtRest => Some(Termination::AtRest),
+            Advance::Diverged(d) => Some(Termination::Diverged(d)),
+            Advance::Reached if target >= t_end => Some(Termination::Completed),
+            Advance::Reached => None,
+        };
+        &self.termination
+    }
+
+    /// Runs to the end, handing a sample to `observer` at `t = 0`, every `record_every` steps,
+    /// and at the end.
+    pub fn run(mut self, observer: &mut dyn Observer) -> RunResult {
+        self.sample(observer);
+        let total = self.settings.steps();
+        let stride = self.settings.record_every;
+        let mut n = 0;
+        while !self.is_finished() {
+            n = (n + stride).min(total);
+            self.advance_to(n as f64 * self.settings.dt);
+            if !matches!(self.termination, Some(Termination::Diverged(_))) {
+                self.sample(observer);
+            }
+        }
+        self.finish()
+    }
+
+    fn sample(&mut self, observer: &mut dyn Observer) {
+        self.tensions();
+        observer.record(self.state.t, &self.state.x, &self.state.v, &self.u);
+    }
+
+    /// Ends the run where it stands and closes the ledger.
+    pub fn finish(self) -> RunResult {
+        let energy = self.tally.ledger.report(self.model, &self.state);
+        RunResult {
+            termination: self.termination.unwrap_or(Termination::Completed),
+            centre_of_mass_displacement: self.state.centre_of_mass() - self.initial_com,
+            steps: self.tally.steps,
+            events: self.tally.events,
+            movements_per_node: self.tally.movements,
+            rest_time: self.tally.rest_since,
+            energy,
+            state: self.state,
+        }
+    }
+}
+
+/// Runs `model` under `controller` from `initial` with `settings`, handing samples to `observer`.
+///
+/// ```
+/// use larvamech::{run, Model, ModelParams, Passive, RunSettings, State, Trajectory};
+/// let model = Model::new(ModelParams::default())?;
+/// let mut x = vec![0.0; 11];
+/// x[10] = -2.0; // head segment compressed
+/// let initial = State::new(&model, x, vec![0.0; 11])?;
+/// let settings = RunSettings { stop_at_rest: true, ..RunSettings::default() };
+/// let mut trajectory = Trajectory::new(&model);
+/// let result = run(&model, &Passive, initial, settings, &mut trajectory)?;
+/// assert!(result.energy.balance_error < 1e-4);
+/// # Ok::<(), larvamech::ParamError>(())
+/// ```
+pub fn run(
+    model: &Model,
+    controller: &dyn Controller,
+    initial: State,
+    settings: RunSettings,
+    observer: &mut dyn Observer,
+) -> Result<RunResult, ParamError> {
+    Ok(Simulation::new(model, controller, initial, settings)?.run(observer))
+}

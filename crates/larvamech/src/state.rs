@@ -1,0 +1,63 @@
+//! The state of a body: time, displacements and velocities.
+
+use crate::error::{check, Field, ParamError};
+use crate::model::Model;
+
+/// Time `t`, displacements `x` (from each node's rest position, `+x` forward) and velocities
+/// `v = ẋ` of every node. A node is at rest when its velocity is exactly `0.0`: the stick rule
+/// (MODEL.md §4) sets it so, which is what makes stuck nodes detectable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time, in units of `t_c`.
+    pub t: f64,
+    /// Displacement of every node.
+    pub x: Vec<f64>,
+    /// Velocity of every node.
+    pub v: Vec<f64>,
+}
+
+impl State {
+    /// A state at `t = 0`, checked against `model`: `x` and `v` must have `N` finite entries,
+    /// pinned nodes must have zero velocity, and in `rigid` head and tail must share one velocity.
+    pub fn new(model: &Model, x: Vec<f64>, v: Vec<f64>) -> Result<State, ParamError> {
+        let n = model.nodes();
+        check(x.len() == n, Field::InitialX(None), format!("a list of {}", x.len()), &format!("must list {n} values, one per node"))?;
+        check(v.len() == n, Field::InitialV(None), format!("a list of {}", v.len()), &format!("must list {n} values, one per node"))?;
+        for (i, &xi) in x.iter().enumerate() {
+            check(xi.is_finite(), Field::InitialX(Some(i)), xi, "must be finite")?;
+        }
+        for (i, &vi) in v.iter().enumerate() {
+            check(vi.is_finite(), Field::InitialV(Some(i)), vi, "must be finite")?;
+            if model.is_pinned(i) {
+                check(vi == 0.0, Field::InitialV(Some(i)), vi, &format!("must be 0: node {i} is pinned"))?;
+            }
+        }
+        if let Some((tail, head)) = model.rigid_pair() {
+            check(
+                v[tail] == v[head],
+                Field::InitialV(Some(head)),
+                v[head],
+                &format!(
+                    "must equal initial.v[{tail}] = {}: the rigid topology moves head and tail as one body",
+                    v[tail]
+                ),
+            )?;
+        }
+        Ok(State { t: 0.0, x, v })
+    }
+
+    /// The body at rest in its rest shape at `t = 0`.
+    pub fn at_rest(model: &Model) -> State {
+        let n = model.nodes();
+        State {
+            t: 0.0,
+            x: vec![0.0; n],
+            v: vec![0.0; n],
+        }
+    }
+
+    /// Mean displacement (unit masses): the centre of mass relative to its rest position.
+    pub fn centre_of_mass(&self) -> f64 {
+        self.x.iter().sum::<f64>() / self.x.len() as f64
+    }
+}
