@@ -1,1 +1,84 @@
-fn main() {}
+//! `larvamech`: the command-line front end of the larvamech library.
+//!
+//! Thin by design: arguments are parsed here, configs are read and resolved into the library's
+//! validated nouns in [`config`], results are written by [`output`]; all physics is in the
+//! `larvamech` crate.
+
+mod config;
+mod modes_cmd;
+mod output;
+mod run_cmd;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Simulate how Drosophila larvae crawl (Ross, Lagogiannis & Webb's model).
+#[derive(Debug, Parser)]
+#[command(name = "larvamech", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one simulation from a TOML config and write its results into a directory.
+    Run {
+        /// The config file (see examples/).
+        config: PathBuf,
+        /// Where to write summary.json, trajectory.csv, trajectory.npz and tensions.csv.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Write into DIR even if it exists and is not empty (same-named files are replaced).
+        #[arg(long)]
+        force: bool,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Print the normal modes (angular frequencies and shapes) of a body.
+    Modes {
+        /// Node count N.
+        #[arg(long, default_value_t = 11)]
+        nodes: usize,
+        /// ring, rigid or open.
+        #[arg(long, default_value = "ring")]
+        topology: larvamech::Topology,
+        /// Nodes held at rest, e.g. --pinned 0,5.
+        #[arg(long, value_delimiter = ',')]
+        pinned: Vec<usize>,
+        /// Print {"omega": [...], "shapes": [[...], ...]} instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    // Long messages stay on one line, so that they can be searched for and tested.
+    let _ = miette::set_hook(Box::new(|_| {
+        Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
+    }));
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Run {
+            config,
+            out,
+            force,
+            quiet,
+        } => run_cmd::run(&config, &out, force, quiet),
+        Command::Modes {
+            nodes,
+            topology,
+            pinned,
+            json,
+        } => modes_cmd::modes(nodes, topology, pinned, json),
+    };
+    match outcome {
+        Ok(code) => code,
+        Err(report) => {
+            eprintln!("{report:?}");
+            ExitCode::from(2)
+        }
+    }
+}

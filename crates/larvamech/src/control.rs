@@ -7,7 +7,7 @@
 //! `Sync` and lets a run re-evaluate them at any sample time. Controllers with internal dynamics
 //! (central pattern generators) will carry their own state vector, integrated with the body.
 
-use crate::error::{check, Field, ParamError};
+use crate::error::{Field, ParamError, check};
 use crate::model::Model;
 
 /// What an integrator may know about a controller's law. The fixed-step integrators only call
@@ -71,7 +71,12 @@ pub struct PositiveFeedback {
 impl PositiveFeedback {
     /// Feedback with gain `β`, which must be finite and `≥ 0`.
     pub fn new(beta: f64) -> Result<Self, ParamError> {
-        check(beta.is_finite() && beta >= 0.0, Field::Beta, beta, "must be finite and >= 0")?;
+        check(
+            beta.is_finite() && beta >= 0.0,
+            Field::Beta,
+            beta,
+            "must be finite and >= 0",
+        )?;
         Ok(PositiveFeedback { beta })
     }
     /// The gain `β`.

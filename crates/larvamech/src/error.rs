@@ -144,7 +144,12 @@ impl fmt::Display for Quantity {
 }
 
 /// Shorthand used by every validating constructor.
-pub(crate) fn check(ok: bool, field: Field, value: impl fmt::Display, allowed: &str) -> Result<(), ParamError> {
+pub(crate) fn check(
+    ok: bool,
+    field: Field,
+    value: impl fmt::Display,
+    allowed: &str,
+) -> Result<(), ParamError> {
     if ok {
         Ok(())
     } else {

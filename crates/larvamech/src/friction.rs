@@ -32,7 +32,11 @@ pub struct FrictionForce {
 impl Friction {
     /// Friction with the given (already validated) parameters.
     pub(crate) fn new(params: FrictionParams) -> Self {
-        let FrictionParams { gamma, gamma_fb, gamma_ks } = params;
+        let FrictionParams {
+            gamma,
+            gamma_fb,
+            gamma_ks,
+        } = params;
         Friction {
             params,
             forward_static: gamma_fb * gamma,
@@ -76,7 +80,10 @@ impl Friction {
     /// | `v = 0` and `-γ ≤ f ≤ γ_fb γ` | `-f` (stuck) |
     #[inline]
     pub fn force(&self, v: f64, f: f64) -> FrictionForce {
-        let slide = |force| FrictionForce { force, stuck: false };
+        let slide = |force| FrictionForce {
+            force,
+            stuck: false,
+        };
         if v > 0.0 {
             slide(-self.forward_kinetic)
         } else if v < 0.0 {
@@ -86,7 +93,10 @@ impl Friction {
         } else if f < -self.backward_static {
             slide(self.backward_kinetic)
         } else {
-            FrictionForce { force: -f, stuck: true }
+            FrictionForce {
+                force: -f,
+                stuck: true,
+            }
         }
     }
 }

@@ -7,7 +7,7 @@
 //! the trait speaks of target times, not of steps.
 
 use crate::control::Controller;
-use crate::error::{check, Divergence, Field, ParamError, Quantity};
+use crate::error::{Divergence, Field, ParamError, Quantity, check};
 use crate::ledger::Tally;
 use crate::model::Model;
 use crate::state::State;
@@ -136,7 +136,12 @@ pub struct FixedStep {
 impl FixedStep {
     /// A fixed-step integrator for `model` with step `dt`, finite and `> 0`.
     pub fn new(scheme: Scheme, model: &Model, dt: f64) -> Result<Self, ParamError> {
-        check(dt.is_finite() && dt > 0.0, Field::Dt, dt, "must be finite and > 0")?;
+        check(
+            dt.is_finite() && dt > 0.0,
+            Field::Dt,
+            dt,
+            "must be finite and > 0",
+        )?;
         let n = model.nodes();
         let zeros = || vec![0.0; n];
         Ok(FixedStep {
@@ -171,7 +176,12 @@ impl FixedStep {
         model.clamp_tensions(&mut self.u);
 
         let two_zeta = 2.0 * model.zeta();
-        for buf in [&mut self.spring, &mut self.viscous, &mut self.muscle, &mut self.drive] {
+        for buf in [
+            &mut self.spring,
+            &mut self.viscous,
+            &mut self.muscle,
+            &mut self.drive,
+        ] {
             buf.fill(0.0);
         }
         // Each segment pushes its tail node by its tension T = s + 2ζ ṡ + u and its head node
@@ -229,7 +239,12 @@ impl FixedStep {
     }
 
     /// One step from the evaluated forces.
-    fn commit(&mut self, sys: System<'_>, state: &mut State, tally: &mut Tally) -> Result<(), Divergence> {
+    fn commit(
+        &mut self,
+        sys: System<'_>,
+        state: &mut State,
+        tally: &mut Tally,
+    ) -> Result<(), Divergence> {
         let model = sys.model;
         let h = self.dt;
         let stick = model.friction().is_active();
@@ -279,12 +294,14 @@ fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
         return None;
     }
     let bad = |xs: &[f64], quantity| {
-        xs.iter().position(|z| !z.is_finite()).map(|node| Divergence {
-            t,
-            node,
-            quantity,
-            value: xs[node],
-        })
+        xs.iter()
+            .position(|z| !z.is_finite())
+            .map(|node| Divergence {
+                t,
+                node,
+                quantity,
+                value: xs[node],
+            })
     };
     // The sum can overflow while every entry is finite; then this is no divergence.
     bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))

@@ -61,8 +61,10 @@ impl Ledger {
     pub fn report(&self, model: &Model, state: &State) -> EnergyReport {
         let kinetic = model.kinetic_energy(&state.v);
         let elastic = model.elastic_energy(&state.x);
-        let residual =
-            kinetic + elastic + self.viscous + self.friction - self.muscle_work - self.drive_work - self.initial;
+        let residual = kinetic + elastic + self.viscous + self.friction
+            - self.muscle_work
+            - self.drive_work
+            - self.initial;
         let scale = self.initial + self.muscle_work.abs() + self.drive_work.abs();
         EnergyReport {
             kinetic,
@@ -73,7 +75,11 @@ impl Ledger {
             drive_work: self.drive_work,
             initial: self.initial,
             residual,
-            balance_error: if scale > 0.0 { residual.abs() / scale } else { residual.abs() },
+            balance_error: if scale > 0.0 {
+                residual.abs() / scale
+            } else {
+                residual.abs()
+            },
         }
     }
 }

@@ -49,9 +49,14 @@ pub use friction::{Friction, FrictionForce};
 pub use integrator::{Advance, FixedStep, Integrator, Scheme, System};
 pub use ledger::{EnergyReport, Ledger, Tally};
 pub use model::{Model, Segment};
-pub use modes::{normal_modes, NormalModes};
-pub use params::{BodyParams, DimensionalParams, Drive, FrictionParams, ModelParams, Nondimensional, Scales, Topology};
-pub use run::{run, NoRecord, Observer, RunResult, RunSettings, Simulation, Termination, Trajectory};
+pub use modes::{NormalModes, normal_modes};
+pub use params::{
+    BodyParams, DimensionalParams, Drive, FrictionParams, ModelParams, Nondimensional, Scales,
+    Topology,
+};
+pub use run::{
+    NoRecord, Observer, RunResult, RunSettings, Simulation, Termination, Trajectory, run,
+};
 pub use state::State;
 
 /// The version of this library.

@@ -1,6 +1,6 @@
 //! A validated body: nodes, segments, friction, damping, muscle limit and drives.
 
-use crate::error::{check, Field, ParamError};
+use crate::error::{Field, ParamError, check};
 use crate::friction::Friction;
 use crate::params::{Drive, FrictionParams, ModelParams, Topology};
 use nalgebra::DMatrix;
@@ -42,10 +42,18 @@ impl Model {
             n >= topology.min_nodes(),
             Field::Nodes,
             n,
-            &format!("a {topology} body needs at least {} nodes", topology.min_nodes()),
+            &format!(
+                "the {topology} topology needs at least {} nodes",
+                topology.min_nodes()
+            ),
         )?;
         params.friction.validate()?;
-        check(params.zeta.is_finite() && params.zeta >= 0.0, Field::Zeta, params.zeta, "must be finite and >= 0")?;
+        check(
+            params.zeta.is_finite() && params.zeta >= 0.0,
+            Field::Zeta,
+            params.zeta,
+            "must be finite and >= 0",
+        )?;
         check(
             params.muscle_limit >= 0.0,
             Field::MuscleLimit,
@@ -54,8 +62,18 @@ impl Model {
         )?;
         let mut pinned = vec![false; n];
         for (k, &i) in params.body.pinned.iter().enumerate() {
-            check(i < n, Field::Pinned(Some(k)), i, &format!("node indices run from 0 to {}", n - 1))?;
-            check(!pinned[i], Field::Pinned(Some(k)), i, "each node may be pinned once")?;
+            check(
+                i < n,
+                Field::Pinned(Some(k)),
+                i,
+                &format!("node indices run from 0 to {}", n - 1),
+            )?;
+            check(
+                !pinned[i],
+                Field::Pinned(Some(k)),
+                i,
+                "each node may be pinned once",
+            )?;
             pinned[i] = true;
         }
         if topology == Topology::Rigid && (pinned[0] || pinned[n - 1]) {
@@ -192,16 +210,46 @@ impl Model {
 
 fn validate_drive(index: usize, drive: &Drive, n: usize) -> Result<(), ParamError> {
     let field = |field| Field::Drive { index, field };
-    check(!drive.nodes.is_empty(), field("nodes"), "[]", "a drive must act on at least one node")?;
+    check(
+        !drive.nodes.is_empty(),
+        field("nodes"),
+        "[]",
+        "a drive must act on at least one node",
+    )?;
     let mut seen = vec![false; n];
     for &i in &drive.nodes {
-        check(i < n, field("nodes"), i, &format!("node indices run from 0 to {}", n - 1))?;
-        check(!seen[i], field("nodes"), i, "each node may appear once per drive")?;
+        check(
+            i < n,
+            field("nodes"),
+            i,
+            &format!("node indices run from 0 to {}", n - 1),
+        )?;
+        check(
+            !seen[i],
+            field("nodes"),
+            i,
+            "each node may appear once per drive",
+        )?;
         seen[i] = true;
     }
-    check(drive.amplitude.is_finite(), field("amplitude"), drive.amplitude, "must be finite")?;
-    check(drive.omega.is_finite() && drive.omega >= 0.0, field("omega"), drive.omega, "must be finite and >= 0")?;
-    check(drive.phase.is_finite(), field("phase"), drive.phase, "must be finite")
+    check(
+        drive.amplitude.is_finite(),
+        field("amplitude"),
+        drive.amplitude,
+        "must be finite",
+    )?;
+    check(
+        drive.omega.is_finite() && drive.omega >= 0.0,
+        field("omega"),
+        drive.omega,
+        "must be finite and >= 0",
+    )?;
+    check(
+        drive.phase.is_finite(),
+        field("phase"),
+        drive.phase,
+        "must be finite",
+    )
 }
 
 #[cfg(test)]
@@ -243,19 +291,38 @@ mod tests {
 
     #[test]
     fn rejects_each_bad_field_by_name() {
-        let cases: Vec<(Box<dyn Fn(&mut ModelParams)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut ModelParams)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|p| p.zeta = -0.1), "damping.zeta = -0.1"),
             (Box::new(|p| p.zeta = f64::NAN), "damping.zeta = NaN"),
             (Box::new(|p| p.zeta = f64::INFINITY), "damping.zeta = inf"),
             (Box::new(|p| p.friction.gamma = -1.0), "friction.gamma = -1"),
-            (Box::new(|p| p.friction.gamma_fb = 0.0), "friction.gamma_fb = 0 is not allowed: must be finite and > 0"),
-            (Box::new(|p| p.friction.gamma_ks = 1.5), "friction.gamma_ks = 1.5 is not allowed: must lie in [0, 1]"),
-            (Box::new(|p| p.friction.gamma_ks = f64::NAN), "friction.gamma_ks = NaN"),
+            (
+                Box::new(|p| p.friction.gamma_fb = 0.0),
+                "friction.gamma_fb = 0 is not allowed: must be finite and > 0",
+            ),
+            (
+                Box::new(|p| p.friction.gamma_ks = 1.5),
+                "friction.gamma_ks = 1.5 is not allowed: must lie in [0, 1]",
+            ),
+            (
+                Box::new(|p| p.friction.gamma_ks = f64::NAN),
+                "friction.gamma_ks = NaN",
+            ),
             (Box::new(|p| p.muscle_limit = -0.1), "control.d = -0.1"),
             (Box::new(|p| p.muscle_limit = f64::NAN), "control.d = NaN"),
-            (Box::new(|p| p.body.nodes = 2), "body.nodes = 2 is not allowed: a ring body needs at least 3 nodes"),
-            (Box::new(|p| p.body.pinned = vec![3, 11]), "body.pinned[1] = 11 is not allowed: node indices run from 0 to 10"),
-            (Box::new(|p| p.body.pinned = vec![3, 3]), "body.pinned[1] = 3"),
+            (
+                Box::new(|p| p.body.nodes = 2),
+                "body.nodes = 2 is not allowed: the ring topology needs at least 3 nodes",
+            ),
+            (
+                Box::new(|p| p.body.pinned = vec![3, 11]),
+                "body.pinned[1] = 11 is not allowed: node indices run from 0 to 10",
+            ),
+            (
+                Box::new(|p| p.body.pinned = vec![3, 3]),
+                "body.pinned[1] = 3",
+            ),
             (
                 Box::new(|p| {
                     p.drives = vec![Drive {
@@ -283,7 +350,10 @@ mod tests {
             let mut p = ModelParams::default();
             edit(&mut p);
             let err = Model::new(p).unwrap_err().to_string();
-            assert!(err.starts_with(expected), "`{err}` should start with `{expected}`");
+            assert!(
+                err.starts_with(expected),
+                "`{err}` should start with `{expected}`"
+            );
         }
     }
 

@@ -47,7 +47,10 @@ pub fn normal_modes(model: &Model) -> NormalModes {
     }
     let k = p.transpose() * model.stiffness_matrix() * &p;
     // M is diagonal: the number of nodes each coordinate moves.
-    let inv_sqrt_m: Vec<f64> = columns.iter().map(|c| 1.0 / (c.len() as f64).sqrt()).collect();
+    let inv_sqrt_m: Vec<f64> = columns
+        .iter()
+        .map(|c| 1.0 / (c.len() as f64).sqrt())
+        .collect();
     let l = DMatrix::from_fn(r, r, |a, b| inv_sqrt_m[a] * k[(a, b)] * inv_sqrt_m[b]);
     let eigen = SymmetricEigen::new(l);
 
@@ -55,12 +58,21 @@ pub fn normal_modes(model: &Model) -> NormalModes {
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     // Rigid-body modes come out of the solver as eigenvalues of rounding size (~1e-16, whose
     // square root is a spurious ~1e-8); below 64 ε ‖K‖ an eigenvalue is a zero mode.
-    let zero_level = 64.0 * f64::EPSILON * eigen.eigenvalues.iter().fold(0.0_f64, |m, &l| m.max(l.abs()));
+    let zero_level = 64.0
+        * f64::EPSILON
+        * eigen
+            .eigenvalues
+            .iter()
+            .fold(0.0_f64, |m, &l| m.max(l.abs()));
     let mut omega = Vec::with_capacity(r);
     let mut shapes = Vec::with_capacity(r);
     for &m in &order {
         let lambda = eigen.eigenvalues[m];
-        omega.push(if lambda.abs() <= zero_level { 0.0 } else { lambda.max(0.0).sqrt() });
+        omega.push(if lambda.abs() <= zero_level {
+            0.0
+        } else {
+            lambda.max(0.0).sqrt()
+        });
         let y = eigen.eigenvectors.column(m);
         let mut phi = vec![0.0; n];
         for (c, nodes) in columns.iter().enumerate() {
@@ -71,10 +83,16 @@ pub fn normal_modes(model: &Model) -> NormalModes {
         let (largest, _) = phi
             .iter()
             .enumerate()
-            .fold((0, 0.0_f64), |(bi, bv), (i, &v)| if v.abs() > bv.abs() + 1e-12 { (i, v) } else { (bi, bv) });
-        if phi[largest] < 0.0 {
-            phi.iter_mut().for_each(|v| *v = -*v);
-        }
+            .fold((0, 0.0_f64), |(bi, bv), (i, &v)| {
+                if v.abs() > bv.abs() + 1e-12 {
+                    (i, v)
+                } else {
+                    (bi, bv)
+                }
+            });
+        let sign = if phi[largest] < 0.0 { -1.0 } else { 1.0 };
+        // `+ 0.0` turns a negative zero into a positive one.
+        phi.iter_mut().for_each(|v| *v = sign * *v + 0.0);
         shapes.push(phi);
     }
     NormalModes { omega, shapes }
@@ -89,7 +107,11 @@ mod tests {
 
     fn model(nodes: usize, topology: Topology, pinned: Vec<usize>) -> Model {
         Model::new(ModelParams {
-            body: BodyParams { nodes, topology, pinned },
+            body: BodyParams {
+                nodes,
+                topology,
+                pinned,
+            },
             ..ModelParams::default()
         })
         .unwrap()
@@ -104,7 +126,11 @@ mod tests {
     fn ring_frequencies_are_two_sin_pi_k_over_n() {
         for n in [3, 4, 11, 20] {
             let modes = normal_modes(&model(n, Topology::Ring, vec![]));
-            let expected = sorted((0..n).map(|k| 2.0 * (PI * k as f64 / n as f64).sin()).collect());
+            let expected = sorted(
+                (0..n)
+                    .map(|k| 2.0 * (PI * k as f64 / n as f64).sin())
+                    .collect(),
+            );
             for (w, e) in modes.omega.iter().zip(&expected) {
                 assert_abs_diff_eq!(w, e, epsilon = 1e-12);
             }
@@ -116,7 +142,11 @@ mod tests {
         for n in [2, 5, 11] {
             let modes = normal_modes(&model(n, Topology::Open, vec![]));
             for (k, w) in modes.omega.iter().enumerate() {
-                assert_abs_diff_eq!(*w, 2.0 * (PI * k as f64 / (2.0 * n as f64)).sin(), epsilon = 1e-12);
+                assert_abs_diff_eq!(
+                    *w,
+                    2.0 * (PI * k as f64 / (2.0 * n as f64)).sin(),
+                    epsilon = 1e-12
+                );
             }
         }
     }
@@ -146,7 +176,9 @@ mod tests {
                     // The pair's coordinate feels the sum of both nodes' forces and has mass 2.
                     assert_abs_diff_eq!(kphi[p] + kphi[q], w * w * 2.0 * phi[p], epsilon = 1e-10);
                 }
-                for i in (0..7).filter(|&i| !m.is_pinned(i) && m.rigid_pair().is_none_or(|(p, q)| i != p && i != q)) {
+                for i in (0..7).filter(|&i| {
+                    !m.is_pinned(i) && m.rigid_pair().is_none_or(|(p, q)| i != p && i != q)
+                }) {
                     assert_abs_diff_eq!(kphi[i], w * w * phi[i], epsilon = 1e-10);
                 }
             }

@@ -3,7 +3,7 @@
 //! These structs hold unchecked values; [`Model::new`](crate::Model::new) validates them once.
 //! Every default is the one of MODEL.md §6 (the paper's Fig. 4A case).
 
-use crate::error::{check, Field, ParamError};
+use crate::error::{Field, ParamError, check};
 use std::fmt;
 use std::str::FromStr;
 
@@ -125,10 +125,29 @@ impl FrictionParams {
 
     /// Checks the ranges of MODEL.md §2.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let FrictionParams { gamma, gamma_fb, gamma_ks } = *self;
-        check(gamma.is_finite() && gamma >= 0.0, Field::Gamma, gamma, "must be finite and >= 0")?;
-        check(gamma_fb.is_finite() && gamma_fb > 0.0, Field::GammaFb, gamma_fb, "must be finite and > 0")?;
-        check((0.0..=1.0).contains(&gamma_ks), Field::GammaKs, gamma_ks, "must lie in [0, 1]")
+        let FrictionParams {
+            gamma,
+            gamma_fb,
+            gamma_ks,
+        } = *self;
+        check(
+            gamma.is_finite() && gamma >= 0.0,
+            Field::Gamma,
+            gamma,
+            "must be finite and >= 0",
+        )?;
+        check(
+            gamma_fb.is_finite() && gamma_fb > 0.0,
+            Field::GammaFb,
+            gamma_fb,
+            "must be finite and > 0",
+        )?;
+        check(
+            (0.0..=1.0).contains(&gamma_ks),
+            Field::GammaKs,
+            gamma_ks,
+            "must lie in [0, 1]",
+        )
     }
 }
 
@@ -265,7 +284,12 @@ impl Scales {
 
     fn validate(&self) -> Result<(), ParamError> {
         for (name, value) in [("m", self.m), ("k", self.k), ("b", self.b), ("g", self.g)] {
-            check(value.is_finite() && value > 0.0, Field::Dimensional(name), value, "must be finite and > 0")?;
+            check(
+                value.is_finite() && value > 0.0,
+                Field::Dimensional(name),
+                value,
+                "must be finite and > 0",
+            )?;
         }
         Ok(())
     }
@@ -285,12 +309,39 @@ impl DimensionalParams {
     /// Reduces to the nondimensional numbers of MODEL.md §2, checking every value.
     pub fn to_nondimensional(&self) -> Result<Nondimensional, ParamError> {
         self.scales().validate()?;
-        let d = |name, value: f64, ok: bool, allowed: &str| check(ok, Field::Dimensional(name), value, allowed);
-        d("eta", self.eta, self.eta.is_finite() && self.eta >= 0.0, "must be finite and >= 0")?;
-        d("mu", self.mu, self.mu.is_finite() && self.mu >= 0.0, "must be finite and >= 0")?;
-        d("mu_fb", self.mu_fb, self.mu_fb.is_finite() && self.mu_fb > 0.0, "must be finite and > 0")?;
-        d("mu_ks", self.mu_ks, (0.0..=1.0).contains(&self.mu_ks), "must lie in [0, 1]")?;
-        d("d", self.d, self.d >= 0.0, "must be >= 0 (infinity allowed)")?;
+        let d = |name, value: f64, ok: bool, allowed: &str| {
+            check(ok, Field::Dimensional(name), value, allowed)
+        };
+        d(
+            "eta",
+            self.eta,
+            self.eta.is_finite() && self.eta >= 0.0,
+            "must be finite and >= 0",
+        )?;
+        d(
+            "mu",
+            self.mu,
+            self.mu.is_finite() && self.mu >= 0.0,
+            "must be finite and >= 0",
+        )?;
+        d(
+            "mu_fb",
+            self.mu_fb,
+            self.mu_fb.is_finite() && self.mu_fb > 0.0,
+            "must be finite and > 0",
+        )?;
+        d(
+            "mu_ks",
+            self.mu_ks,
+            (0.0..=1.0).contains(&self.mu_ks),
+            "must lie in [0, 1]",
+        )?;
+        d(
+            "d",
+            self.d,
+            self.d >= 0.0,
+            "must be >= 0 (infinity allowed)",
+        )?;
         Ok(Nondimensional {
             zeta: self.eta / (2.0 * (self.k * self.m).sqrt()),
             friction: FrictionParams {
@@ -307,8 +358,18 @@ impl DimensionalParams {
     pub fn from_nondimensional(nd: &Nondimensional, scales: Scales) -> Result<Self, ParamError> {
         scales.validate()?;
         nd.friction.validate()?;
-        check(nd.zeta.is_finite() && nd.zeta >= 0.0, Field::Zeta, nd.zeta, "must be finite and >= 0")?;
-        check(nd.muscle_limit >= 0.0, Field::MuscleLimit, nd.muscle_limit, "must be >= 0 (infinity allowed)")?;
+        check(
+            nd.zeta.is_finite() && nd.zeta >= 0.0,
+            Field::Zeta,
+            nd.zeta,
+            "must be finite and >= 0",
+        )?;
+        check(
+            nd.muscle_limit >= 0.0,
+            Field::MuscleLimit,
+            nd.muscle_limit,
+            "must be >= 0 (infinity allowed)",
+        )?;
         let Scales { m, k, b, g } = scales;
         Ok(DimensionalParams {
             m,

@@ -1,7 +1,7 @@
 //! Running a simulation: settings, the driver, observers and the result.
 
 use crate::control::Controller;
-use crate::error::{check, Divergence, Field, ParamError};
+use crate::error::{Divergence, Field, ParamError, check};
 use crate::integrator::{Advance, Integrator, Scheme, System};
 use crate::ledger::{EnergyReport, Tally};
 use crate::model::Model;
@@ -37,9 +37,24 @@ impl Default for RunSettings {
 impl RunSettings {
     /// Checks `dt > 0`, `t_end > 0` (both finite) and `record_every ≥ 1`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(self.dt.is_finite() && self.dt > 0.0, Field::Dt, self.dt, "must be finite and > 0")?;
-        check(self.t_end.is_finite() && self.t_end > 0.0, Field::TEnd, self.t_end, "must be finite and > 0")?;
-        check(self.record_every >= 1, Field::RecordEvery, self.record_every, "must be >= 1")?;
+        check(
+            self.dt.is_finite() && self.dt > 0.0,
+            Field::Dt,
+            self.dt,
+            "must be finite and > 0",
+        )?;
+        check(
+            self.t_end.is_finite() && self.t_end > 0.0,
+            Field::TEnd,
+            self.t_end,
+            "must be finite and > 0",
+        )?;
+        check(
+            self.record_every >= 1,
+            Field::RecordEvery,
+            self.record_every,
+            "must be >= 1",
+        )?;
         let steps = self.t_end / self.dt;
         check(
             steps <= 1e12,
@@ -251,7 +266,8 @@ impl<'a> Simulation<'a> {
     /// The clamped tensions at the current state.
     pub fn tensions(&mut self) -> &[f64] {
         let s = &self.state;
-        self.controller.tensions(self.model, s.t, &s.x, &s.v, &mut self.u);
+        self.controller
+            .tensions(self.model, s.t, &s.x, &s.v, &mut self.u);
         self.model.clamp_tensions(&mut self.u);
         &self.u
     }

@@ -1,6 +1,6 @@
 //! The state of a body: time, displacements and velocities.
 
-use crate::error::{check, Field, ParamError};
+use crate::error::{Field, ParamError, check};
 use crate::model::Model;
 
 /// Time `t`, displacements `x` (from each node's rest position, `+x` forward) and velocities
@@ -21,15 +21,40 @@ impl State {
     /// pinned nodes must have zero velocity, and in `rigid` head and tail must share one velocity.
     pub fn new(model: &Model, x: Vec<f64>, v: Vec<f64>) -> Result<State, ParamError> {
         let n = model.nodes();
-        check(x.len() == n, Field::InitialX(None), format!("a list of {}", x.len()), &format!("must list {n} values, one per node"))?;
-        check(v.len() == n, Field::InitialV(None), format!("a list of {}", v.len()), &format!("must list {n} values, one per node"))?;
+        check(
+            x.len() == n,
+            Field::InitialX(None),
+            format!("a list of {}", x.len()),
+            &format!("must list {n} values, one per node"),
+        )?;
+        check(
+            v.len() == n,
+            Field::InitialV(None),
+            format!("a list of {}", v.len()),
+            &format!("must list {n} values, one per node"),
+        )?;
         for (i, &xi) in x.iter().enumerate() {
-            check(xi.is_finite(), Field::InitialX(Some(i)), xi, "must be finite")?;
+            check(
+                xi.is_finite(),
+                Field::InitialX(Some(i)),
+                xi,
+                "must be finite",
+            )?;
         }
         for (i, &vi) in v.iter().enumerate() {
-            check(vi.is_finite(), Field::InitialV(Some(i)), vi, "must be finite")?;
+            check(
+                vi.is_finite(),
+                Field::InitialV(Some(i)),
+                vi,
+                "must be finite",
+            )?;
             if model.is_pinned(i) {
-                check(vi == 0.0, Field::InitialV(Some(i)), vi, &format!("must be 0: node {i} is pinned"))?;
+                check(
+                    vi == 0.0,
+                    Field::InitialV(Some(i)),
+                    vi,
+                    &format!("must be 0: node {i} is pinned"),
+                )?;
             }
         }
         if let Some((tail, head)) = model.rigid_pair() {

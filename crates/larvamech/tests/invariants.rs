@@ -22,7 +22,10 @@ fn ledger_balances_to_1e_4_in_a_passive_wave_with_symplectic_euler() {
                 settings(Scheme::Symplectic, 1e-3, 60.0),
             );
             let e = result.energy;
-            assert!(e.balance_error < 1e-4, "gamma_fb={gamma_fb} {topology}: {e:?}");
+            assert!(
+                e.balance_error < 1e-4,
+                "gamma_fb={gamma_fb} {topology}: {e:?}"
+            );
             assert!(e.friction > 0.0 && e.viscous == 0.0 && e.muscle_work == 0.0);
         }
     }
@@ -34,12 +37,25 @@ fn forward_euler_gains_energy_where_symplectic_euler_does_not() {
     // mode's energy by (1 + h²ω²) per step (MODEL.md, known ambiguities).
     let p = params(11, Topology::Ring, vec![], FrictionParams::none(), 0.0);
     let run_with = |scheme| {
-        simulate(p.clone(), &Passive, head_compressed(11, 2.0), vec![0.0; 11], settings(scheme, 1e-3, 60.0)).0
+        simulate(
+            p.clone(),
+            &Passive,
+            head_compressed(11, 2.0),
+            vec![0.0; 11],
+            settings(scheme, 1e-3, 60.0),
+        )
+        .0
     };
     let euler = run_with(Scheme::Euler).energy;
     let symplectic = run_with(Scheme::Symplectic).energy;
-    assert!(euler.residual > 0.0 && euler.balance_error > 0.01, "{euler:?}");
-    assert!(symplectic.balance_error < 0.01 * euler.balance_error, "{symplectic:?} vs {euler:?}");
+    assert!(
+        euler.residual > 0.0 && euler.balance_error > 0.01,
+        "{euler:?}"
+    );
+    assert!(
+        symplectic.balance_error < 0.01 * euler.balance_error,
+        "{symplectic:?} vs {euler:?}"
+    );
 }
 
 #[test]
@@ -73,14 +89,23 @@ fn symmetric_friction_makes_the_mirrored_run_the_mirror_image() {
     let x = head_compressed(11, 2.0);
     let mirrored: Vec<f64> = x.iter().map(|v| -v).collect();
     let s = settings(Scheme::Symplectic, 1e-3, 30.0);
-    let (a, ta) = simulate(p.clone(), &PositiveFeedback::new(0.0).unwrap(), x, vec![0.0; 11], s);
+    let (a, ta) = simulate(
+        p.clone(),
+        &PositiveFeedback::new(0.0).unwrap(),
+        x,
+        vec![0.0; 11],
+        s,
+    );
     let (b, tb) = simulate(p, &Passive, mirrored, vec![0.0; 11], s);
     assert_eq!(a.movements_per_node, b.movements_per_node);
     assert!(a.movements() > 0);
     for (xa, xb) in ta.x.iter().zip(&tb.x) {
         assert_eq!(*xa, -*xb);
     }
-    assert_eq!(a.centre_of_mass_displacement, -b.centre_of_mass_displacement);
+    assert_eq!(
+        a.centre_of_mass_displacement,
+        -b.centre_of_mass_displacement
+    );
 }
 
 #[test]
@@ -95,7 +120,11 @@ fn asymmetric_friction_moves_the_body_forward() {
     );
     // The initial compression itself moves the centre of mass by -2/11; the wave must undo that
     // and more.
-    assert!(result.centre_of_mass_displacement > 0.0, "{}", result.centre_of_mass_displacement);
+    assert!(
+        result.centre_of_mass_displacement > 0.0,
+        "{}",
+        result.centre_of_mass_displacement
+    );
 }
 
 #[test]
@@ -111,7 +140,10 @@ fn rigid_head_and_tail_move_as_one() {
         let v = traj.v_at(k);
         assert_eq!(v[0], v[10], "t = {}", traj.t[k]);
         let x = traj.x_at(k);
-        assert!((x[10] - x[0] + 2.0).abs() < 1e-12, "the link's length changed");
+        assert!(
+            (x[10] - x[0] + 2.0).abs() < 1e-12,
+            "the link's length changed"
+        );
     }
     // Head and tail count separately (MODEL.md §5).
     assert_eq!(result.movements_per_node[0], result.movements_per_node[10]);
@@ -122,11 +154,20 @@ fn rigid_head_and_tail_move_as_one() {
 fn pinned_nodes_never_move() {
     let mut p = fig4a(0.4, Topology::Ring);
     p.body.pinned = vec![0, 4];
-    let (result, traj) = simulate(p, &Passive, head_compressed(11, 2.0), vec![0.0; 11], settings(Scheme::Euler, 1e-3, 20.0));
+    let (result, traj) = simulate(
+        p,
+        &Passive,
+        head_compressed(11, 2.0),
+        vec![0.0; 11],
+        settings(Scheme::Euler, 1e-3, 20.0),
+    );
     for k in 0..traj.len() {
         assert_eq!((traj.x_at(k)[0], traj.x_at(k)[4]), (0.0, 0.0));
     }
-    assert_eq!((result.movements_per_node[0], result.movements_per_node[4]), (0, 0));
+    assert_eq!(
+        (result.movements_per_node[0], result.movements_per_node[4]),
+        (0, 0)
+    );
 }
 
 #[test]
@@ -159,9 +200,16 @@ fn unbounded_high_gain_feedback_diverges_and_says_when() {
     );
     let d = result.divergence().expect("diverges").clone();
     assert!(d.t > 0.0 && d.t < 1000.0);
-    assert!(result.state.x.iter().chain(&result.state.v).all(|z| z.is_finite()));
+    assert!(
+        result
+            .state
+            .x
+            .iter()
+            .chain(&result.state.v)
+            .all(|z| z.is_finite())
+    );
     assert_eq!(result.state.t, d.t);
-    assert_eq!(*traj.t.last().unwrap() <= d.t, true);
+    assert!(*traj.t.last().unwrap() <= d.t);
     assert!(d.to_string().contains(&format!("t = {}", d.t)));
 }
 
@@ -175,7 +223,13 @@ fn the_same_run_gives_the_same_bits() {
             omega: 1.08,
             phase: 0.3,
         }];
-        simulate(p, &PositiveFeedback::new(0.1).unwrap(), head_compressed(11, 2.0), vec![0.0; 11], settings(Scheme::Euler, 1e-3, 20.0))
+        simulate(
+            p,
+            &PositiveFeedback::new(0.1).unwrap(),
+            head_compressed(11, 2.0),
+            vec![0.0; 11],
+            settings(Scheme::Euler, 1e-3, 20.0),
+        )
     };
     let (a, ta) = go();
     let (b, tb) = go();
@@ -189,7 +243,13 @@ fn stop_at_rest_ends_the_run_when_every_node_is_stuck() {
         stop_at_rest: true,
         ..settings(Scheme::Symplectic, 1e-3, 200.0)
     };
-    let (result, _) = simulate(fig4a(0.4, Topology::Ring), &Passive, head_compressed(11, 2.0), vec![0.0; 11], s);
+    let (result, _) = simulate(
+        fig4a(0.4, Topology::Ring),
+        &Passive,
+        head_compressed(11, 2.0),
+        vec![0.0; 11],
+        s,
+    );
     assert_eq!(result.termination, Termination::AtRest);
     assert_eq!(result.rest_time, Some(result.state.t));
     assert!(result.state.v.iter().all(|&v| v == 0.0));
@@ -219,7 +279,11 @@ fn prescribed_tensions_act_as_given() {
         vec![0.0; 2],
         settings(Scheme::Symplectic, 1e-3, 40.0),
     );
-    assert!((result.state.x[1] + tension).abs() < 1e-6, "{}", result.state.x[1]);
+    assert!(
+        (result.state.x[1] + tension).abs() < 1e-6,
+        "{}",
+        result.state.x[1]
+    );
     // Its work: ∫ -u ẋ dt = u², of which half is stored and half dissipated by the damper.
     assert!((result.energy.muscle_work - tension * tension).abs() < 1e-3);
 }
@@ -251,8 +315,13 @@ fn dimensional_parameters_round_trip() {
     ] {
         assert!((a - b).abs() <= 1e-14 * b.abs(), "{a} vs {b}");
     }
-    let err = DimensionalParams { k: -1.0, ..dim }.to_nondimensional().unwrap_err();
-    assert_eq!(err.to_string(), "dimensional.k = -1 is not allowed: must be finite and > 0");
+    let err = DimensionalParams { k: -1.0, ..dim }
+        .to_nondimensional()
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "dimensional.k = -1 is not allowed: must be finite and > 0"
+    );
 }
 
 #[test]
@@ -263,23 +332,71 @@ fn bad_states_and_settings_are_refused_by_name() {
         msg(State::new(&model, vec![0.0; 10], vec![0.0; 11])),
         "initial.x = a list of 10 is not allowed: must list 11 values, one per node"
     );
-    assert!(msg(State::new(&model, vec![f64::NAN; 11], vec![0.0; 11])).starts_with("initial.x[0] = NaN"));
+    assert!(
+        msg(State::new(&model, vec![f64::NAN; 11], vec![0.0; 11]))
+            .starts_with("initial.x[0] = NaN")
+    );
     let mut v = vec![0.0; 11];
     v[10] = 0.5;
-    assert!(msg(State::new(&model, vec![0.0; 11], v)).contains("the rigid topology moves head and tail as one body"));
+    assert!(
+        msg(State::new(&model, vec![0.0; 11], v))
+            .contains("the rigid topology moves head and tail as one body")
+    );
     let pinned = Model::new(params(5, Topology::Open, vec![2], paper_friction(0.4), 0.0)).unwrap();
-    assert!(msg(State::new(&pinned, vec![0.0; 5], vec![0.0, 0.0, 1.0, 0.0, 0.0])).contains("node 2 is pinned"));
+    assert!(
+        msg(State::new(
+            &pinned,
+            vec![0.0; 5],
+            vec![0.0, 0.0, 1.0, 0.0, 0.0]
+        ))
+        .contains("node 2 is pinned")
+    );
     for (s, expected) in [
-        (RunSettings { dt: 0.0, ..RunSettings::default() }, "run.dt = 0"),
-        (RunSettings { dt: -1e-3, ..RunSettings::default() }, "run.dt = -0.001"),
-        (RunSettings { t_end: 0.0, ..RunSettings::default() }, "run.t_end = 0"),
-        (RunSettings { t_end: f64::INFINITY, ..RunSettings::default() }, "run.t_end = inf"),
-        (RunSettings { record_every: 0, ..RunSettings::default() }, "run.record_every = 0"),
+        (
+            RunSettings {
+                dt: 0.0,
+                ..RunSettings::default()
+            },
+            "run.dt = 0",
+        ),
+        (
+            RunSettings {
+                dt: -1e-3,
+                ..RunSettings::default()
+            },
+            "run.dt = -0.001",
+        ),
+        (
+            RunSettings {
+                t_end: 0.0,
+                ..RunSettings::default()
+            },
+            "run.t_end = 0",
+        ),
+        (
+            RunSettings {
+                t_end: f64::INFINITY,
+                ..RunSettings::default()
+            },
+            "run.t_end = inf",
+        ),
+        (
+            RunSettings {
+                record_every: 0,
+                ..RunSettings::default()
+            },
+            "run.record_every = 0",
+        ),
     ] {
         let err = s.validate().unwrap_err().to_string();
         assert!(err.starts_with(expected), "{err}");
     }
-    assert!(PositiveFeedback::new(-0.1).unwrap_err().to_string().starts_with("control.beta = -0.1"));
+    assert!(
+        PositiveFeedback::new(-0.1)
+            .unwrap_err()
+            .to_string()
+            .starts_with("control.beta = -0.1")
+    );
 }
 
 proptest! {

@@ -45,7 +45,10 @@ fn spring_damper_follows_the_analytic_solution() {
                 .fold(0.0, f64::max);
             // First order: the error of a unit-amplitude oscillation over ten time units is a
             // few h.
-            assert!(worst < 20.0 * h, "{scheme} zeta={zeta}: worst error {worst}");
+            assert!(
+                worst < 20.0 * h,
+                "{scheme} zeta={zeta}: worst error {worst}"
+            );
         }
     }
 }
@@ -82,10 +85,16 @@ fn spring_damper_period_and_decay_match_the_damped_frequency() {
         let period = 2.0 * PI / wd;
         for pair in peaks.windows(2) {
             let measured = pair[1].0 - pair[0].0;
-            assert!((measured - period).abs() < 10.0 * h, "zeta={zeta}: period {measured} vs {period}");
+            assert!(
+                (measured - period).abs() < 10.0 * h,
+                "zeta={zeta}: period {measured} vs {period}"
+            );
             let ratio = pair[1].1 / pair[0].1;
             let expected = (-zeta * period).exp();
-            assert!((ratio - expected).abs() < 10.0 * h, "zeta={zeta}: decay {ratio} vs {expected}");
+            assert!(
+                (ratio - expected).abs() < 10.0 * h,
+                "zeta={zeta}: decay {ratio} vs {expected}"
+            );
         }
     }
 }
@@ -102,7 +111,13 @@ fn driven_spring_follows_the_forced_response() {
         phase: 0.0,
     }];
     let h = 1e-4;
-    let (result, traj) = simulate(p, &Passive, vec![0.0; 2], vec![0.0; 2], settings(Scheme::Symplectic, h, 20.0));
+    let (result, traj) = simulate(
+        p,
+        &Passive,
+        vec![0.0; 2],
+        vec![0.0; 2],
+        settings(Scheme::Symplectic, h, 20.0),
+    );
     let worst = (0..traj.len())
         .map(|k| {
             let t = traj.t[k];
@@ -141,12 +156,22 @@ fn uniformly_sliding_body_stops_at_v0_squared_over_2a() {
                     ..settings(Scheme::Symplectic, h, 100.0)
                 },
             );
-            assert_eq!(result.termination, Termination::AtRest, "{topology} v0={v0}");
+            assert_eq!(
+                result.termination,
+                Termination::AtRest,
+                "{topology} v0={v0}"
+            );
             for &x in &result.state.x {
-                assert!((x - distance).abs() < 2.0 * v0.abs() * h, "{topology} v0={v0}: {x} vs {distance}");
+                assert!(
+                    (x - distance).abs() < 2.0 * v0.abs() * h,
+                    "{topology} v0={v0}: {x} vs {distance}"
+                );
             }
             let rest = result.rest_time.expect("at rest");
-            assert!((rest - stop_time).abs() <= 1.5 * h, "{topology} v0={v0}: rest at {rest} vs {stop_time}");
+            assert!(
+                (rest - stop_time).abs() <= 1.5 * h,
+                "{topology} v0={v0}: rest at {rest} vs {stop_time}"
+            );
             assert_eq!(result.movements_per_node, vec![1; n]);
             // All the kinetic energy went into friction.
             assert!(result.energy.balance_error < 1e-12, "{:?}", result.energy);
@@ -156,7 +181,13 @@ fn uniformly_sliding_body_stops_at_v0_squared_over_2a() {
 
 /// Releases the single spring's free node at `x1` and says whether it ever moved.
 fn moves_from(p: ModelParams, x: Vec<f64>) -> bool {
-    let (result, _) = simulate(p, &Passive, x.clone(), vec![0.0; x.len()], settings(Scheme::Symplectic, 1e-3, 5.0));
+    let (result, _) = simulate(
+        p,
+        &Passive,
+        x.clone(),
+        vec![0.0; x.len()],
+        settings(Scheme::Symplectic, 1e-3, 5.0),
+    );
     result.movements() > 0
 }
 
@@ -179,12 +210,22 @@ fn node_inside_its_static_band_stays_and_outside_it_slides() {
         (lower, false),
         (lower - eps, true),
     ] {
-        assert_eq!(moves_from(p.clone(), vec![0.0, x1]), moves, "single spring, x1 = {x1}");
+        assert_eq!(
+            moves_from(p.clone(), vec![0.0, x1]),
+            moves,
+            "single spring, x1 = {x1}"
+        );
     }
     // A ring node with both neighbours pinned has stiffness 2: the band halves.
     let n = 11;
     let free = 5;
-    let ring = params(n, Topology::Ring, (0..n).filter(|&i| i != free).collect(), friction, 0.25);
+    let ring = params(
+        n,
+        Topology::Ring,
+        (0..n).filter(|&i| i != free).collect(),
+        friction,
+        0.25,
+    );
     for (x5, moves) in [
         (upper / 2.0 - eps, false),
         (upper / 2.0 + eps, true),
@@ -219,7 +260,10 @@ fn underdamped_release_stops_inside_the_band() {
         );
         assert_eq!(result.termination, Termination::AtRest, "start {start}");
         let x = result.state.x[1];
-        assert!((-0.4 * 0.9..=0.9).contains(&x), "start {start}: stopped at {x}");
+        assert!(
+            (-0.4 * 0.9..=0.9).contains(&x),
+            "start {start}: stopped at {x}"
+        );
         assert!(result.energy.balance_error < 1e-3, "{:?}", result.energy);
     }
 }
@@ -246,7 +290,8 @@ fn overdamped_release_creeps_to_the_kinetic_friction_equilibrium() {
     let (r1, r2) = (slow, -2.0 - s);
     for k in (0..traj.len()).step_by(1000) {
         let t = traj.t[k];
-        let exact = x_star + (2.0 - x_star) * (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1);
+        let exact =
+            x_star + (2.0 - x_star) * (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1);
         assert!((traj.x_at(k)[1] - exact).abs() < 1e-3, "t={t}");
     }
     assert_eq!(result.movements(), 1);

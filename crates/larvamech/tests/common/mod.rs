@@ -3,9 +3,19 @@
 
 use larvamech::*;
 
-pub fn params(nodes: usize, topology: Topology, pinned: Vec<usize>, friction: FrictionParams, zeta: f64) -> ModelParams {
+pub fn params(
+    nodes: usize,
+    topology: Topology,
+    pinned: Vec<usize>,
+    friction: FrictionParams,
+    zeta: f64,
+) -> ModelParams {
     ModelParams {
-        body: BodyParams { nodes, topology, pinned },
+        body: BodyParams {
+            nodes,
+            topology,
+            pinned,
+        },
         friction,
         zeta,
         ..ModelParams::default()

@@ -1,0 +1,480 @@
+//! The TOML config of `larvamech run`: its format, its defaults, and its resolution into the
+//! library's validated nouns (model, controller, initial state, run settings).
+//!
+//! Unknown keys are errors (`deny_unknown_fields`), never ignored. Range checks are the
+//! library's; this module only maps each library [`Field`] back to where it sits in the file, so
+//! that the error points at the value.
+
+use larvamech::{
+    BodyParams, Controller, DimensionalParams, Drive, Field, FrictionParams, Model, ModelParams,
+    ParamError, Passive, PositiveFeedback, RunSettings, Scheme, State, Topology,
+};
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A whole config file. Every table is optional; omitted values take the defaults of the
+/// paper's Fig. 4A case (MODEL.md §6).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[body]`
+    #[serde(default)]
+    pub body: BodyConfig,
+    /// `[friction]` (nondimensional; exclusive with `[dimensional]`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionConfig>,
+    /// `[damping]` (nondimensional; exclusive with `[dimensional]`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<DampingConfig>,
+    /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (MODEL.md §2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dimensional: Option<DimensionalConfig>,
+    /// `[initial]`
+    #[serde(default)]
+    pub initial: InitialConfig,
+    /// `[control]`
+    #[serde(default)]
+    pub control: ControlConfig,
+    /// `[[drive]]`, zero or more.
+    #[serde(default, rename = "drive", skip_serializing_if = "Vec::is_empty")]
+    pub drives: Vec<DriveConfig>,
+    /// `[run]`
+    #[serde(default)]
+    pub run: RunConfig,
+}
+
+/// `[body]`
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodyConfig {
+    /// Node count `N` (default 11).
+    pub nodes: usize,
+    /// `ring` (default), `rigid` or `open`.
+    pub topology: Topology,
+    /// Nodes held at rest (default none).
+    pub pinned: Vec<usize>,
+}
+
+impl Default for BodyConfig {
+    fn default() -> Self {
+        let b = BodyParams::default();
+        BodyConfig {
+            nodes: b.nodes,
+            topology: b.topology,
+            pinned: b.pinned,
+        }
+    }
+}
+
+/// `[friction]`
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionConfig {
+    /// `γ` (default 0.9; 0 = no friction).
+    pub gamma: f64,
+    /// `γ_fb` (default 0.9).
+    pub gamma_fb: f64,
+    /// `γ_ks` (default 0.1).
+    pub gamma_ks: f64,
+}
+
+impl Default for FrictionConfig {
+    fn default() -> Self {
+        let f = FrictionParams::default();
+        FrictionConfig {
+            gamma: f.gamma,
+            gamma_fb: f.gamma_fb,
+            gamma_ks: f.gamma_ks,
+        }
+    }
+}
+
+/// `[damping]`
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct DampingConfig {
+    /// `ζ` (default 0).
+    pub zeta: f64,
+}
+
+/// `[dimensional]`: the model in physical units (any consistent unit system).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DimensionalConfig {
+    /// Node mass.
+    pub m: f64,
+    /// Segment stiffness.
+    pub k: f64,
+    /// Segment damping constant.
+    pub eta: f64,
+    /// Static friction coefficient.
+    pub mu: f64,
+    /// Gravitational acceleration.
+    pub g: f64,
+    /// Muscle gain (the force unit).
+    pub b: f64,
+    /// Forward/backward friction ratio.
+    pub mu_fb: f64,
+    /// Kinetic/static friction ratio.
+    pub mu_ks: f64,
+    /// Largest muscle force (omit for none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d: Option<f64>,
+}
+
+/// `[initial]`
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialConfig {
+    /// Displacements (default zeros).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<Vec<f64>>,
+    /// Velocities (default zeros).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v: Option<Vec<f64>>,
+}
+
+/// Which controller drives the muscles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlKind {
+    /// No muscle activity.
+    #[default]
+    None,
+    /// Positive feedback of strain rate, `u = clamp(-β ṡ, 0, d)`.
+    Feedback,
+}
+
+/// `[control]`
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// `none` (default) or `feedback`.
+    pub kind: ControlKind,
+    /// Feedback gain `β` (required with `feedback`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+    /// Muscle limit `d` (omit, or `inf`, for no saturation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d: Option<f64>,
+}
+
+/// `[[drive]]`
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveConfig {
+    /// Nodes the force acts on.
+    pub nodes: Vec<usize>,
+    /// `F`.
+    pub amplitude: f64,
+    /// `ω`.
+    pub omega: f64,
+    /// `φ` (default 0).
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// `[run]`
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// `euler` or `symplectic` (default).
+    pub scheme: Scheme,
+    /// Time step (default 1e-3).
+    pub dt: f64,
+    /// Duration (default 40).
+    pub t_end: f64,
+    /// Recording stride in steps (default 10).
+    pub record_every: u64,
+    /// Stop once the body is at rest (default false).
+    pub stop_at_rest: bool,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        let r = RunSettings::default();
+        RunConfig {
+            scheme: r.scheme,
+            dt: r.dt,
+            t_end: r.t_end,
+            record_every: r.record_every,
+            stop_at_rest: r.stop_at_rest,
+        }
+    }
+}
+
+/// A config turned into the library's validated nouns.
+pub struct Resolved {
+    /// The config as resolved, with every default written out (echoed into `summary.json`).
+    pub config: Config,
+    /// The body.
+    pub model: Model,
+    /// The controller.
+    pub controller: Box<dyn Controller>,
+    /// The initial state.
+    pub initial: State,
+    /// How to run.
+    pub settings: RunSettings,
+}
+
+/// A config that cannot be used, pointing into the file where it can.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{message}")]
+pub struct ConfigError {
+    message: String,
+    #[source_code]
+    source_code: NamedSource<String>,
+    #[label("{label}")]
+    span: Option<SourceSpan>,
+    label: String,
+    #[help]
+    help: Option<String>,
+}
+
+impl Config {
+    /// Reads and parses `path`. Unknown keys, wrong types and TOML syntax errors are reported
+    /// with the line and column.
+    pub fn load(path: &Path) -> miette::Result<(Config, String)> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| miette::miette!("cannot read the config file {}: {e}", path.display()))?;
+        let config = toml::from_str::<Config>(&text).map_err(|e| {
+            let (line, col) = e.span().map(|s| line_col(&text, s.start)).unwrap_or((1, 1));
+            ConfigError {
+                message: format!(
+                    "{}:{line}:{col}: {}",
+                    path.display(),
+                    e.message().trim_end()
+                ),
+                span: e.span().map(SourceSpan::from),
+                label: "here".into(),
+                source_code: NamedSource::new(path.display().to_string(), text.clone()),
+                help: Some("see examples/ for commented configs".into()),
+            }
+        })?;
+        Ok((config, text))
+    }
+
+    /// Builds the model, controller, initial state and settings, validating every value.
+    pub fn resolve(mut self, path: &Path, text: &str) -> miette::Result<Resolved> {
+        let fail = |e: ParamError| locate(path, text, &e);
+        self.check_combinations()
+            .map_err(|(path_in_file, message, help)| ConfigError {
+                span: span_of(text, &path_in_file),
+                message: format!("{}: {message}", path.display()),
+                label: "here".into(),
+                source_code: NamedSource::new(path.display().to_string(), text.to_string()),
+                help: Some(help),
+            })?;
+
+        let (friction, zeta, muscle_limit) = match &self.dimensional {
+            Some(dim) => {
+                let nd = DimensionalParams {
+                    m: dim.m,
+                    k: dim.k,
+                    eta: dim.eta,
+                    mu: dim.mu,
+                    g: dim.g,
+                    b: dim.b,
+                    mu_fb: dim.mu_fb,
+                    mu_ks: dim.mu_ks,
+                    d: dim.d.unwrap_or(f64::INFINITY),
+                }
+                .to_nondimensional()
+                .map_err(fail)?;
+                (nd.friction, nd.zeta, nd.muscle_limit)
+            }
+            None => {
+                let f = *self.friction.get_or_insert_with(FrictionConfig::default);
+                let z = self.damping.get_or_insert_with(DampingConfig::default).zeta;
+                (
+                    FrictionParams {
+                        gamma: f.gamma,
+                        gamma_fb: f.gamma_fb,
+                        gamma_ks: f.gamma_ks,
+                    },
+                    z,
+                    self.control.d.unwrap_or(f64::INFINITY),
+                )
+            }
+        };
+        let model = Model::new(ModelParams {
+            body: BodyParams {
+                nodes: self.body.nodes,
+                topology: self.body.topology,
+                pinned: self.body.pinned.clone(),
+            },
+            friction,
+            zeta,
+            muscle_limit,
+            drives: self
+                .drives
+                .iter()
+                .map(|d| Drive {
+                    nodes: d.nodes.clone(),
+                    amplitude: d.amplitude,
+                    omega: d.omega,
+                    phase: d.phase,
+                })
+                .collect(),
+        })
+        .map_err(fail)?;
+
+        let n = model.nodes();
+        let x = self.initial.x.get_or_insert_with(|| vec![0.0; n]).clone();
+        let v = self.initial.v.get_or_insert_with(|| vec![0.0; n]).clone();
+        let initial = State::new(&model, x, v).map_err(fail)?;
+
+        let controller: Box<dyn Controller> = match self.control.kind {
+            ControlKind::None => Box::new(Passive),
+            ControlKind::Feedback => Box::new(
+                PositiveFeedback::new(self.control.beta.unwrap_or(f64::NAN)).map_err(fail)?,
+            ),
+        };
+        let r = self.run;
+        let settings = RunSettings {
+            scheme: r.scheme,
+            dt: r.dt,
+            t_end: r.t_end,
+            record_every: r.record_every,
+            stop_at_rest: r.stop_at_rest,
+        };
+        settings.validate().map_err(fail)?;
+        Ok(Resolved {
+            config: self,
+            model,
+            controller,
+            initial,
+            settings,
+        })
+    }
+
+    /// Combinations of keys that make no sense together: (key path, message, help).
+    fn check_combinations(&self) -> Result<(), (Vec<Key>, String, String)> {
+        use Key::Name as K;
+        if self.dimensional.is_some() {
+            for (table, present) in [
+                ("friction", self.friction.is_some()),
+                ("damping", self.damping.is_some()),
+            ] {
+                if present {
+                    return Err((
+                        vec![K(table.into())],
+                        format!("[{table}] and [dimensional] are both given"),
+                        "give either the nondimensional tables or [dimensional], not both".into(),
+                    ));
+                }
+            }
+            if self.control.d.is_some() {
+                return Err((
+                    vec![K("control".into()), K("d".into())],
+                    "control.d and [dimensional] are both given".into(),
+                    "with [dimensional], give the muscle force limit as dimensional.d".into(),
+                ));
+            }
+        }
+        match self.control.kind {
+            ControlKind::Feedback if self.control.beta.is_none() => Err((
+                vec![K("control".into()), K("kind".into())],
+                "control.kind = \"feedback\" needs a gain: control.beta is missing".into(),
+                "add e.g. `beta = 0.105` to [control]".into(),
+            )),
+            ControlKind::None if self.control.beta.is_some() => Err((
+                vec![K("control".into()), K("beta".into())],
+                "control.beta is given but control.kind is \"none\", so it would be ignored".into(),
+                "set `kind = \"feedback\"` in [control], or remove beta".into(),
+            )),
+            _ if self.run.stop_at_rest && !self.drives.is_empty() => Err((
+                vec![K("run".into()), K("stop_at_rest".into())],
+                "run.stop_at_rest = true cannot be used with [[drive]]: a driven body does not stay at rest".into(),
+                "remove stop_at_rest, or the drives".into(),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// One step of a path into the TOML document.
+#[derive(Debug, Clone)]
+enum Key {
+    Name(String),
+    Index(usize),
+}
+
+/// Where a library field lives in the file.
+fn key_path(field: &Field) -> Vec<Key> {
+    use Key::{Index as I, Name as K};
+    let k = |s: &str| K(s.to_string());
+    let with_index = |table: &str, key: &str, i: &Option<usize>| {
+        let mut p = vec![k(table), k(key)];
+        p.extend(i.map(I));
+        p
+    };
+    match field {
+        Field::Nodes => vec![k("body"), k("nodes")],
+        Field::Pinned(i) => with_index("body", "pinned", i),
+        Field::Gamma => vec![k("friction"), k("gamma")],
+        Field::GammaFb => vec![k("friction"), k("gamma_fb")],
+        Field::GammaKs => vec![k("friction"), k("gamma_ks")],
+        Field::Zeta => vec![k("damping"), k("zeta")],
+        Field::MuscleLimit => vec![k("control"), k("d")],
+        Field::Beta => vec![k("control"), k("beta")],
+        Field::Drive { index, field } => vec![k("drive"), I(*index), k(field)],
+        Field::InitialX(i) => with_index("initial", "x", i),
+        Field::InitialV(i) => with_index("initial", "v", i),
+        Field::Dt => vec![k("run"), k("dt")],
+        Field::TEnd => vec![k("run"), k("t_end")],
+        Field::RecordEvery => vec![k("run"), k("record_every")],
+        Field::Dimensional(name) => vec![k("dimensional"), k(name)],
+        Field::Other(name) => name.split('.').map(k).collect(),
+    }
+}
+
+/// The span of the deepest part of `path` present in the document.
+fn span_of(text: &str, path: &[Key]) -> Option<SourceSpan> {
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let root = toml::de::DeValue::Table(doc.into_inner());
+    let mut node = &root;
+    let mut span = None;
+    for key in path {
+        let next = match key {
+            Key::Name(name) => node.get(name.as_str()),
+            Key::Index(i) => node.get(*i),
+        };
+        match next {
+            Some(value) => {
+                span = Some(SourceSpan::from(value.span()));
+                node = value.get_ref();
+            }
+            None => break,
+        }
+    }
+    span
+}
+
+fn locate(path: &Path, text: &str, e: &ParamError) -> miette::Report {
+    let span = span_of(text, &key_path(&e.field));
+    let at = span.map(|s| {
+        let (line, col) = line_col(text, s.offset());
+        format!(":{line}:{col}")
+    });
+    ConfigError {
+        message: format!("{}{}: {e}", path.display(), at.unwrap_or_default()),
+        span,
+        label: e.allowed.clone(),
+        source_code: NamedSource::new(path.display().to_string(), text.to_string()),
+        help: None,
+    }
+    .into()
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rfind('\n')
+        .map_or(before.len(), |nl| before.len() - nl - 1)
+        + 1;
+    (line, col)
+}

@@ -1,0 +1,50 @@
+//! `larvamech modes`: normal modes of a body (MODEL.md §5).
+
+use larvamech::{BodyParams, Model, ModelParams, Topology, normal_modes};
+use miette::{Result, miette};
+use std::process::ExitCode;
+
+/// Prints the modes of an `nodes`-node body as JSON or as a table.
+pub fn modes(nodes: usize, topology: Topology, pinned: Vec<usize>, json: bool) -> Result<ExitCode> {
+    let model = Model::new(ModelParams {
+        body: BodyParams {
+            nodes,
+            topology,
+            pinned,
+        },
+        ..ModelParams::default()
+    })
+    .map_err(|e| {
+        let flag = e.to_string().replacen("body.nodes", "--nodes", 1).replacen(
+            "body.pinned",
+            "--pinned",
+            1,
+        );
+        miette!("{flag}")
+    })?;
+    let modes = normal_modes(&model);
+    if json {
+        let doc = serde_json::json!({ "omega": modes.omega, "shapes": modes.shapes });
+        println!("{doc}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("normal modes of a {nodes}-node {topology} body (frequencies in units of 1/t_c)");
+    print!("{:>4} {:>10} {:>10} |", "k", "omega", "period");
+    for i in 0..nodes {
+        print!(" {:>6}", format!("x{i}"));
+    }
+    println!();
+    for (k, (w, shape)) in modes.omega.iter().zip(&modes.shapes).enumerate() {
+        let period = if *w > 0.0 {
+            format!("{:10.4}", std::f64::consts::TAU / w)
+        } else {
+            format!("{:>10}", "inf")
+        };
+        print!("{k:>4} {w:10.6} {period} |");
+        for v in shape {
+            print!(" {v:6.3}");
+        }
+        println!();
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,200 @@
+//! `larvamech run CONFIG --out DIR`: one simulation, its summary and its trajectory.
+
+use crate::config::{Config, Resolved};
+use crate::output::OutDir;
+use larvamech::{RunResult, Simulation, Termination, Trajectory};
+use miette::{IntoDiagnostic, Result};
+use ndarray::{Array1, Array2};
+use serde_json::json;
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Runs the config at `config_path` and writes its results into `out`.
+pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<ExitCode> {
+    let (config, text) = Config::load(config_path)?;
+    let resolved = config.resolve(config_path, &text)?;
+    // Refuse a non-empty directory before spending time on the run.
+    let dir = OutDir::prepare(out, force)?;
+
+    let Resolved {
+        config,
+        model,
+        controller,
+        initial,
+        settings,
+    } = resolved;
+    let mut trajectory = Trajectory::new(&model);
+    let result = Simulation::new(&model, controller.as_ref(), initial, settings)
+        .map_err(|e| miette::miette!("{e}"))?
+        .run(&mut trajectory);
+
+    write_summary(&dir, &config, &result, trajectory.len())?;
+    write_trajectory_csv(&dir, &trajectory)?;
+    write_tensions_csv(&dir, &trajectory)?;
+    write_npz(&dir, &trajectory)?;
+
+    match &result.termination {
+        Termination::Diverged(d) => {
+            eprintln!("error: {d}");
+            eprintln!(
+                "the results up to the last finite state are in {}",
+                dir.path().display()
+            );
+            Ok(ExitCode::from(3))
+        }
+        _ => {
+            if !quiet {
+                print_report(&result, dir.path());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn print_report(r: &RunResult, dir: &Path) {
+    let how = match r.termination {
+        Termination::AtRest => "stopped at rest",
+        _ => "completed",
+    };
+    println!("run {how} at t = {} after {} steps", r.state.t, r.steps);
+    println!(
+        "  movements: {} in all, per node {:?}",
+        r.movements(),
+        r.movements_per_node
+    );
+    match r.rest_time {
+        Some(t) => println!("  at rest since t = {t}"),
+        None => println!("  not at rest at the end"),
+    }
+    println!(
+        "  centre of mass moved {:+.6}",
+        r.centre_of_mass_displacement
+    );
+    let e = &r.energy;
+    println!(
+        "  energy: K = {:.6}, U = {:.6}, viscous {:.6}, friction {:.6}, muscle work {:.6}, drive work {:.6}, initial {:.6}",
+        e.kinetic, e.elastic, e.viscous, e.friction, e.muscle_work, e.drive_work, e.initial
+    );
+    println!("  ledger balance error {:.3e} (relative)", e.balance_error);
+    println!("results in {}", dir.display());
+}
+
+fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -> Result<()> {
+    let e = &r.energy;
+    let (status, divergence) = match &r.termination {
+        Termination::Completed => ("completed", serde_json::Value::Null),
+        Termination::AtRest => ("at_rest", serde_json::Value::Null),
+        Termination::Diverged(d) => (
+            "diverged",
+            json!({
+                "t": d.t,
+                "node": d.node,
+                "quantity": match d.quantity {
+                    larvamech::Quantity::Position => "x",
+                    larvamech::Quantity::Velocity => "v",
+                },
+                "message": d.to_string(),
+            }),
+        ),
+    };
+    let summary = json!({
+        "program": "larvamech",
+        "version": larvamech::VERSION,
+        "status": status,
+        "divergence": divergence,
+        "t_end": r.state.t,
+        "steps": r.steps,
+        "samples": samples,
+        "x_final": r.state.x,
+        "v_final": r.state.v,
+        "movements": r.movements(),
+        "movements_per_node": r.movements_per_node,
+        "rest_time": r.rest_time,
+        "centre_of_mass_displacement": r.centre_of_mass_displacement,
+        "energy": {
+            "kinetic": e.kinetic,
+            "elastic": e.elastic,
+            "viscous": e.viscous,
+            "friction": e.friction,
+            "muscle_work": e.muscle_work,
+            "drive_work": e.drive_work,
+            "initial": e.initial,
+            "residual": e.residual,
+            "balance_error": e.balance_error,
+        },
+        "config": config,
+    });
+    dir.write_atomic("summary.json", |f| {
+        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
+        writeln!(f).into_diagnostic()
+    })?;
+    Ok(())
+}
+
+fn write_trajectory_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {
+    let n = tr.nodes;
+    let mut header = vec!["t".to_string()];
+    header.extend((0..n).map(|i| format!("x{i}")));
+    header.extend((0..n).map(|i| format!("v{i}")));
+    write_csv(dir, "trajectory.csv", &header, tr.len(), |k, row| {
+        row.push(tr.t[k]);
+        row.extend_from_slice(tr.x_at(k));
+        row.extend_from_slice(tr.v_at(k));
+    })
+}
+
+fn write_tensions_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {
+    let mut header = vec!["t".to_string()];
+    header.extend((0..tr.segments).map(|j| format!("u{j}")));
+    write_csv(dir, "tensions.csv", &header, tr.len(), |k, row| {
+        row.push(tr.t[k]);
+        row.extend_from_slice(tr.u_at(k));
+    })
+}
+
+fn write_csv(
+    dir: &OutDir,
+    name: &str,
+    header: &[String],
+    rows: usize,
+    fill: impl Fn(usize, &mut Vec<f64>),
+) -> Result<()> {
+    dir.write_atomic(name, |f| {
+        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+        w.write_record(header).into_diagnostic()?;
+        let mut row = Vec::with_capacity(header.len());
+        // Shortest round-trip formatting: exact and deterministic.
+        let mut fields: Vec<String> = Vec::with_capacity(header.len());
+        for k in 0..rows {
+            row.clear();
+            fill(k, &mut row);
+            fields.clear();
+            fields.extend(row.iter().map(|v| v.to_string()));
+            w.write_record(&fields).into_diagnostic()?;
+        }
+        w.flush().into_diagnostic()
+    })?;
+    Ok(())
+}
+
+fn write_npz(dir: &OutDir, tr: &Trajectory) -> Result<()> {
+    let t_len = tr.len();
+    let shape = |cols: usize, data: &[f64]| {
+        Array2::from_shape_vec((t_len, cols), data.to_vec()).into_diagnostic()
+    };
+    let t = Array1::from_vec(tr.t.clone());
+    let x = shape(tr.nodes, &tr.x)?;
+    let v = shape(tr.nodes, &tr.v)?;
+    let u = shape(tr.segments, &tr.u)?;
+    dir.write_atomic("trajectory.npz", |f| {
+        let mut npz = ndarray_npy::NpzWriter::new_compressed(f);
+        npz.add_array("t", &t).into_diagnostic()?;
+        npz.add_array("x", &x).into_diagnostic()?;
+        npz.add_array("v", &v).into_diagnostic()?;
+        npz.add_array("u", &u).into_diagnostic()?;
+        npz.finish().into_diagnostic()?;
+        Ok(())
+    })?;
+    Ok(())
+}
