@@ -1,0 +1,52 @@
+"""Interop check: the files of `larvamech run` load with pandas and numpy as documented.
+
+Usage: python tests/python/check_outputs.py PATH/TO/larvamech
+"""
+
+import json
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import pandas as pd
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def main(binary: str) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        config = (ROOT / "examples" / "fig6_positive_feedback.toml").read_text()
+        config = config.replace("t_end = 60.0", "t_end = 5.0")
+        (tmp / "fig6.toml").write_text(config)
+        out = tmp / "out"
+        subprocess.run([binary, "run", str(tmp / "fig6.toml"), "--out", str(out), "--quiet"], check=True)
+
+        summary = json.loads((out / "summary.json").read_text())
+        n = summary["config"]["body"]["nodes"]
+        samples = summary["samples"]
+
+        frame = pd.read_csv(out / "trajectory.csv")
+        expected = ["t"] + [f"x{i}" for i in range(n)] + [f"v{i}" for i in range(n)]
+        assert list(frame.columns) == expected, list(frame.columns)
+        assert len(frame) == samples, (len(frame), samples)
+
+        data = np.load(out / "trajectory.npz")
+        assert set(data.files) == {"t", "x", "v", "u"}, data.files
+        assert data["t"].shape == (samples,)
+        assert data["x"].shape == (samples, n)
+        assert data["v"].shape == (samples, n)
+        assert data["u"].shape == (samples, n)  # a ring has as many segments as nodes
+        np.testing.assert_array_equal(data["x"], frame[[f"x{i}" for i in range(n)]].to_numpy())
+        np.testing.assert_array_equal(data["x"][-1], np.array(summary["x_final"]))
+        assert (data["u"] >= 0).all() and (data["u"] <= 0.1).all(), "tensions lie in [0, d]"
+
+        tensions = pd.read_csv(out / "tensions.csv")
+        np.testing.assert_array_equal(tensions[[f"u{j}" for j in range(n)]].to_numpy(), data["u"])
+    print("python interop: 1 passed, 0 failed")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
