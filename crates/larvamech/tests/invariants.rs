@@ -419,3 +419,49 @@ proptest! {
         prop_assert!(result.energy.friction >= -1e-12 && result.energy.viscous >= -1e-12);
     }
 }
+
+/// A controller written by a user: a travelling wave of activation, head-ward.
+struct TravellingWave {
+    amplitude: f64,
+    omega: f64,
+    phase_lag: f64,
+}
+
+impl Controller for TravellingWave {
+    fn tensions(&self, _: &Model, t: f64, _: &[f64], _: &[f64], u: &mut [f64]) {
+        for (j, uj) in u.iter_mut().enumerate() {
+            *uj = self.amplitude * (self.omega * t - self.phase_lag * j as f64).sin();
+        }
+    }
+}
+
+#[test]
+fn user_written_controllers_plug_in_and_are_clamped() {
+    let mut p = fig4a(0.4, Topology::Ring);
+    // Tensions up to 1.2 pull neighbouring nodes apart by more than the static band [-0.9, 0.36].
+    p.muscle_limit = 1.2;
+    let wave = TravellingWave {
+        amplitude: 1.5,
+        omega: 1.0,
+        phase_lag: 0.6,
+    };
+    let (result, traj) = simulate(
+        p,
+        &wave,
+        vec![0.0; 11],
+        vec![0.0; 11],
+        settings(Scheme::Symplectic, 1e-3, 30.0),
+    );
+    for k in (0..traj.len()).step_by(97) {
+        for (j, &u) in traj.u_at(k).iter().enumerate() {
+            let raw = 1.5 * (traj.t[k] - 0.6 * j as f64).sin();
+            assert_eq!(u, raw.clamp(0.0, 1.2));
+        }
+    }
+    assert!(
+        result.movements() > 0,
+        "the wave of activation moves the body"
+    );
+    assert!(result.energy.muscle_work > 0.0);
+    assert!(result.energy.balance_error < 1e-2, "{:?}", result.energy);
+}
