@@ -7,6 +7,8 @@
 mod config;
 mod modes_cmd;
 mod output;
+mod plot;
+mod reproduce_cmd;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +38,26 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+    },
+    /// Regenerate the paper's figures (all, or the ones named), check its claims, write a report.
+    Reproduce {
+        /// Figures to regenerate, e.g. fig5a fig7b (default: all).
+        figures: Vec<String>,
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
+        /// Write into DIR even if it exists and is not empty.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar and no summary.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Override a parameter, e.g. --set fig7_window=60 (repeatable; see the report for names).
+        #[arg(long, value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// A TOML file of `name = value` parameter overrides.
+        #[arg(long, value_name = "FILE")]
+        params: Option<PathBuf>,
     },
     /// Print the normal modes (angular frequencies and shapes) of a body.
     Modes {
@@ -67,6 +89,21 @@ fn main() -> ExitCode {
             force,
             quiet,
         } => run_cmd::run(&config, &out, force, quiet),
+        Command::Reproduce {
+            figures,
+            out,
+            force,
+            quiet,
+            set,
+            params,
+        } => reproduce_cmd::reproduce(reproduce_cmd::Options {
+            figures: &figures,
+            out: &out,
+            force,
+            quiet,
+            set: &set,
+            params_file: params.as_deref(),
+        }),
         Command::Modes {
             nodes,
             topology,

@@ -1,0 +1,189 @@
+//! `larvamech reproduce` on reduced grids: files, report, claims, determinism.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::fs;
+use std::path::Path;
+
+const REDUCED: &[&str] = &[
+    "--set",
+    "fig3_t_end=10",
+    "--set",
+    "fig4_t_end=20",
+    "--set",
+    "fig4c_zeta_step=0.5",
+    "--set",
+    "fig4c_t_max=30",
+    "--set",
+    "fig5_points=16",
+    "--set",
+    "fig5_cycles=8",
+    "--set",
+    "fig5_dt=0.02",
+    "--set",
+    "fig7_points=5",
+    "--set",
+    "fig7_window=20",
+];
+
+fn reproduce(out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
+    Command::cargo_bin("larvamech")
+        .unwrap()
+        .arg("reproduce")
+        .arg("--out")
+        .arg(out)
+        .args(REDUCED)
+        .args(extra)
+        .env("RAYON_NUM_THREADS", threads)
+        .assert()
+}
+
+#[test]
+fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    reproduce(&out, &[], "2")
+        .success()
+        .stdout(predicate::str::contains("claims confirmed"));
+
+    let ids = [
+        "fig3a", "fig3b", "fig3c", "fig4a", "fig4b", "fig4c", "fig5a", "fig5b", "fig6", "fig7a",
+        "fig7b",
+    ];
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    let md = fs::read_to_string(out.join("report.md")).unwrap();
+    for id in ids {
+        let dir = out.join(id);
+        assert!(
+            dir.join(format!("{id}.png")).metadata().unwrap().len() > 1000,
+            "{id}.png"
+        );
+        let svg = fs::read_to_string(dir.join(format!("{id}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("</svg>"),
+            "{id}.svg"
+        );
+        let csvs: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+            .collect();
+        assert!(!csvs.is_empty(), "{id} has no data");
+        for csv in csvs {
+            let mut reader = csv::Reader::from_path(&csv).unwrap();
+            let width = reader.headers().unwrap().len();
+            let mut rows = 0;
+            for record in reader.records() {
+                let record = record.unwrap();
+                assert_eq!(record.len(), width);
+                for field in record.iter() {
+                    field
+                        .parse::<f64>()
+                        .unwrap_or_else(|_| panic!("{}: `{field}` is not a number", csv.display()));
+                }
+                rows += 1;
+            }
+            assert!(rows > 0, "{} is empty", csv.display());
+        }
+        assert!(
+            html.contains(&format!("id=\"{id}\"")),
+            "report.html lacks {id}"
+        );
+        assert!(
+            md.contains(&format!("![{id}]({id}/{id}.png)")),
+            "report.md lacks {id}"
+        );
+    }
+    // Self-contained: images embedded, nothing fetched.
+    assert_eq!(html.matches("data:image/png;base64,").count(), ids.len());
+    assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("<script"));
+    for heading in ["Claims", "Provenance", "Parameters"] {
+        assert!(html.contains(heading), "report.html lacks {heading}");
+    }
+    let columns = fs::read_to_string(out.join("fig4c").join("fig4c_movements.csv")).unwrap();
+    assert!(columns.starts_with("series,zeta,movements\n"));
+
+    let claims: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
+    let claims = claims["claims"].as_array().unwrap();
+    assert!(claims.len() >= 10);
+    for c in claims {
+        for key in ["id", "figure", "statement", "measured"] {
+            assert!(
+                c[key].as_str().is_some_and(|s| !s.is_empty()),
+                "{key} in {c}"
+            );
+        }
+        assert!(c["holds"].is_boolean());
+        assert!(
+            html.contains(c["id"].as_str().unwrap())
+                || html.contains(&html_escape(c["statement"].as_str().unwrap()))
+        );
+    }
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+#[test]
+fn data_files_are_identical_whatever_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
+    for (dir, threads) in [(&one, "1"), (&two, "2")] {
+        reproduce(dir, &["--quiet", "fig4c", "fig7b", "fig3a"], threads)
+            .success()
+            .stdout("");
+    }
+    for id in ["fig4c", "fig7b", "fig3a"] {
+        for entry in fs::read_dir(one.join(id)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "csv" || e == "svg") {
+                let other = two.join(id).join(path.file_name().unwrap());
+                assert_eq!(
+                    fs::read(&path).unwrap(),
+                    fs::read(&other).unwrap(),
+                    "{} differs",
+                    path.display()
+                );
+            }
+        }
+    }
+    assert_eq!(
+        fs::read(one.join("claims.json")).unwrap(),
+        fs::read(two.join("claims.json")).unwrap()
+    );
+}
+
+#[test]
+fn one_figure_alone_and_bad_requests() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    reproduce(&out, &["fig3b", "-q"], "2").success();
+    assert!(out.join("fig3b/fig3b.png").exists());
+    assert!(!out.join("fig5a").exists());
+    // A second run into the same directory is refused without --force.
+    reproduce(&out, &["fig3b"], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains("refusing to overwrite results"));
+    reproduce(&out, &["fig3b", "--force", "-q"], "2").success();
+    reproduce(&tmp.path().join("x"), &["fig99"], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "unknown figure `fig99`: expected one of fig3a, fig3b",
+        ));
+    reproduce(&tmp.path().join("y"), &["--set", "fig7_window=-3"], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "fig7_window = -3 is not allowed: must be finite and > 0",
+        ));
+    reproduce(&tmp.path().join("z"), &["--set", "nonsense"], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains("write --set name=value"));
+}
