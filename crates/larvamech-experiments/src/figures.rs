@@ -890,8 +890,13 @@ fn fig5a(p: &ReproduceParams) -> Figure {
 
 fn fig5b(p: &ReproduceParams) -> Figure {
     let mut fig = resonance_figure(p, "fig5b", friction(p.fig5b_gamma_fb, 0.1));
-    // Compare with the frictionless curves at the same damping.
-    let (omegas, free) = power_curves(p, FrictionParams::none());
+    // Compare with the frictionless curve at the same damping (ζ = 0.05; only that one is needed).
+    let k = 2;
+    let omegas = linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points);
+    let free_curve: Vec<f64> = omegas
+        .par_iter()
+        .map(|&w| mean_power(p, FrictionParams::none(), FIG5_ZETAS[k], w))
+        .collect();
     let frict: Vec<Vec<f64>> = FIG5_ZETAS
         .iter()
         .enumerate()
@@ -903,8 +908,7 @@ fn fig5b(p: &ReproduceParams) -> Figure {
             }
         })
         .collect();
-    let k = 2; // ζ = 0.05
-    let top_free = free[k].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let top_free = free_curve.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let top_fric = frict[k].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     // The width of the lowest-mode peak, on a fine local grid (the sweep's grid is too coarse).
     let w1 = mode_frequencies()[0];
@@ -922,7 +926,7 @@ fn fig5b(p: &ReproduceParams) -> Figure {
     let (w_free, w_fric) = (fwhm(&local, &local_free), fwhm(&local, &local_fric));
     let low = omegas.iter().position(|&w| w >= 0.25).unwrap_or(1);
     let low_max = |c: &[f64]| c[..low].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let low_gain = low_max(&frict[k]) > low_max(&free[k]);
+    let low_gain = low_max(&frict[k]) > low_max(&free_curve);
     fig.tables.push(Table {
         name: "fig5b_lowest_mode_peak".into(),
         columns: vec![
@@ -947,7 +951,7 @@ fn fig5b(p: &ReproduceParams) -> Figure {
             if not_broadened { "not broadened beyond 25 %" } else { "broadened" },
             if low_gain { "raises" } else { "does not raise" },
             low_max(&frict[k]),
-            low_max(&free[k]),
+            low_max(&free_curve),
         ),
         holds: lowered && not_broadened && low_gain,
     });

@@ -121,12 +121,18 @@ pub struct FixedStep {
     /// Whether the scratch holds the forces of the current state.
     evaluated: bool,
     at_rest: bool,
-    // Scratch, one entry per node (per segment for `u`): no allocation once built.
+    // Scratch: no allocation once built.
+    /// Clamped muscle tension of each segment.
     u: Vec<f64>,
-    spring: Vec<f64>,
-    viscous: Vec<f64>,
-    muscle: Vec<f64>,
+    /// Damper force `2ζ ṡ_j` of each segment.
+    damper: Vec<f64>,
+    /// Total tension `s_j + 2ζ ṡ_j + u_j` of each segment.
+    tension: Vec<f64>,
+    /// Force of each drive at the start of the step.
     drive: Vec<f64>,
+    /// Total non-friction force on each node.
+    force: Vec<f64>,
+    /// Friction force on each node.
     friction: Vec<f64>,
     accel: Vec<f64>,
     x_new: Vec<f64>,
@@ -143,6 +149,7 @@ impl FixedStep {
             "must be finite and > 0",
         )?;
         let n = model.nodes();
+        let segments = model.segments().len();
         let zeros = || vec![0.0; n];
         Ok(FixedStep {
             scheme,
@@ -151,11 +158,11 @@ impl FixedStep {
             n: 0,
             evaluated: false,
             at_rest: false,
-            u: vec![0.0; model.segments().len()],
-            spring: zeros(),
-            viscous: zeros(),
-            muscle: zeros(),
-            drive: zeros(),
+            u: vec![0.0; segments],
+            damper: vec![0.0; segments],
+            tension: vec![0.0; segments],
+            drive: vec![0.0; model.drives().len()],
+            force: zeros(),
             friction: zeros(),
             accel: zeros(),
             x_new: zeros(),
@@ -171,53 +178,64 @@ impl FixedStep {
     /// Forces and friction at the start of a step; returns whether the body is at rest.
     fn evaluate(&mut self, sys: System<'_>, state: &State) -> bool {
         let model = sys.model;
-        let (x, v) = (&state.x[..], &state.v[..]);
+        let n = model.nodes();
+        let (x, v) = (&state.x[..n], &state.v[..n]);
         sys.controller.tensions(model, state.t, x, v, &mut self.u);
         model.clamp_tensions(&mut self.u);
 
+        // Segment j joins node j to node j + 1 (mod N for the ring's link; Model::new builds them
+        // so). Each pushes its tail node by its tension T = s + 2ζ ṡ + u and its head node by -T:
+        // this is -D2 x - 2ζ D2 ẋ + B u without forming D2 (MODEL.md §2).
         let two_zeta = 2.0 * model.zeta();
-        for buf in [
-            &mut self.spring,
-            &mut self.viscous,
-            &mut self.muscle,
-            &mut self.drive,
-        ] {
-            buf.fill(0.0);
+        let segments = self.u.len();
+        let (tension, damper, u) = (
+            &mut self.tension[..segments],
+            &mut self.damper[..segments],
+            &self.u[..segments],
+        );
+        let body = n - 1;
+        for (j, ((t, c), &uj)) in tension
+            .iter_mut()
+            .zip(damper.iter_mut())
+            .zip(u)
+            .enumerate()
+            .take(body)
+        {
+            *c = two_zeta * (v[j + 1] - v[j]);
+            *t = (x[j + 1] - x[j]) + *c + uj;
         }
-        // Each segment pushes its tail node by its tension T = s + 2ζ ṡ + u and its head node
-        // by -T: this is -D2 x - 2ζ D2 ẋ + B u without forming D2 (MODEL.md §2).
-        for (seg, &uj) in model.segments().iter().zip(&self.u) {
-            let (a, b) = (seg.tail, seg.head);
-            let s = x[b] - x[a];
-            let c = two_zeta * (v[b] - v[a]);
-            self.spring[a] += s;
-            self.spring[b] -= s;
-            self.viscous[a] += c;
-            self.viscous[b] -= c;
-            self.muscle[a] += uj;
-            self.muscle[b] -= uj;
+        if segments == n {
+            // The ring's head–tail link.
+            damper[body] = two_zeta * (v[0] - v[body]);
+            tension[body] = (x[0] - x[body]) + damper[body] + u[body];
         }
-        for drive in model.drives() {
-            let f = drive.force(state.t);
+        let force = &mut self.force[..n];
+        force[0] = tension[0] - if segments == n { tension[body] } else { 0.0 };
+        for i in 1..body {
+            force[i] = tension[i] - tension[i - 1];
+        }
+        force[body] = if segments == n { tension[body] } else { 0.0 } - tension[body - 1];
+        for (f, drive) in self.drive.iter_mut().zip(model.drives()) {
+            *f = drive.force(state.t);
             for &i in &drive.nodes {
-                self.drive[i] += f;
+                force[i] += *f;
             }
         }
 
         let friction = model.friction();
-        let total = |i: usize, s: &Self| s.spring[i] + s.viscous[i] + s.muscle[i] + s.drive[i];
+        let (g_out, a_out) = (&mut self.friction[..n], &mut self.accel[..n]);
         let mut at_rest = true;
         let pair = model.rigid_pair();
-        for i in 0..model.nodes() {
-            if model.is_pinned(i) || pair.is_some_and(|(p, q)| i == p || i == q) {
-                self.friction[i] = 0.0;
-                self.accel[i] = 0.0;
+        let (p_skip, q_skip) = pair.unwrap_or((usize::MAX, usize::MAX));
+        for i in 0..n {
+            if model.is_pinned(i) || i == p_skip || i == q_skip {
+                g_out[i] = 0.0;
+                a_out[i] = 0.0;
                 continue;
             }
-            let f = total(i, self);
-            let g = friction.force(v[i], f);
-            self.friction[i] = g.force;
-            self.accel[i] = if g.stuck { 0.0 } else { f + g.force };
+            let g = friction.force(v[i], force[i]);
+            g_out[i] = g.force;
+            a_out[i] = if g.stuck { 0.0 } else { force[i] + g.force };
             at_rest &= g.stuck;
         }
         if let Some((p, q)) = pair
@@ -226,13 +244,13 @@ impl FixedStep {
             // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and
             // apply the friction table once; each node contributes its own band, so the pair
             // holds twice the force of one node.
-            let f = 0.5 * (total(p, self) + total(q, self));
+            let f = 0.5 * (force[p] + force[q]);
             let g = friction.force(v[p], f);
             let a = if g.stuck { 0.0 } else { f + g.force };
-            self.friction[p] = g.force;
-            self.friction[q] = g.force;
-            self.accel[p] = a;
-            self.accel[q] = a;
+            g_out[p] = g.force;
+            g_out[q] = g.force;
+            a_out[p] = a;
+            a_out[q] = a;
             at_rest &= g.stuck;
         }
         at_rest
@@ -246,39 +264,51 @@ impl FixedStep {
         tally: &mut Tally,
     ) -> Result<(), Divergence> {
         let model = sys.model;
+        let n = model.nodes();
         let h = self.dt;
         let stick = model.friction().is_active();
-        for i in 0..model.nodes() {
-            let v = state.v[i];
-            let raw = v + h * self.accel[i];
-            let stops = stick && v != 0.0 && (raw == 0.0 || (raw > 0.0) != (v > 0.0));
-            self.v_new[i] = if stops { 0.0 } else { raw };
-        }
-        for i in 0..model.nodes() {
+        let (x, v) = (&state.x[..n], &state.v[..n]);
+        let (accel, x_new, v_new) = (&self.accel[..n], &mut self.x_new[..n], &mut self.v_new[..n]);
+        for i in 0..n {
+            let raw = v[i] + h * accel[i];
+            let stops = stick && v[i] != 0.0 && (raw == 0.0 || (raw > 0.0) != (v[i] > 0.0));
+            v_new[i] = if stops { 0.0 } else { raw };
             let moving = match self.scheme {
-                Scheme::Euler => state.v[i],
-                Scheme::Symplectic => self.v_new[i],
+                Scheme::Euler => v[i],
+                Scheme::Symplectic => v_new[i],
             };
-            self.x_new[i] = state.x[i] + h * moving;
+            x_new[i] = x[i] + h * moving;
         }
-        if let Some(d) = first_non_finite(state.t, &self.x_new, &self.v_new) {
+        if let Some(d) = first_non_finite(state.t, x_new, v_new) {
             return Err(d);
         }
 
+        // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2.
+        let mean = |i: usize| 0.5 * (v[i] + v_new[i]);
         let ledger = &mut tally.ledger;
-        for i in 0..model.nodes() {
-            let (v, v_new) = (state.v[i], self.v_new[i]);
-            let v_mean = 0.5 * (v + v_new);
-            ledger.viscous -= h * self.viscous[i] * v_mean;
-            ledger.muscle_work += h * self.muscle[i] * v_mean;
-            ledger.drive_work += h * self.drive[i] * v_mean;
+        let segments = self.u.len();
+        let (mut viscous, mut muscle) = (0.0, 0.0);
+        for j in 0..segments {
+            let (a, b) = (j, if j + 1 == n { 0 } else { j + 1 });
+            let stretch_rate = mean(b) - mean(a);
+            viscous += self.damper[j] * stretch_rate;
+            muscle -= self.u[j] * stretch_rate;
+        }
+        ledger.viscous += h * viscous;
+        ledger.muscle_work += h * muscle;
+        for (f, drive) in self.drive.iter().zip(model.drives()) {
+            ledger.drive_work += h * f * drive.nodes.iter().map(|&i| mean(i)).sum::<f64>();
+        }
+        let mut friction = 0.0;
+        for i in 0..n {
             // The stick rule's velocity jump is the impulse of static friction.
-            let impulse = v_new - (v + h * self.accel[i]);
-            ledger.friction -= (h * self.friction[i] + impulse) * v_mean;
-            if v == 0.0 && v_new != 0.0 {
+            let impulse = v_new[i] - (v[i] + h * accel[i]);
+            friction -= (h * self.friction[i] + impulse) * mean(i);
+            if v[i] == 0.0 && v_new[i] != 0.0 {
                 tally.movements[i] += 1;
             }
         }
+        ledger.friction += friction;
         std::mem::swap(&mut state.x, &mut self.x_new);
         std::mem::swap(&mut state.v, &mut self.v_new);
         self.n += 1;
