@@ -1010,7 +1010,7 @@ fn continuous(tr: &Trajectory, fraction: f64) -> bool {
 }
 
 fn fig6(p: &ReproduceParams) -> Figure {
-    let f = friction(0.9, 0.1);
+    let f = friction(p.fig6_gamma_fb, 0.1);
     let (res, tr) = feedback_run(
         p,
         FeedbackCase {
@@ -1055,7 +1055,7 @@ fn fig6(p: &ReproduceParams) -> Figure {
     let sustained =
         continuous(&tr, p.fig7_tail_fraction) && res.termination == Termination::Completed;
     // The same controller with head and tail decoupled.
-    let (_, open) = feedback_run(
+    let (open_res, open) = feedback_run(
         p,
         FeedbackCase {
             friction: f,
@@ -1072,12 +1072,14 @@ fn fig6(p: &ReproduceParams) -> Figure {
         id: "feedback_needs_head_tail_link".into(),
         statement: "Local positive feedback sustains locomotion in the linked body and fails when head and tail are decoupled.".into(),
         measured: format!(
-            "β = {}, d = {}: ring {} (in the last quarter every node slides and the centre of mass advances), centre of mass moved {:.3} in all; open chain {}",
+            "β = {}, d = {}, γ_fb = {}: ring {} (in the last quarter every node slides and the centre of mass advances), centre of mass moved {:.3} in all; open chain {}, centre of mass moved {:.3}",
             p.fig6_beta,
             p.fig6_d,
+            p.fig6_gamma_fb,
             if sustained { "sustained" } else { "not sustained" },
             res.centre_of_mass_displacement,
-            if open_sustained { "sustained" } else { "not sustained" }
+            if open_sustained { "sustained" } else { "not sustained" },
+            open_res.centre_of_mass_displacement
         ),
         holds: sustained && !open_sustained,
     };

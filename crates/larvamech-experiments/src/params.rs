@@ -77,7 +77,9 @@ reproduce_params! {
     /// Feedback gain of Fig. 6.
     fig6_beta: f64 = 0.105,
     /// Muscle limit d of Fig. 6 (the paper does not state it; inf = no saturation).
-    fig6_d: f64 = f64::INFINITY,
+    fig6_d: f64 = 0.1,
+    /// Forward/backward friction ratio of Fig. 6 ("as in Fig. 4A": the caption says 0.9, the text 0.4; with 0.9 and d = 0.1 the middle segments never move).
+    fig6_gamma_fb: f64 = 0.4,
     /// Window over which Fig. 7 measures the change in total energy.
     fig7_window: f64 = 40.0,
     /// Largest gain of the Fig. 7 sweeps.
