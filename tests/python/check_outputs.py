@@ -45,7 +45,20 @@ def main(binary: str) -> None:
 
         tensions = pd.read_csv(out / "tensions.csv")
         np.testing.assert_array_equal(tensions[[f"u{j}" for j in range(n)]].to_numpy(), data["u"])
-    print("python interop: 1 passed, 0 failed")
+
+        # A sweep's table, as CSV and as Parquet.
+        sweep = (ROOT / "examples" / "sweep_damping_friction.toml").read_text()
+        sweep = sweep.replace("num = 41", "num = 5").replace("t_end = 100.0", "t_end = 10.0")
+        (tmp / "sweep.toml").write_text(sweep)
+        subprocess.run([binary, "sweep", str(tmp / "sweep.toml"), "--out", str(tmp / "sweep"), "--quiet"], check=True)
+        runs = pd.read_csv(tmp / "sweep" / "runs.csv")
+        table = pd.read_parquet(tmp / "sweep" / "runs.parquet")
+        assert len(runs) == len(table) == 10, (len(runs), len(table))
+        assert list(runs.columns) == list(table.columns)
+        assert list(table["run"]) == list(range(10))
+        np.testing.assert_array_equal(runs["balance_error"].to_numpy(), table["balance_error"].to_numpy())
+        assert table["diverged"].dtype == bool
+    print("python interop: 2 passed, 0 failed")
 
 
 if __name__ == "__main__":

@@ -7,9 +7,11 @@
 mod config;
 mod modes_cmd;
 mod output;
+mod parquet_out;
 mod plot;
 mod reproduce_cmd;
 mod run_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -36,6 +38,29 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run many simulations of one base config, varying parameters; one table row per run.
+    Sweep {
+        /// The sweep file: a `run` config plus a [sweep] table (see examples/).
+        file: PathBuf,
+        /// Where to write runs.csv and runs.parquet.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Write into DIR even if it exists and is not empty.
+        #[arg(long)]
+        force: bool,
+        /// Continue a partial sweep whose table is in DIR.
+        #[arg(long)]
+        resume: bool,
+        /// Also write one trajectory per run, DIR/trajectories/run_NNNNNN.npz.
+        #[arg(long)]
+        keep_trajectories: bool,
+        /// Run at most N runs now; the rest is left for --resume.
+        #[arg(long, value_name = "N")]
+        limit: Option<usize>,
+        /// No progress bar and no summary.
         #[arg(long, short)]
         quiet: bool,
     },
@@ -89,6 +114,23 @@ fn main() -> ExitCode {
             force,
             quiet,
         } => run_cmd::run(&config, &out, force, quiet),
+        Command::Sweep {
+            file,
+            out,
+            force,
+            resume,
+            keep_trajectories,
+            limit,
+            quiet,
+        } => sweep_cmd::sweep(sweep_cmd::Options {
+            file: &file,
+            out: &out,
+            force,
+            resume,
+            keep_trajectories,
+            limit,
+            quiet,
+        }),
         Command::Reproduce {
             figures,
             out,

@@ -81,3 +81,14 @@ impl OutDir {
         Ok(target)
     }
 }
+
+/// A number as written in every CSV: the shortest text that reads back to the same `f64`, in
+/// exponent form when very small or very large (Rust's plain form would spell out every zero).
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}

@@ -173,7 +173,7 @@ fn write_table(dir: &OutDir, table: &Table) -> Result<()> {
         let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
         w.write_record(&table.columns).into_diagnostic()?;
         for row in &table.rows {
-            w.write_record(row.iter().map(|v| v.to_string()))
+            w.write_record(row.iter().map(|&v| crate::output::number(v)))
                 .into_diagnostic()?;
         }
         w.flush().into_diagnostic()

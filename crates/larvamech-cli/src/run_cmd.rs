@@ -164,13 +164,13 @@ fn write_csv(
         let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
         w.write_record(header).into_diagnostic()?;
         let mut row = Vec::with_capacity(header.len());
-        // Shortest round-trip formatting: exact and deterministic.
+        // Shortest round-trip formatting (crate::output::number): exact and deterministic.
         let mut fields: Vec<String> = Vec::with_capacity(header.len());
         for k in 0..rows {
             row.clear();
             fill(k, &mut row);
             fields.clear();
-            fields.extend(row.iter().map(|v| v.to_string()));
+            fields.extend(row.iter().map(|&v| crate::output::number(v)));
             w.write_record(&fields).into_diagnostic()?;
         }
         w.flush().into_diagnostic()
@@ -179,6 +179,11 @@ fn write_csv(
 }
 
 fn write_npz(dir: &OutDir, tr: &Trajectory) -> Result<()> {
+    write_npz_named(dir, "trajectory.npz", tr)
+}
+
+/// Writes a trajectory as `name` (arrays `t`, `x`, `v`, `u`) into `dir`.
+pub fn write_npz_named(dir: &OutDir, name: &str, tr: &Trajectory) -> Result<()> {
     let t_len = tr.len();
     let shape = |cols: usize, data: &[f64]| {
         Array2::from_shape_vec((t_len, cols), data.to_vec()).into_diagnostic()
@@ -187,7 +192,7 @@ fn write_npz(dir: &OutDir, tr: &Trajectory) -> Result<()> {
     let x = shape(tr.nodes, &tr.x)?;
     let v = shape(tr.nodes, &tr.v)?;
     let u = shape(tr.segments, &tr.u)?;
-    dir.write_atomic("trajectory.npz", |f| {
+    dir.write_atomic(name, |f| {
         let mut npz = ndarray_npy::NpzWriter::new_compressed(f);
         npz.add_array("t", &t).into_diagnostic()?;
         npz.add_array("x", &x).into_diagnostic()?;

@@ -1,0 +1,541 @@
+//! `larvamech sweep SWEEP.toml --out DIR`: many runs of one base config, one table row each.
+//!
+//! A sweep file is a `run` config plus a `[sweep]` table naming config paths and their values.
+//! Runs are validated before any starts, executed in parallel in chunks, and the table is
+//! rewritten atomically after every chunk, so an interrupted sweep (Ctrl-C, or `--limit`) leaves
+//! a valid partial table that `--resume` continues. Rows are in run order and their text does
+//! not depend on the thread count.
+
+use crate::config::{Config, Resolved};
+use crate::output::{OutDir, number};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use larvamech::{NoRecord, RunResult, Simulation, Termination, Trajectory};
+use miette::{IntoDiagnostic, Result, WrapErr, miette};
+use rayon::prelude::*;
+use std::path::Path;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Options of `sweep`.
+pub struct Options<'a> {
+    /// The sweep file.
+    pub file: &'a Path,
+    /// Output directory.
+    pub out: &'a Path,
+    /// Write into a non-empty directory.
+    pub force: bool,
+    /// Continue a partial sweep in `out`.
+    pub resume: bool,
+    /// Keep one `.npz` trajectory per run.
+    pub keep_trajectories: bool,
+    /// Run at most this many runs now (the rest is left for `--resume`).
+    pub limit: Option<usize>,
+    /// No progress bar or summary.
+    pub quiet: bool,
+}
+
+/// How the axes combine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Grid,
+    Zip,
+}
+
+/// One swept parameter.
+#[derive(Debug, Clone)]
+struct Axis {
+    path: String,
+    values: Vec<toml::Value>,
+}
+
+/// The runs of a sweep: one list of `(path, value)` per run.
+struct Plan {
+    axes: Vec<Axis>,
+    runs: Vec<Vec<usize>>,
+}
+
+fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
+    let values = match spec {
+        toml::Value::Array(values) if !values.is_empty() => values.clone(),
+        toml::Value::Array(_) => {
+            return Err(miette!(
+                "sweep.\"{path}\" = [] is not allowed: give at least one value"
+            ));
+        }
+        toml::Value::Table(range) => {
+            let num = |key: &str| -> Result<f64> {
+                match range.get(key) {
+                    Some(toml::Value::Float(v)) => Ok(*v),
+                    Some(toml::Value::Integer(v)) => Ok(*v as f64),
+                    Some(other) => Err(miette!(
+                        "sweep.\"{path}\".{key} = {other} is not allowed: must be a number"
+                    )),
+                    None => Err(miette!(
+                        "sweep.\"{path}\" is a range and needs `{key}`: write {{ start = .., stop = .., num = .. }}"
+                    )),
+                }
+            };
+            for key in range.keys() {
+                if !["start", "stop", "num", "scale"].contains(&key.as_str()) {
+                    return Err(miette!(
+                        "sweep.\"{path}\".{key} is not a range key: expected start, stop, num, scale"
+                    ));
+                }
+            }
+            let (start, stop) = (num("start")?, num("stop")?);
+            let count = match range.get("num") {
+                Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
+                Some(other) => {
+                    return Err(miette!(
+                        "sweep.\"{path}\".num = {other} is not allowed: must be an integer >= 1"
+                    ));
+                }
+                None => return Err(miette!("sweep.\"{path}\" is a range and needs `num`")),
+            };
+            let scale = match range.get("scale") {
+                None => "linear",
+                Some(toml::Value::String(s)) if s == "linear" || s == "log" => s.as_str(),
+                Some(other) => {
+                    return Err(miette!(
+                        "sweep.\"{path}\".scale = {other} is not allowed: expected \"linear\" or \"log\""
+                    ));
+                }
+            };
+            if !start.is_finite() || !stop.is_finite() {
+                return Err(miette!("sweep.\"{path}\": start and stop must be finite"));
+            }
+            if scale == "log" && (start <= 0.0 || stop <= 0.0) {
+                return Err(miette!(
+                    "sweep.\"{path}\": a log range needs start > 0 and stop > 0, got {start} and {stop}"
+                ));
+            }
+            (0..count)
+                .map(|k| {
+                    let f = if count == 1 {
+                        0.0
+                    } else {
+                        k as f64 / (count - 1) as f64
+                    };
+                    let v = if scale == "log" {
+                        (start.ln() + f * (stop.ln() - start.ln())).exp()
+                    } else {
+                        start + f * (stop - start)
+                    };
+                    // Land exactly on the end points.
+                    let v = if k + 1 == count && count > 1 {
+                        stop
+                    } else if k == 0 {
+                        start
+                    } else {
+                        v
+                    };
+                    toml::Value::Float(v)
+                })
+                .collect()
+        }
+        other => {
+            return Err(miette!(
+                "sweep.\"{path}\" = {other} is not allowed: give a list of values or a range table"
+            ));
+        }
+    };
+    Ok(Axis {
+        path: path.to_string(),
+        values,
+    })
+}
+
+fn plan(sweep: &toml::Table) -> Result<Plan> {
+    let mut mode = Mode::Grid;
+    let mut axes = Vec::new();
+    for (key, value) in sweep {
+        if key == "mode" {
+            mode = match value.as_str() {
+                Some("grid") => Mode::Grid,
+                Some("zip") => Mode::Zip,
+                _ => {
+                    return Err(miette!(
+                        "sweep.mode = {value} is not allowed: expected \"grid\" or \"zip\""
+                    ));
+                }
+            };
+            continue;
+        }
+        axes.push(parse_axis(key, value)?);
+    }
+    if axes.is_empty() {
+        return Err(miette!(
+            "the [sweep] table names no parameter: add e.g. \"damping.zeta\" = [0.0, 0.5]"
+        ));
+    }
+    let runs = match mode {
+        Mode::Zip => {
+            let n = axes[0].values.len();
+            if let Some(bad) = axes.iter().find(|a| a.values.len() != n) {
+                return Err(miette!(
+                    "sweep.mode = \"zip\" needs lists of one length: \"{}\" has {} values, \"{}\" has {}",
+                    axes[0].path,
+                    n,
+                    bad.path,
+                    bad.values.len()
+                ));
+            }
+            (0..n).map(|k| vec![k; axes.len()]).collect()
+        }
+        Mode::Grid => {
+            // Cartesian product, the first axis varying slowest.
+            let mut runs = vec![vec![]];
+            for axis in &axes {
+                runs = runs
+                    .into_iter()
+                    .flat_map(|prefix: Vec<usize>| {
+                        (0..axis.values.len()).map(move |k| [prefix.clone(), vec![k]].concat())
+                    })
+                    .collect();
+            }
+            runs
+        }
+    };
+    Ok(Plan { axes, runs })
+}
+
+/// The config of run `k`.
+fn run_config(
+    base: &toml::Table,
+    plan: &Plan,
+    k: usize,
+    file: &Path,
+    text: &str,
+) -> Result<Resolved> {
+    let mut t = base.clone();
+    for (axis, &i) in plan.axes.iter().zip(&plan.runs[k]) {
+        set_path(&mut t, &axis.path, axis.values[i].clone())?;
+    }
+    let describe = || {
+        plan.axes
+            .iter()
+            .zip(&plan.runs[k])
+            .map(|(a, &i)| format!("{} = {}", a.path, a.values[i]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let config: Config = toml::Value::Table(t)
+        .try_into()
+        .map_err(|e: toml::de::Error| miette!("run {k} ({}): {}", describe(), e.message()))?;
+    config
+        .resolve(file, text)
+        .wrap_err_with(|| format!("in run {k} of the sweep ({})", describe()))
+}
+
+/// Sets `path` (dotted keys, `name[i]` for list entries) in `table` to `value`.
+fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<()> {
+    let mut root = toml::Value::Table(std::mem::take(table));
+    let result = set_in(&mut root, &path.split('.').collect::<Vec<_>>(), path, value);
+    if let toml::Value::Table(t) = root {
+        *table = t;
+    }
+    result
+}
+
+fn set_in(node: &mut toml::Value, parts: &[&str], path: &str, value: toml::Value) -> Result<()> {
+    let part = parts[0];
+    let (name, index) = match part.find('[') {
+        Some(open) if part.ends_with(']') => {
+            let i: usize = part[open + 1..part.len() - 1]
+                .parse()
+                .map_err(|_| miette!("sweep key \"{path}\": `{part}` has a bad index"))?;
+            (&part[..open], Some(i))
+        }
+        _ => (part, None),
+    };
+    let table = node.as_table_mut().ok_or_else(|| {
+        miette!("sweep key \"{path}\": `{name}` is inside something that is not a table")
+    })?;
+    let last = parts.len() == 1;
+    match (index, last) {
+        (None, true) => {
+            table.insert(name.to_string(), value);
+            Ok(())
+        }
+        (None, false) => {
+            let child = table
+                .entry(name.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            set_in(child, &parts[1..], path, value)
+        }
+        (Some(i), _) => {
+            let arr = table
+                .get_mut(name)
+                .and_then(|v| v.as_array_mut())
+                .ok_or_else(|| {
+                    miette!("sweep key \"{path}\": the base config has no list `{name}` to index")
+                })?;
+            let len = arr.len();
+            let slot = arr.get_mut(i).ok_or_else(|| {
+                miette!("sweep key \"{path}\": `{name}` has {len} entries, so [{i}] does not exist")
+            })?;
+            if last {
+                *slot = value;
+                Ok(())
+            } else {
+                set_in(slot, &parts[1..], path, value)
+            }
+        }
+    }
+}
+
+/// The summary columns of every row, after `run` and the swept parameters.
+const SUMMARY_COLUMNS: [&str; 16] = [
+    "status",
+    "t_end",
+    "steps",
+    "movements",
+    "rest_time",
+    "centre_of_mass_displacement",
+    "kinetic",
+    "elastic",
+    "viscous",
+    "friction",
+    "muscle_work",
+    "drive_work",
+    "initial_energy",
+    "balance_error",
+    "diverged",
+    "divergence_time",
+];
+
+/// A finished run as table fields (text, exactly as written).
+fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
+    let mut f = vec![k.to_string()];
+    f.extend(
+        plan.axes
+            .iter()
+            .zip(&plan.runs[k])
+            .map(|(a, &i)| value_text(&a.values[i])),
+    );
+    let e = &r.energy;
+    let (status, diverged, when) = match &r.termination {
+        Termination::Completed => ("completed", "false", String::new()),
+        Termination::AtRest => ("at_rest", "false", String::new()),
+        Termination::Diverged(d) => ("diverged", "true", number(d.t)),
+    };
+    f.push(status.into());
+    f.push(number(r.state.t));
+    f.push(r.steps.to_string());
+    f.push(r.movements().to_string());
+    f.push(r.rest_time.map(number).unwrap_or_default());
+    for v in [
+        r.centre_of_mass_displacement,
+        e.kinetic,
+        e.elastic,
+        e.viscous,
+        e.friction,
+        e.muscle_work,
+        e.drive_work,
+        e.initial,
+        e.balance_error,
+    ] {
+        f.push(number(v));
+    }
+    f.push(diverged.into());
+    f.push(when);
+    f
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(x) => number(*x),
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Boolean(b) => b.to_string(),
+        other => other.to_string(),
+    }
+}
+
+fn header(plan: &Plan) -> Vec<String> {
+    std::iter::once("run".to_string())
+        .chain(plan.axes.iter().map(|a| a.path.clone()))
+        .chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+fn write_table(dir: &OutDir, header: &[String], rows: &[Vec<String>]) -> Result<()> {
+    dir.write_atomic("runs.csv", |f| {
+        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+        w.write_record(header).into_diagnostic()?;
+        for row in rows {
+            w.write_record(row).into_diagnostic()?;
+        }
+        w.flush().into_diagnostic()
+    })?;
+    crate::parquet_out::write_runs(dir, header, rows)?;
+    Ok(())
+}
+
+/// Rows already in `DIR/runs.csv`, checked against the plan.
+fn existing_rows(dir: &Path, header: &[String], plan: &Plan) -> Result<Vec<Vec<String>>> {
+    let path = dir.join("runs.csv");
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let mut reader = csv::Reader::from_path(&path)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot read {}", path.display()))?;
+    let found: Vec<String> = reader
+        .headers()
+        .into_diagnostic()?
+        .iter()
+        .map(String::from)
+        .collect();
+    if found != header {
+        return Err(miette!(
+            "{} has columns {found:?}, but this sweep writes {header:?}: it comes from another sweep",
+            path.display()
+        ));
+    }
+    let mut rows = Vec::new();
+    for (k, record) in reader.records().enumerate() {
+        let record = record.into_diagnostic()?;
+        let fields: Vec<String> = record.iter().map(String::from).collect();
+        let expected: Vec<String> = std::iter::once(k.to_string())
+            .chain(
+                plan.axes
+                    .iter()
+                    .zip(plan.runs.get(k).into_iter().flatten())
+                    .map(|(a, &i)| value_text(&a.values[i])),
+            )
+            .collect();
+        if k >= plan.runs.len() || fields[..expected.len()] != expected[..] {
+            return Err(miette!(
+                "row {k} of {} does not match run {k} of this sweep: it comes from another sweep",
+                path.display()
+            ));
+        }
+        rows.push(fields);
+    }
+    Ok(rows)
+}
+
+/// Runs the sweep.
+pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
+    let text = std::fs::read_to_string(opts.file)
+        .map_err(|e| miette!("cannot read the sweep file {}: {e}", opts.file.display()))?;
+    let mut base: toml::Table =
+        toml::from_str(&text).map_err(|e| miette!("{}: {}", opts.file.display(), e.message()))?;
+    let sweep = match base.remove("sweep") {
+        Some(toml::Value::Table(t)) => t,
+        Some(_) => return Err(miette!("{}: `sweep` must be a table", opts.file.display())),
+        None => {
+            return Err(miette!(
+                "{}: no [sweep] table; add one naming the parameters to vary",
+                opts.file.display()
+            ));
+        }
+    };
+    let plan = plan(&sweep).map_err(|e| miette!("{}: {e}", opts.file.display()))?;
+    // Validate every run before starting any.
+    let resolved: Vec<Resolved> = (0..plan.runs.len())
+        .map(|k| run_config(&base, &plan, k, opts.file, &text))
+        .collect::<Result<_>>()?;
+
+    let header = header(&plan);
+    let dir = OutDir::prepare(opts.out, opts.force || opts.resume)?;
+    let mut rows = if opts.resume {
+        existing_rows(dir.path(), &header, &plan)?
+    } else {
+        Vec::new()
+    };
+    let start = rows.len();
+    let end = opts
+        .limit
+        .map_or(plan.runs.len(), |l| (start + l).min(plan.runs.len()));
+    if opts.keep_trajectories {
+        std::fs::create_dir_all(dir.path().join("trajectories")).into_diagnostic()?;
+    }
+
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // A second handler cannot be installed; then Ctrl-C simply ends the process, and the
+        // table on disk is still the last complete one.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let bar = ProgressBar::new((end - start) as u64);
+    if opts.quiet {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} runs  {per_sec}  eta {eta}")
+            .expect("valid template"),
+    );
+
+    let chunk = (4 * rayon::current_num_threads()).max(8);
+    let mut next = start;
+    while next < end && !interrupted.load(Ordering::SeqCst) {
+        let upto = (next + chunk).min(end);
+        let results: Vec<Result<Vec<String>>> = (next..upto)
+            .into_par_iter()
+            .map(|k| {
+                let r = &resolved[k];
+                let sim = Simulation::new(
+                    &r.model,
+                    r.controller.as_ref(),
+                    r.initial.clone(),
+                    r.settings,
+                )
+                .map_err(|e| miette!("run {k}: {e}"))?;
+                let result = if opts.keep_trajectories {
+                    let mut tr = Trajectory::new(&r.model);
+                    let result = sim.run(&mut tr);
+                    let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
+                    crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
+                    result
+                } else {
+                    sim.run(&mut NoRecord)
+                };
+                bar.inc(1);
+                Ok(row_fields(k, &plan, &result))
+            })
+            .collect();
+        for r in results {
+            rows.push(r?);
+        }
+        next = upto;
+        write_table(&dir, &header, &rows)?;
+    }
+    bar.finish_and_clear();
+    if next == start {
+        write_table(&dir, &header, &rows)?;
+    }
+    let done = rows.len();
+    let total = plan.runs.len();
+    if done < total {
+        let why = if interrupted.load(Ordering::SeqCst) {
+            "interrupted"
+        } else {
+            "stopped at --limit"
+        };
+        eprintln!(
+            "{why} after {done} of {total} runs; the table in {} holds them; continue with --resume",
+            dir.path().display()
+        );
+        return Ok(if interrupted.load(Ordering::SeqCst) {
+            ExitCode::from(130)
+        } else {
+            ExitCode::SUCCESS
+        });
+    }
+    if !opts.quiet {
+        let diverged = rows
+            .iter()
+            .filter(|r| r[header.len() - 2] == "true")
+            .count();
+        println!(
+            "{total} runs ({} now), {diverged} diverged; table in {}",
+            done - start,
+            dir.path().join("runs.csv").display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
