@@ -417,6 +417,41 @@ fn existing_rows(dir: &Path, header: &[String], plan: &Plan) -> Result<Vec<Vec<S
     Ok(rows)
 }
 
+/// Runs a group on the batched engine, if it can share it.
+fn batched(group: &[Resolved]) -> Option<Vec<RunResult>> {
+    let first = group.first()?;
+    let s = first.settings;
+    if group.len() < 2 || group.iter().any(|r| r.settings != s) {
+        return None;
+    }
+    let models: Vec<&larvamech::Model> = group.iter().map(|r| &r.model).collect();
+    let controllers: Vec<&dyn larvamech::Controller> =
+        group.iter().map(|r| r.controller.as_ref()).collect();
+    let states: Vec<larvamech::State> = group.iter().map(|r| r.initial.clone()).collect();
+    larvamech::batch::run_batch(&models, &controllers, &states, s).ok()
+}
+
+/// Runs one body on the one-body path, keeping its trajectory if asked.
+fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Result<Vec<String>> {
+    let sim = Simulation::new(
+        &r.model,
+        r.controller.as_ref(),
+        r.initial.clone(),
+        r.settings,
+    )
+    .map_err(|e| miette!("run {k}: {e}"))?;
+    let result = if keep {
+        let mut tr = Trajectory::new(&r.model);
+        let result = sim.run(&mut tr);
+        let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
+        crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
+        result
+    } else {
+        sim.run(&mut NoRecord)
+    };
+    Ok(row_fields(k, plan, &result))
+}
+
 /// Runs the sweep.
 pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     let text = std::fs::read_to_string(opts.file)
@@ -470,36 +505,45 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
             .expect("valid template"),
     );
 
-    let chunk = (4 * rayon::current_num_threads()).max(8);
+    // Runs go in chunks: each chunk runs in parallel, then the table is rewritten. Within a
+    // chunk, runs that can share the batched engine (same body layout, step, duration and
+    // stopping; passive or feedback control; no trajectories kept) go LANES at a time; its
+    // results are bit for bit those of the one-body path, so the table does not depend on it.
+    let lanes = larvamech::batch::LANES;
+    let chunk = 4 * lanes * rayon::current_num_threads().max(1);
     let mut next = start;
     while next < end && !interrupted.load(Ordering::SeqCst) {
         let upto = (next + chunk).min(end);
-        let results: Vec<Result<Vec<String>>> = (next..upto)
+        let groups: Vec<(usize, usize)> = if opts.keep_trajectories {
+            (next..upto).map(|k| (k, k + 1)).collect()
+        } else {
+            (next..upto)
+                .step_by(lanes)
+                .map(|k| (k, (k + lanes).min(upto)))
+                .collect()
+        };
+        let results: Vec<Result<Vec<Vec<String>>>> = groups
             .into_par_iter()
-            .map(|k| {
-                let r = &resolved[k];
-                let sim = Simulation::new(
-                    &r.model,
-                    r.controller.as_ref(),
-                    r.initial.clone(),
-                    r.settings,
-                )
-                .map_err(|e| miette!("run {k}: {e}"))?;
-                let result = if opts.keep_trajectories {
-                    let mut tr = Trajectory::new(&r.model);
-                    let result = sim.run(&mut tr);
-                    let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
-                    crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
-                    result
-                } else {
-                    sim.run(&mut NoRecord)
+            .map(|(a, b)| {
+                let group = &resolved[a..b];
+                let rows = match batched(group) {
+                    Some(results) => results
+                        .iter()
+                        .enumerate()
+                        .map(|(i, r)| row_fields(a + i, &plan, r))
+                        .collect(),
+                    None => group
+                        .iter()
+                        .enumerate()
+                        .map(|(i, r)| single(r, a + i, &plan, &dir, opts.keep_trajectories))
+                        .collect::<Result<Vec<_>>>()?,
                 };
-                bar.inc(1);
-                Ok(row_fields(k, &plan, &result))
+                bar.inc((b - a) as u64);
+                Ok(rows)
             })
             .collect();
         for r in results {
-            rows.push(r?);
+            rows.extend(r?);
         }
         next = upto;
         write_table(&dir, &header, &rows)?;

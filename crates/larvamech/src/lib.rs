@@ -19,7 +19,8 @@
 //! * observation — the [`Observer`] trait ([`Trajectory`], [`NoRecord`]) and the running
 //!   [`Tally`] (energy [`Ledger`], movements, rest).
 //!
-//! [`run`] ties them together; [`Simulation`] does the same step by step.
+//! [`run`] ties them together; [`Simulation`] does the same step by step; [`batch::run_batch`]
+//! runs many bodies at once, bit for bit as [`run`] would.
 //!
 //! ```
 //! use larvamech::*;
@@ -32,6 +33,7 @@
 //! # Ok::<(), ParamError>(())
 //! ```
 
+pub mod batch;
 mod control;
 mod error;
 mod friction;
