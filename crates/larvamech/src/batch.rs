@@ -404,9 +404,9 @@ impl<'a> Chunk<'a> {
         let mut a = [0.0; LANES];
         let mut stuck = [false; LANES];
         for l in 0..LANES {
-            // NaN counts as at rest, as in the one-body table (neither comparison holds).
-            let rest = v[l].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-                && v[l].partial_cmp(&0.0) != Some(std::cmp::Ordering::Less);
+            // At rest unless strictly positive or negative: NaN counts as at rest, as in the
+            // one-body table (where neither comparison holds).
+            let rest = v[l] == 0.0 || v[l].is_nan();
             let forward = v[l] > 0.0 || (rest && f[l] > self.forward_static[l]);
             let backward = !forward && (v[l] < 0.0 || (rest && f[l] < -self.backward_static[l]));
             let s = !forward && !backward;
