@@ -136,6 +136,41 @@ fn splat(v: f64) -> V {
     [v; LANES]
 }
 
+/// The friction table's four thresholds, lane-wise.
+struct Table {
+    forward_static: V,
+    backward_static: V,
+    forward_kinetic: V,
+    backward_kinetic: V,
+}
+
+impl Table {
+    /// The friction table lane-wise, branch-free: writes friction and acceleration, returns
+    /// which lanes are stuck. The same decisions as [`Friction::force`](crate::Friction::force).
+    #[inline(always)]
+    fn apply(&self, v: &V, f: &V, g: &mut V, a: &mut V) -> [bool; LANES] {
+        let mut stuck = [false; LANES];
+        for l in 0..LANES {
+            // At rest unless strictly positive or negative: NaN counts as at rest, as in the
+            // one-body table (where neither comparison holds).
+            let rest = v[l] == 0.0 || v[l].is_nan();
+            let forward = v[l] > 0.0 || (rest && f[l] > self.forward_static[l]);
+            let backward = !forward && (v[l] < 0.0 || (rest && f[l] < -self.backward_static[l]));
+            let s = !forward && !backward;
+            g[l] = if forward {
+                -self.forward_kinetic[l]
+            } else if backward {
+                self.backward_kinetic[l]
+            } else {
+                -f[l]
+            };
+            a[l] = if s { 0.0 } else { f[l] + g[l] };
+            stuck[l] = s;
+        }
+        stuck
+    }
+}
+
 /// One chunk of up to [`LANES`] bodies.
 struct Chunk<'a> {
     models: Vec<&'a Model>,
@@ -305,64 +340,77 @@ impl<'a> Chunk<'a> {
     }
 
     /// Forces and friction at time `t`; returns which lanes are at rest.
+    ///
+    /// Each loop takes references to whole lane rows first, so that the inner loops run over
+    /// fixed-length arrays: no bounds checks, and the compiler vectorises them.
     fn evaluate(&mut self, t: f64) -> [bool; LANES] {
         let (n, segments, body) = (self.n, self.segments, self.n - 1);
+        let (x, v) = (&self.x[..n], &self.v[..n]);
+        let (beta, limit, two_zeta) = (self.beta, self.limit, self.two_zeta);
+        let feedback = self.feedback;
         // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
-        // same operations as PositiveFeedback::tensions and Model::clamp_tensions).
+        // same operations as PositiveFeedback::tensions and Model::clamp_tensions). Then each
+        // segment's damper force and total tension, as in FixedStep::evaluate.
         for j in 0..segments {
-            let (a, b) = (j, if j + 1 == n { 0 } else { j + 1 });
-            let (va, vb) = (&self.v[a], &self.v[b]);
-            let u = &mut self.u[j];
+            let b = if j + 1 == n { 0 } else { j + 1 };
+            let (xa, xb, va, vb) = (&x[j], &x[b], &v[j], &v[b]);
+            let (u, c, tension) = (&mut self.u[j], &mut self.damper[j], &mut self.tension[j]);
             for l in 0..LANES {
-                let raw = -self.beta[l] * (vb[l] - va[l]);
+                let raw = -beta[l] * (vb[l] - va[l]);
                 let clamped = if raw < 0.0 {
                     0.0
-                } else if raw > self.limit[l] {
-                    self.limit[l]
+                } else if raw > limit[l] {
+                    limit[l]
                 } else {
                     raw
                 };
-                u[l] = if self.feedback[l] { clamped } else { 0.0 };
+                u[l] = if feedback[l] { clamped } else { 0.0 };
+                c[l] = two_zeta[l] * (vb[l] - va[l]);
+                tension[l] = (xb[l] - xa[l]) + c[l] + u[l];
             }
         }
-        for j in 0..segments {
-            let (a, b) = (j, if j + 1 == n { 0 } else { j + 1 });
+        let tension = &self.tension[..segments];
+        let force = &mut self.force[..n];
+        {
+            let (t0, tl, tb) = (&tension[0], &tension[segments - 1], &tension[body - 1]);
+            let ring = self.ring;
+            let (f0, fb) = force.split_at_mut(body);
+            let (f0, fb) = (&mut f0[0], &mut fb[0]);
             for l in 0..LANES {
-                let c = self.two_zeta[l] * (self.v[b][l] - self.v[a][l]);
-                self.damper[j][l] = c;
-                self.tension[j][l] = (self.x[b][l] - self.x[a][l]) + c + self.u[j][l];
+                f0[l] = t0[l] - if ring { tl[l] } else { 0.0 };
+                fb[l] = if ring { tl[l] } else { 0.0 } - tb[l];
             }
-        }
-        for l in 0..LANES {
-            self.force[0][l] = self.tension[0][l]
-                - if self.ring {
-                    self.tension[body][l]
-                } else {
-                    0.0
-                };
-            self.force[body][l] = if self.ring {
-                self.tension[body][l]
-            } else {
-                0.0
-            } - self.tension[body - 1][l];
         }
         for i in 1..body {
+            let (ti, tp, fi) = (&tension[i], &tension[i - 1], &mut force[i]);
             for l in 0..LANES {
-                self.force[i][l] = self.tension[i][l] - self.tension[i - 1][l];
+                fi[l] = ti[l] - tp[l];
             }
         }
         for d in 0..self.drive.len() {
+            let (amp, omega, phase, out) = (
+                &self.drive_amplitude[d],
+                &self.drive_omega[d],
+                &self.drive_phase[d],
+                &mut self.drive[d],
+            );
             for l in 0..LANES {
-                self.drive[d][l] = self.drive_amplitude[d][l]
-                    * (self.drive_omega[d][l] * t + self.drive_phase[d][l]).cos();
+                out[l] = amp[l] * (omega[l] * t + phase[l]).cos();
             }
             for &i in &self.drive_nodes[d] {
+                let fi = &mut force[i];
                 for l in 0..LANES {
-                    self.force[i][l] += self.drive[d][l];
+                    fi[l] += out[l];
                 }
             }
         }
 
+        let table = Table {
+            forward_static: self.forward_static,
+            backward_static: self.backward_static,
+            forward_kinetic: self.forward_kinetic,
+            backward_kinetic: self.backward_kinetic,
+        };
         let mut at_rest = [true; LANES];
         let (p_skip, q_skip) = self.pair.unwrap_or((usize::MAX, usize::MAX));
         for i in 0..n {
@@ -371,9 +419,7 @@ impl<'a> Chunk<'a> {
                 self.accel[i] = splat(0.0);
                 continue;
             }
-            let (g, a, stuck) = self.table(&self.v[i], &self.force[i]);
-            self.friction[i] = g;
-            self.accel[i] = a;
+            let stuck = table.apply(&v[i], &force[i], &mut self.friction[i], &mut self.accel[i]);
             for l in 0..LANES {
                 at_rest[l] &= stuck[l];
             }
@@ -383,9 +429,10 @@ impl<'a> Chunk<'a> {
         {
             let mut f = [0.0; LANES];
             for l in 0..LANES {
-                f[l] = 0.5 * (self.force[p][l] + self.force[q][l]);
+                f[l] = 0.5 * (force[p][l] + force[q][l]);
             }
-            let (g, a, stuck) = self.table(&self.v[p], &f);
+            let (mut g, mut a) = ([0.0; LANES], [0.0; LANES]);
+            let stuck = table.apply(&v[p], &f, &mut g, &mut a);
             self.friction[p] = g;
             self.friction[q] = g;
             self.accel[p] = a;
@@ -397,50 +444,33 @@ impl<'a> Chunk<'a> {
         at_rest
     }
 
-    /// The friction table lane-wise: (friction, acceleration, stuck), branch-free.
-    #[inline(always)]
-    fn table(&self, v: &V, f: &V) -> (V, V, [bool; LANES]) {
-        let mut g = [0.0; LANES];
-        let mut a = [0.0; LANES];
-        let mut stuck = [false; LANES];
-        for l in 0..LANES {
-            // At rest unless strictly positive or negative: NaN counts as at rest, as in the
-            // one-body table (where neither comparison holds).
-            let rest = v[l] == 0.0 || v[l].is_nan();
-            let forward = v[l] > 0.0 || (rest && f[l] > self.forward_static[l]);
-            let backward = !forward && (v[l] < 0.0 || (rest && f[l] < -self.backward_static[l]));
-            let s = !forward && !backward;
-            g[l] = if forward {
-                -self.forward_kinetic[l]
-            } else if backward {
-                self.backward_kinetic[l]
-            } else {
-                -f[l]
-            };
-            a[l] = if s { 0.0 } else { f[l] + g[l] };
-            stuck[l] = s;
-        }
-        (g, a, stuck)
-    }
-
     fn commit(&mut self, t: f64, h: f64) {
         let n = self.n;
         let symplectic = self.settings.scheme == Scheme::Symplectic;
+        let stick = self.stick;
         for i in 0..n {
+            let (x, v, a) = (&self.x[i], &self.v[i], &self.accel[i]);
+            let (x_new, v_new) = (&mut self.x_new[i], &mut self.v_new[i]);
             for l in 0..LANES {
-                let v = self.v[i][l];
-                let raw = v + h * self.accel[i][l];
-                let stops = self.stick[l] && v != 0.0 && (raw == 0.0 || (raw > 0.0) != (v > 0.0));
-                let v_new = if stops { 0.0 } else { raw };
-                self.v_new[i][l] = v_new;
-                self.x_new[i][l] = self.x[i][l] + h * if symplectic { v_new } else { v };
+                let raw = v[l] + h * a[l];
+                let stops = stick[l] && v[l] != 0.0 && (raw == 0.0 || (raw > 0.0) != (v[l] > 0.0));
+                v_new[l] = if stops { 0.0 } else { raw };
+                x_new[l] = x[l] + h * if symplectic { v_new[l] } else { v[l] };
+            }
+        }
+        // One lane-wise pass finds the lanes that may have diverged; only those are searched,
+        // positions first, then velocities, as the one-body path does.
+        let mut finite = [true; LANES];
+        for i in 0..n {
+            let (x, v) = (&self.x_new[i], &self.v_new[i]);
+            for l in 0..LANES {
+                finite[l] = finite[l] && x[l].is_finite() && v[l].is_finite();
             }
         }
         for l in 0..self.used {
-            if self.done[l].is_some() {
+            if finite[l] || self.done[l].is_some() {
                 continue;
             }
-            // The one-body path checks positions first, then velocities.
             let bad = (0..n)
                 .find(|&i| !self.x_new[i][l].is_finite())
                 .map(|i| (i, Quantity::Position, self.x_new[i][l]))
@@ -459,23 +489,33 @@ impl<'a> Chunk<'a> {
             }
         }
         let live: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
-        let mean = |x: &Vec<V>, y: &Vec<V>, i: usize, l: usize| 0.5 * (x[i][l] + y[i][l]);
+
+        // The ledger, with the step's mean velocity, in the one-body path's order of sums.
         let mut viscous = [0.0; LANES];
         let mut muscle = [0.0; LANES];
         for j in 0..self.segments {
-            let (a, b) = (j, if j + 1 == n { 0 } else { j + 1 });
+            let b = if j + 1 == n { 0 } else { j + 1 };
+            let (va, vb, na, nb) = (&self.v[j], &self.v[b], &self.v_new[j], &self.v_new[b]);
+            let (c, u) = (&self.damper[j], &self.u[j]);
             for l in 0..LANES {
-                let rate = mean(&self.v, &self.v_new, b, l) - mean(&self.v, &self.v_new, a, l);
-                viscous[l] += self.damper[j][l] * rate;
-                muscle[l] -= self.u[j][l] * rate;
+                let rate = 0.5 * (vb[l] + nb[l]) - 0.5 * (va[l] + na[l]);
+                viscous[l] += c[l] * rate;
+                muscle[l] -= u[l] * rate;
             }
         }
         let mut friction = [0.0; LANES];
         for i in 0..n {
+            let (v, v_new, a, g) = (
+                &self.v[i],
+                &self.v_new[i],
+                &self.accel[i],
+                &self.friction[i],
+            );
+            let moves = &mut self.movements[i];
             for l in 0..LANES {
-                let impulse = self.v_new[i][l] - (self.v[i][l] + h * self.accel[i][l]);
-                friction[l] -=
-                    (h * self.friction[i][l] + impulse) * mean(&self.v, &self.v_new, i, l);
+                let impulse = v_new[l] - (v[l] + h * a[l]);
+                friction[l] -= (h * g[l] + impulse) * (0.5 * (v[l] + v_new[l]));
+                moves[l] += u64::from(live[l] && v[l] == 0.0 && v_new[l] != 0.0);
             }
         }
         for l in 0..self.used {
@@ -490,24 +530,23 @@ impl<'a> Chunk<'a> {
                     * self.drive[d][l]
                     * nodes
                         .iter()
-                        .map(|&i| mean(&self.v, &self.v_new, i, l))
+                        .map(|&i| 0.5 * (self.v[i][l] + self.v_new[i][l]))
                         .sum::<f64>();
             }
             ledger.friction += friction[l];
-            for i in 0..n {
-                if self.v[i][l] == 0.0 && self.v_new[i][l] != 0.0 {
-                    self.movements[i][l] += 1;
-                }
-            }
             self.steps[l] += 1;
             self.t[l] = 0.0 + self.steps[l] as f64 * h;
         }
         for i in 0..n {
+            let (x, v, x_new, v_new) = (
+                &mut self.x[i],
+                &mut self.v[i],
+                &self.x_new[i],
+                &self.v_new[i],
+            );
             for l in 0..LANES {
-                if live[l] {
-                    self.x[i][l] = self.x_new[i][l];
-                    self.v[i][l] = self.v_new[i][l];
-                }
+                x[l] = if live[l] { x_new[l] } else { x[l] };
+                v[l] = if live[l] { v_new[l] } else { v[l] };
             }
         }
     }

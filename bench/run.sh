@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Runs the Rust benchmarks and the NumPy/SciPy baselines in one go and prints the ratios that
+# BENCHMARKS.md reports. Usage: bench/run.sh   (needs Python 3 with pip; makes target/bench-venv)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+venv=target/bench-venv
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check numpy scipy
+cargo bench -p larvamech --bench step -- --warm-up-time 1 --measurement-time 5 >&2
+# NumPy is measured with OpenBLAS's default kernels (see the env notes in BENCHMARKS.md).
+env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$venv/bin/python" bench/baselines.py > target/bench-baselines.json
+"$venv/bin/python" - <<'PY'
+import json, pathlib
+crit = pathlib.Path("target/criterion")
+def ns_per_iter(group, name, param):
+    est = json.loads((crit / group / name / str(param) / "new" / "estimates.json").read_text())
+    return est["mean"]["point_estimate"]
+base = json.loads(pathlib.Path("target/bench-baselines.json").read_text())
+STEPS = 20_000
+one = ns_per_iter("one_body", "symplectic_steps", 11) / STEPS
+print("| measure | larvamech | baseline | ratio |")
+print("|---|---|---|---|")
+np_one = base["numpy_one_body_seconds_per_step"] * 1e9
+print(f"| one body, N = 11, ns per step | {one:.1f} | NumPy {np_one:.0f} | {np_one / one:.0f}x |")
+ivp = base["scipy_solve_ivp_seconds_per_time_unit"] * 1e9
+ours_per_unit = one * 1000  # dt = 1e-3
+print(f"| one body, ns per simulated time unit | {ours_per_unit:.0f} | solve_ivp (events) {ivp:.0f} | {ivp / ours_per_unit:.0f}x |")
+for n in [5, 11, 21, 51, 101]:
+    t = ns_per_iter("one_body", "symplectic_steps", n) / STEPS
+    print(f"| one body, N = {n}, ns per step | {t:.1f} | | |")
+nb = base["numpy_batched_node_steps_per_second"]
+for n, b in [(11, 8), (11, 64), (11, 512), (5, 64), (21, 64), (51, 64), (101, 64)]:
+    t = ns_per_iter("batched", f"node_steps_one_core_n{n}", b) * 1e-9
+    rate = STEPS * n * b / t
+    extra = f"NumPy (512 bodies) {nb:.3g} | {rate / nb:.1f}x" if (n, b) == (11, 512) else " | "
+    print(f"| batched, one core, N = {n}, {b} bodies, node-steps/s | {rate:.3g} | {extra} |")
+t = ns_per_iter("batched", "node_steps_all_cores_n11", 512) * 1e-9
+rate = STEPS * 11 * 512 / t
+print(f"| batched, all cores, N = 11, 512 bodies, node-steps/s | {rate:.3g} | NumPy (512 bodies, one core) {nb:.3g} | {rate / nb:.1f}x |")
+PY
