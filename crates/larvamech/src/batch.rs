@@ -18,11 +18,14 @@ use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
 use crate::run::{RunResult, RunSettings, Termination};
 use crate::state::State;
+use wide::f64x8;
 
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
 pub const LANES: usize = 8;
 
 type V = [f64; LANES];
+/// Eight lanes in SIMD registers (AVX-512 if compiled for it, else pairs of SSE2 registers).
+type W = f64x8;
 
 /// Why a set of bodies cannot be run as one batch.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -138,37 +141,38 @@ fn splat(v: f64) -> V {
 
 /// The friction table's four thresholds, lane-wise.
 struct Table {
-    forward_static: V,
-    backward_static: V,
-    forward_kinetic: V,
-    backward_kinetic: V,
+    forward_static: W,
+    backward_static: W,
+    forward_kinetic: W,
+    backward_kinetic: W,
 }
 
 impl Table {
-    /// The friction table lane-wise, branch-free: writes friction and acceleration, returns
-    /// which lanes are stuck. The same decisions as [`Friction::force`](crate::Friction::force).
+    /// The friction table lane-wise, branch-free: returns (friction, acceleration, stuck mask),
+    /// the same decisions as [`Friction::force`](crate::Friction::force).
     #[inline(always)]
-    fn apply(&self, v: &V, f: &V, g: &mut V, a: &mut V) -> [bool; LANES] {
-        let mut stuck = [false; LANES];
-        for l in 0..LANES {
-            // At rest unless strictly positive or negative: NaN counts as at rest, as in the
-            // one-body table (where neither comparison holds).
-            let rest = v[l] == 0.0 || v[l].is_nan();
-            let forward = v[l] > 0.0 || (rest && f[l] > self.forward_static[l]);
-            let backward = !forward && (v[l] < 0.0 || (rest && f[l] < -self.backward_static[l]));
-            let s = !forward && !backward;
-            g[l] = if forward {
-                -self.forward_kinetic[l]
-            } else if backward {
-                self.backward_kinetic[l]
-            } else {
-                -f[l]
-            };
-            a[l] = if s { 0.0 } else { f[l] + g[l] };
-            stuck[l] = s;
-        }
-        stuck
+    fn apply(&self, v: W, f: W) -> (W, W, W) {
+        let zero = W::splat(0.0);
+        // At rest unless strictly positive or negative: NaN counts as at rest, as in the
+        // one-body table (where neither comparison holds).
+        let rest = v.simd_eq(zero) | v.is_nan();
+        let forward = v.simd_gt(zero) | (rest & f.simd_gt(self.forward_static));
+        let backward = !forward & (v.simd_lt(zero) | (rest & f.simd_lt(-self.backward_static)));
+        let stuck = !(forward | backward);
+        let g = forward.select(-self.forward_kinetic, backward.select(self.backward_kinetic, -f));
+        let a = stuck.select(zero, f + g);
+        (g, a, stuck)
     }
+}
+
+/// A lane mask from per-lane flags.
+fn mask(flags: [bool; LANES]) -> W {
+    W::new(flags.map(|b| if b { 1.0 } else { 0.0 })).simd_eq(W::splat(1.0))
+}
+
+fn flags(m: W) -> [bool; LANES] {
+    let bits = m.to_bitmask();
+    std::array::from_fn(|l| bits & (1 << l) != 0)
 }
 
 /// One chunk of up to [`LANES`] bodies.
@@ -209,7 +213,7 @@ struct Chunk<'a> {
     accel: Vec<V>,
     // Per-lane bookkeeping.
     ledger: [Ledger; LANES],
-    movements: Vec<[u64; LANES]>,
+    movements: Vec<V>,
     rest_since: [Option<f64>; LANES],
     steps: [u64; LANES],
     t: [f64; LANES],
@@ -241,7 +245,7 @@ impl<'a> Chunk<'a> {
         let mut feedback = [false; LANES];
         let mut stick = [false; LANES];
         let mut ledger = [Ledger::default(); LANES];
-        let mut movements = vec![[0u64; LANES]; n];
+        let mut movements = vec![[0.0; LANES]; n];
         let mut initial_com = [0.0; LANES];
         let mut gains = [0.0; LANES];
         for l in 0..used {
@@ -252,7 +256,7 @@ impl<'a> Chunk<'a> {
             let tally = Tally::open(models[l], &initial[l]);
             ledger[l] = tally.ledger;
             for i in 0..n {
-                movements[i][l] = tally.movements[i];
+                movements[i][l] = tally.movements[i] as f64;
             }
             initial_com[l] = initial[l].centre_of_mass();
         }
@@ -341,132 +345,96 @@ impl<'a> Chunk<'a> {
 
     /// Forces and friction at time `t`; returns which lanes are at rest.
     ///
-    /// Each loop takes references to whole lane rows first, so that the inner loops run over
-    /// fixed-length arrays: no bounds checks, and the compiler vectorises them.
+    /// Each row of eight lanes is loaded into SIMD registers ([`W`]) and every decision is a
+    /// mask and a select, in the one-body path's order of operations.
     fn evaluate(&mut self, t: f64) -> [bool; LANES] {
         let (n, segments, body) = (self.n, self.segments, self.n - 1);
-        let (x, v) = (&self.x[..n], &self.v[..n]);
-        let (beta, limit, two_zeta) = (self.beta, self.limit, self.two_zeta);
-        let feedback = self.feedback;
+        let zero = W::splat(0.0);
+        let (beta, limit, two_zeta) = (W::new(self.beta), W::new(self.limit), W::new(self.two_zeta));
+        let feedback = mask(self.feedback);
         // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
-        // same operations as PositiveFeedback::tensions and Model::clamp_tensions). Then each
+        // same operations as PositiveFeedback::tensions and Model::clamp_tensions); then each
         // segment's damper force and total tension, as in FixedStep::evaluate.
         for j in 0..segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let (xa, xb, va, vb) = (&x[j], &x[b], &v[j], &v[b]);
-            let (u, c, tension) = (&mut self.u[j], &mut self.damper[j], &mut self.tension[j]);
-            for l in 0..LANES {
-                let raw = -beta[l] * (vb[l] - va[l]);
-                let clamped = if raw < 0.0 {
-                    0.0
-                } else if raw > limit[l] {
-                    limit[l]
-                } else {
-                    raw
-                };
-                u[l] = if feedback[l] { clamped } else { 0.0 };
-                c[l] = two_zeta[l] * (vb[l] - va[l]);
-                tension[l] = (xb[l] - xa[l]) + c[l] + u[l];
-            }
+            let (xa, xb, va, vb) = (W::new(self.x[j]), W::new(self.x[b]), W::new(self.v[j]), W::new(self.v[b]));
+            let raw = -beta * (vb - va);
+            let clamped = raw.simd_lt(zero).select(zero, raw.simd_gt(limit).select(limit, raw));
+            let u = feedback.select(clamped, zero);
+            let c = two_zeta * (vb - va);
+            self.u[j] = u.to_array();
+            self.damper[j] = c.to_array();
+            self.tension[j] = (((xb - xa) + c) + u).to_array();
         }
         let tension = &self.tension[..segments];
-        let force = &mut self.force[..n];
-        {
-            let (t0, tl, tb) = (&tension[0], &tension[segments - 1], &tension[body - 1]);
-            let ring = self.ring;
-            let (f0, fb) = force.split_at_mut(body);
-            let (f0, fb) = (&mut f0[0], &mut fb[0]);
-            for l in 0..LANES {
-                f0[l] = t0[l] - if ring { tl[l] } else { 0.0 };
-                fb[l] = if ring { tl[l] } else { 0.0 } - tb[l];
-            }
-        }
+        let link = if self.ring { W::new(tension[segments - 1]) } else { zero };
+        self.force[0] = (W::new(tension[0]) - link).to_array();
+        self.force[body] = (link - W::new(tension[body - 1])).to_array();
         for i in 1..body {
-            let (ti, tp, fi) = (&tension[i], &tension[i - 1], &mut force[i]);
-            for l in 0..LANES {
-                fi[l] = ti[l] - tp[l];
-            }
+            self.force[i] = (W::new(tension[i]) - W::new(tension[i - 1])).to_array();
         }
         for d in 0..self.drive.len() {
-            let (amp, omega, phase, out) = (
-                &self.drive_amplitude[d],
-                &self.drive_omega[d],
-                &self.drive_phase[d],
-                &mut self.drive[d],
-            );
-            for l in 0..LANES {
-                out[l] = amp[l] * (omega[l] * t + phase[l]).cos();
-            }
+            let (amp, omega, phase) = (&self.drive_amplitude[d], &self.drive_omega[d], &self.drive_phase[d]);
+            // std's cos, lane by lane, so that the force is the one-body path's to the bit.
+            self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t + phase[l]).cos());
+            let f = W::new(self.drive[d]);
             for &i in &self.drive_nodes[d] {
-                let fi = &mut force[i];
-                for l in 0..LANES {
-                    fi[l] += out[l];
-                }
+                self.force[i] = (W::new(self.force[i]) + f).to_array();
             }
         }
 
         let table = Table {
-            forward_static: self.forward_static,
-            backward_static: self.backward_static,
-            forward_kinetic: self.forward_kinetic,
-            backward_kinetic: self.backward_kinetic,
+            forward_static: W::new(self.forward_static),
+            backward_static: W::new(self.backward_static),
+            forward_kinetic: W::new(self.forward_kinetic),
+            backward_kinetic: W::new(self.backward_kinetic),
         };
-        let mut at_rest = [true; LANES];
+        let mut at_rest = zero.simd_eq(zero);
         let (p_skip, q_skip) = self.pair.unwrap_or((usize::MAX, usize::MAX));
         for i in 0..n {
             if self.pinned[i] || i == p_skip || i == q_skip {
-                self.friction[i] = splat(0.0);
-                self.accel[i] = splat(0.0);
+                self.friction[i] = [0.0; LANES];
+                self.accel[i] = [0.0; LANES];
                 continue;
             }
-            let stuck = table.apply(&v[i], &force[i], &mut self.friction[i], &mut self.accel[i]);
-            for l in 0..LANES {
-                at_rest[l] &= stuck[l];
-            }
+            let (g, a, stuck) = table.apply(W::new(self.v[i]), W::new(self.force[i]));
+            self.friction[i] = g.to_array();
+            self.accel[i] = a.to_array();
+            at_rest = at_rest & stuck;
         }
         if let Some((p, q)) = self.pair
             && !self.pinned[p]
         {
-            let mut f = [0.0; LANES];
-            for l in 0..LANES {
-                f[l] = 0.5 * (force[p][l] + force[q][l]);
-            }
-            let (mut g, mut a) = ([0.0; LANES], [0.0; LANES]);
-            let stuck = table.apply(&v[p], &f, &mut g, &mut a);
-            self.friction[p] = g;
-            self.friction[q] = g;
-            self.accel[p] = a;
-            self.accel[q] = a;
-            for l in 0..LANES {
-                at_rest[l] &= stuck[l];
-            }
+            let f = W::splat(0.5) * (W::new(self.force[p]) + W::new(self.force[q]));
+            let (g, a, stuck) = table.apply(W::new(self.v[p]), f);
+            self.friction[p] = g.to_array();
+            self.friction[q] = g.to_array();
+            self.accel[p] = a.to_array();
+            self.accel[q] = a.to_array();
+            at_rest = at_rest & stuck;
         }
-        at_rest
+        flags(at_rest)
     }
 
     fn commit(&mut self, t: f64, h: f64) {
         let n = self.n;
         let symplectic = self.settings.scheme == Scheme::Symplectic;
-        let stick = self.stick;
+        let (zero, hw) = (W::splat(0.0), W::splat(h));
+        let stick = mask(self.stick);
+        let mut finite = zero.simd_eq(zero);
         for i in 0..n {
-            let (x, v, a) = (&self.x[i], &self.v[i], &self.accel[i]);
-            let (x_new, v_new) = (&mut self.x_new[i], &mut self.v_new[i]);
-            for l in 0..LANES {
-                let raw = v[l] + h * a[l];
-                let stops = stick[l] && v[l] != 0.0 && (raw == 0.0 || (raw > 0.0) != (v[l] > 0.0));
-                v_new[l] = if stops { 0.0 } else { raw };
-                x_new[l] = x[l] + h * if symplectic { v_new[l] } else { v[l] };
-            }
+            let (x, v, a) = (W::new(self.x[i]), W::new(self.v[i]), W::new(self.accel[i]));
+            let raw = v + hw * a;
+            let stops = stick & v.simd_ne(zero) & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ v.simd_gt(zero)));
+            let v_new = stops.select(zero, raw);
+            let x_new = x + hw * if symplectic { v_new } else { v };
+            finite = finite & x_new.is_finite() & v_new.is_finite();
+            self.v_new[i] = v_new.to_array();
+            self.x_new[i] = x_new.to_array();
         }
-        // One lane-wise pass finds the lanes that may have diverged; only those are searched,
-        // positions first, then velocities, as the one-body path does.
-        let mut finite = [true; LANES];
-        for i in 0..n {
-            let (x, v) = (&self.x_new[i], &self.v_new[i]);
-            for l in 0..LANES {
-                finite[l] = finite[l] && x[l].is_finite() && v[l].is_finite();
-            }
-        }
+        // Only lanes that may have diverged are searched, positions first, then velocities, as
+        // the one-body path does.
+        let finite = flags(finite);
         for l in 0..self.used {
             if finite[l] || self.done[l].is_some() {
                 continue;
@@ -474,80 +442,52 @@ impl<'a> Chunk<'a> {
             let bad = (0..n)
                 .find(|&i| !self.x_new[i][l].is_finite())
                 .map(|i| (i, Quantity::Position, self.x_new[i][l]))
-                .or_else(|| {
-                    (0..n)
-                        .find(|&i| !self.v_new[i][l].is_finite())
-                        .map(|i| (i, Quantity::Velocity, self.v_new[i][l]))
-                });
+                .or_else(|| (0..n).find(|&i| !self.v_new[i][l].is_finite()).map(|i| (i, Quantity::Velocity, self.v_new[i][l])));
             if let Some((node, quantity, value)) = bad {
-                self.done[l] = Some(Termination::Diverged(Divergence {
-                    t,
-                    node,
-                    quantity,
-                    value,
-                }));
+                self.done[l] = Some(Termination::Diverged(Divergence { t, node, quantity, value }));
             }
         }
-        let live: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
+        let live_flags: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
+        let live = mask(live_flags);
 
         // The ledger, with the step's mean velocity, in the one-body path's order of sums.
-        let mut viscous = [0.0; LANES];
-        let mut muscle = [0.0; LANES];
+        let half = W::splat(0.5);
+        let mean = |v: &V, v_new: &V| half * (W::new(*v) + W::new(*v_new));
+        let (mut viscous, mut muscle) = (zero, zero);
         for j in 0..self.segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let (va, vb, na, nb) = (&self.v[j], &self.v[b], &self.v_new[j], &self.v_new[b]);
-            let (c, u) = (&self.damper[j], &self.u[j]);
-            for l in 0..LANES {
-                let rate = 0.5 * (vb[l] + nb[l]) - 0.5 * (va[l] + na[l]);
-                viscous[l] += c[l] * rate;
-                muscle[l] -= u[l] * rate;
-            }
+            let rate = mean(&self.v[b], &self.v_new[b]) - mean(&self.v[j], &self.v_new[j]);
+            viscous += W::new(self.damper[j]) * rate;
+            muscle -= W::new(self.u[j]) * rate;
         }
-        let mut friction = [0.0; LANES];
+        let mut friction = zero;
+        let one = W::splat(1.0);
         for i in 0..n {
-            let (v, v_new, a, g) = (
-                &self.v[i],
-                &self.v_new[i],
-                &self.accel[i],
-                &self.friction[i],
-            );
-            let moves = &mut self.movements[i];
-            for l in 0..LANES {
-                let impulse = v_new[l] - (v[l] + h * a[l]);
-                friction[l] -= (h * g[l] + impulse) * (0.5 * (v[l] + v_new[l]));
-                moves[l] += u64::from(live[l] && v[l] == 0.0 && v_new[l] != 0.0);
-            }
+            let (v, v_new) = (W::new(self.v[i]), W::new(self.v_new[i]));
+            let impulse = v_new - (v + hw * W::new(self.accel[i]));
+            friction -= (hw * W::new(self.friction[i]) + impulse) * (half * (v + v_new));
+            let started = live & v.simd_eq(zero) & v_new.simd_ne(zero);
+            // Counted in f64 lanes: exact below 2^53 movements.
+            self.movements[i] = (W::new(self.movements[i]) + started.select(one, zero)).to_array();
+            self.x[i] = live.select(W::new(self.x_new[i]), W::new(self.x[i])).to_array();
         }
+        let (viscous, muscle, friction) = (viscous.to_array(), muscle.to_array(), friction.to_array());
         for l in 0..self.used {
-            if !live[l] {
+            if !live_flags[l] {
                 continue;
             }
             let ledger = &mut self.ledger[l];
             ledger.viscous += h * viscous[l];
             ledger.muscle_work += h * muscle[l];
             for (d, nodes) in self.drive_nodes.iter().enumerate() {
-                ledger.drive_work += h
-                    * self.drive[d][l]
-                    * nodes
-                        .iter()
-                        .map(|&i| 0.5 * (self.v[i][l] + self.v_new[i][l]))
-                        .sum::<f64>();
+                ledger.drive_work += h * self.drive[d][l] * nodes.iter().map(|&i| 0.5 * (self.v[i][l] + self.v_new[i][l])).sum::<f64>();
             }
             ledger.friction += friction[l];
             self.steps[l] += 1;
             self.t[l] = 0.0 + self.steps[l] as f64 * h;
         }
         for i in 0..n {
-            let (x, v, x_new, v_new) = (
-                &mut self.x[i],
-                &mut self.v[i],
-                &self.x_new[i],
-                &self.v_new[i],
-            );
-            for l in 0..LANES {
-                x[l] = if live[l] { x_new[l] } else { x[l] };
-                v[l] = if live[l] { v_new[l] } else { v[l] };
-            }
+            self.v[i] = live.select(W::new(self.v_new[i]), W::new(self.v[i])).to_array();
         }
     }
 
@@ -565,7 +505,7 @@ impl<'a> Chunk<'a> {
                     centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
                     steps: self.steps[l],
                     events: 0,
-                    movements_per_node: (0..self.n).map(|i| self.movements[i][l]).collect(),
+                    movements_per_node: (0..self.n).map(|i| self.movements[i][l] as u64).collect(),
                     rest_time: self.rest_since[l],
                     energy,
                     state,
