@@ -159,7 +159,10 @@ impl Table {
         let forward = v.simd_gt(zero) | (rest & f.simd_gt(self.forward_static));
         let backward = !forward & (v.simd_lt(zero) | (rest & f.simd_lt(-self.backward_static)));
         let stuck = !(forward | backward);
-        let g = forward.select(-self.forward_kinetic, backward.select(self.backward_kinetic, -f));
+        let g = forward.select(
+            -self.forward_kinetic,
+            backward.select(self.backward_kinetic, -f),
+        );
         let a = stuck.select(zero, f + g);
         (g, a, stuck)
     }
@@ -200,20 +203,20 @@ struct Chunk<'a> {
     drive_omega: Vec<V>,
     drive_phase: Vec<V>,
     // State and scratch, node- (or segment-) major.
-    x: Vec<V>,
-    v: Vec<V>,
-    x_new: Vec<V>,
-    v_new: Vec<V>,
-    u: Vec<V>,
-    damper: Vec<V>,
-    tension: Vec<V>,
+    x: Vec<W>,
+    v: Vec<W>,
+    x_new: Vec<W>,
+    v_new: Vec<W>,
+    u: Vec<W>,
+    damper: Vec<W>,
+    tension: Vec<W>,
     drive: Vec<V>,
-    force: Vec<V>,
-    friction: Vec<V>,
-    accel: Vec<V>,
+    force: Vec<W>,
+    friction: Vec<W>,
+    accel: Vec<W>,
     // Per-lane bookkeeping.
     ledger: [Ledger; LANES],
-    movements: Vec<V>,
+    movements: Vec<W>,
     rest_since: [Option<f64>; LANES],
     steps: [u64; LANES],
     t: [f64; LANES],
@@ -239,8 +242,10 @@ impl<'a> Chunk<'a> {
             }
             out
         };
-        let nodes = |f: &dyn Fn(&State) -> &Vec<f64>| -> Vec<V> {
-            (0..n).map(|i| lane(&|l| f(&initial[l])[i])).collect()
+        let nodes = |f: &dyn Fn(&State) -> &Vec<f64>| -> Vec<W> {
+            (0..n)
+                .map(|i| W::new(lane(&|l| f(&initial[l])[i])))
+                .collect()
         };
         let mut feedback = [false; LANES];
         let mut stick = [false; LANES];
@@ -293,17 +298,17 @@ impl<'a> Chunk<'a> {
                 .collect(),
             x: nodes(&|s| &s.x),
             v: nodes(&|s| &s.v),
-            x_new: vec![splat(0.0); n],
-            v_new: vec![splat(0.0); n],
-            u: vec![splat(0.0); segments],
-            damper: vec![splat(0.0); segments],
-            tension: vec![splat(0.0); segments],
+            x_new: vec![W::splat(0.0); n],
+            v_new: vec![W::splat(0.0); n],
+            u: vec![W::splat(0.0); segments],
+            damper: vec![W::splat(0.0); segments],
+            tension: vec![W::splat(0.0); segments],
             drive: vec![splat(0.0); drives],
-            force: vec![splat(0.0); n],
-            friction: vec![splat(0.0); n],
-            accel: vec![splat(0.0); n],
+            force: vec![W::splat(0.0); n],
+            friction: vec![W::splat(0.0); n],
+            accel: vec![W::splat(0.0); n],
             ledger,
-            movements,
+            movements: movements.into_iter().map(W::new).collect(),
             rest_since: [None; LANES],
             steps: [0; LANES],
             t: [0.0; LANES],
@@ -350,36 +355,47 @@ impl<'a> Chunk<'a> {
     fn evaluate(&mut self, t: f64) -> [bool; LANES] {
         let (n, segments, body) = (self.n, self.segments, self.n - 1);
         let zero = W::splat(0.0);
-        let (beta, limit, two_zeta) = (W::new(self.beta), W::new(self.limit), W::new(self.two_zeta));
+        let (beta, limit, two_zeta) =
+            (W::new(self.beta), W::new(self.limit), W::new(self.two_zeta));
         let feedback = mask(self.feedback);
         // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
         // same operations as PositiveFeedback::tensions and Model::clamp_tensions); then each
         // segment's damper force and total tension, as in FixedStep::evaluate.
         for j in 0..segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let (xa, xb, va, vb) = (W::new(self.x[j]), W::new(self.x[b]), W::new(self.v[j]), W::new(self.v[b]));
+            let (xa, xb, va, vb) = (self.x[j], self.x[b], self.v[j], self.v[b]);
             let raw = -beta * (vb - va);
-            let clamped = raw.simd_lt(zero).select(zero, raw.simd_gt(limit).select(limit, raw));
+            let clamped = raw
+                .simd_lt(zero)
+                .select(zero, raw.simd_gt(limit).select(limit, raw));
             let u = feedback.select(clamped, zero);
             let c = two_zeta * (vb - va);
-            self.u[j] = u.to_array();
-            self.damper[j] = c.to_array();
-            self.tension[j] = (((xb - xa) + c) + u).to_array();
+            self.u[j] = u;
+            self.damper[j] = c;
+            self.tension[j] = ((xb - xa) + c) + u;
         }
         let tension = &self.tension[..segments];
-        let link = if self.ring { W::new(tension[segments - 1]) } else { zero };
-        self.force[0] = (W::new(tension[0]) - link).to_array();
-        self.force[body] = (link - W::new(tension[body - 1])).to_array();
+        let link = if self.ring {
+            tension[segments - 1]
+        } else {
+            zero
+        };
+        self.force[0] = tension[0] - link;
+        self.force[body] = link - tension[body - 1];
         for i in 1..body {
-            self.force[i] = (W::new(tension[i]) - W::new(tension[i - 1])).to_array();
+            self.force[i] = tension[i] - tension[i - 1];
         }
         for d in 0..self.drive.len() {
-            let (amp, omega, phase) = (&self.drive_amplitude[d], &self.drive_omega[d], &self.drive_phase[d]);
+            let (amp, omega, phase) = (
+                &self.drive_amplitude[d],
+                &self.drive_omega[d],
+                &self.drive_phase[d],
+            );
             // std's cos, lane by lane, so that the force is the one-body path's to the bit.
             self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t + phase[l]).cos());
             let f = W::new(self.drive[d]);
             for &i in &self.drive_nodes[d] {
-                self.force[i] = (W::new(self.force[i]) + f).to_array();
+                self.force[i] = self.force[i] + f;
             }
         }
 
@@ -393,24 +409,24 @@ impl<'a> Chunk<'a> {
         let (p_skip, q_skip) = self.pair.unwrap_or((usize::MAX, usize::MAX));
         for i in 0..n {
             if self.pinned[i] || i == p_skip || i == q_skip {
-                self.friction[i] = [0.0; LANES];
-                self.accel[i] = [0.0; LANES];
+                self.friction[i] = zero;
+                self.accel[i] = zero;
                 continue;
             }
-            let (g, a, stuck) = table.apply(W::new(self.v[i]), W::new(self.force[i]));
-            self.friction[i] = g.to_array();
-            self.accel[i] = a.to_array();
+            let (g, a, stuck) = table.apply(self.v[i], self.force[i]);
+            self.friction[i] = g;
+            self.accel[i] = a;
             at_rest = at_rest & stuck;
         }
         if let Some((p, q)) = self.pair
             && !self.pinned[p]
         {
-            let f = W::splat(0.5) * (W::new(self.force[p]) + W::new(self.force[q]));
-            let (g, a, stuck) = table.apply(W::new(self.v[p]), f);
-            self.friction[p] = g.to_array();
-            self.friction[q] = g.to_array();
-            self.accel[p] = a.to_array();
-            self.accel[q] = a.to_array();
+            let f = W::splat(0.5) * (self.force[p] + self.force[q]);
+            let (g, a, stuck) = table.apply(self.v[p], f);
+            self.friction[p] = g;
+            self.friction[q] = g;
+            self.accel[p] = a;
+            self.accel[q] = a;
             at_rest = at_rest & stuck;
         }
         flags(at_rest)
@@ -423,14 +439,16 @@ impl<'a> Chunk<'a> {
         let stick = mask(self.stick);
         let mut finite = zero.simd_eq(zero);
         for i in 0..n {
-            let (x, v, a) = (W::new(self.x[i]), W::new(self.v[i]), W::new(self.accel[i]));
+            let (x, v, a) = (self.x[i], self.v[i], self.accel[i]);
             let raw = v + hw * a;
-            let stops = stick & v.simd_ne(zero) & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ v.simd_gt(zero)));
+            let stops = stick
+                & v.simd_ne(zero)
+                & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ v.simd_gt(zero)));
             let v_new = stops.select(zero, raw);
             let x_new = x + hw * if symplectic { v_new } else { v };
             finite = finite & x_new.is_finite() & v_new.is_finite();
-            self.v_new[i] = v_new.to_array();
-            self.x_new[i] = x_new.to_array();
+            self.v_new[i] = v_new;
+            self.x_new[i] = x_new;
         }
         // Only lanes that may have diverged are searched, positions first, then velocities, as
         // the one-body path does.
@@ -440,11 +458,20 @@ impl<'a> Chunk<'a> {
                 continue;
             }
             let bad = (0..n)
-                .find(|&i| !self.x_new[i][l].is_finite())
-                .map(|i| (i, Quantity::Position, self.x_new[i][l]))
-                .or_else(|| (0..n).find(|&i| !self.v_new[i][l].is_finite()).map(|i| (i, Quantity::Velocity, self.v_new[i][l])));
+                .find(|&i| !self.x_new[i].to_array()[l].is_finite())
+                .map(|i| (i, Quantity::Position, self.x_new[i].to_array()[l]))
+                .or_else(|| {
+                    (0..n)
+                        .find(|&i| !self.v_new[i].to_array()[l].is_finite())
+                        .map(|i| (i, Quantity::Velocity, self.v_new[i].to_array()[l]))
+                });
             if let Some((node, quantity, value)) = bad {
-                self.done[l] = Some(Termination::Diverged(Divergence { t, node, quantity, value }));
+                self.done[l] = Some(Termination::Diverged(Divergence {
+                    t,
+                    node,
+                    quantity,
+                    value,
+                }));
             }
         }
         let live_flags: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
@@ -452,26 +479,27 @@ impl<'a> Chunk<'a> {
 
         // The ledger, with the step's mean velocity, in the one-body path's order of sums.
         let half = W::splat(0.5);
-        let mean = |v: &V, v_new: &V| half * (W::new(*v) + W::new(*v_new));
+        let mean = |v: W, v_new: W| half * (v + v_new);
         let (mut viscous, mut muscle) = (zero, zero);
         for j in 0..self.segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let rate = mean(&self.v[b], &self.v_new[b]) - mean(&self.v[j], &self.v_new[j]);
-            viscous += W::new(self.damper[j]) * rate;
-            muscle -= W::new(self.u[j]) * rate;
+            let rate = mean(self.v[b], self.v_new[b]) - mean(self.v[j], self.v_new[j]);
+            viscous += self.damper[j] * rate;
+            muscle -= self.u[j] * rate;
         }
         let mut friction = zero;
         let one = W::splat(1.0);
         for i in 0..n {
-            let (v, v_new) = (W::new(self.v[i]), W::new(self.v_new[i]));
-            let impulse = v_new - (v + hw * W::new(self.accel[i]));
-            friction -= (hw * W::new(self.friction[i]) + impulse) * (half * (v + v_new));
+            let (v, v_new) = (self.v[i], self.v_new[i]);
+            let impulse = v_new - (v + hw * self.accel[i]);
+            friction -= (hw * self.friction[i] + impulse) * (half * (v + v_new));
             let started = live & v.simd_eq(zero) & v_new.simd_ne(zero);
             // Counted in f64 lanes: exact below 2^53 movements.
-            self.movements[i] = (W::new(self.movements[i]) + started.select(one, zero)).to_array();
-            self.x[i] = live.select(W::new(self.x_new[i]), W::new(self.x[i])).to_array();
+            self.movements[i] = self.movements[i] + started.select(one, zero);
+            self.x[i] = live.select(self.x_new[i], self.x[i]);
         }
-        let (viscous, muscle, friction) = (viscous.to_array(), muscle.to_array(), friction.to_array());
+        let (viscous, muscle, friction) =
+            (viscous.to_array(), muscle.to_array(), friction.to_array());
         for l in 0..self.used {
             if !live_flags[l] {
                 continue;
@@ -480,14 +508,19 @@ impl<'a> Chunk<'a> {
             ledger.viscous += h * viscous[l];
             ledger.muscle_work += h * muscle[l];
             for (d, nodes) in self.drive_nodes.iter().enumerate() {
-                ledger.drive_work += h * self.drive[d][l] * nodes.iter().map(|&i| 0.5 * (self.v[i][l] + self.v_new[i][l])).sum::<f64>();
+                ledger.drive_work += h
+                    * self.drive[d][l]
+                    * nodes
+                        .iter()
+                        .map(|&i| 0.5 * (self.v[i].to_array()[l] + self.v_new[i].to_array()[l]))
+                        .sum::<f64>();
             }
             ledger.friction += friction[l];
             self.steps[l] += 1;
             self.t[l] = 0.0 + self.steps[l] as f64 * h;
         }
         for i in 0..n {
-            self.v[i] = live.select(W::new(self.v_new[i]), W::new(self.v[i])).to_array();
+            self.v[i] = live.select(self.v_new[i], self.v[i]);
         }
     }
 
@@ -496,8 +529,8 @@ impl<'a> Chunk<'a> {
             .map(|l| {
                 let state = State {
                     t: self.t[l],
-                    x: (0..self.n).map(|i| self.x[i][l]).collect(),
-                    v: (0..self.n).map(|i| self.v[i][l]).collect(),
+                    x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
+                    v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
                 };
                 let energy = self.ledger[l].report(self.models[l], &state);
                 RunResult {
@@ -505,7 +538,9 @@ impl<'a> Chunk<'a> {
                     centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
                     steps: self.steps[l],
                     events: 0,
-                    movements_per_node: (0..self.n).map(|i| self.movements[i][l] as u64).collect(),
+                    movements_per_node: (0..self.n)
+                        .map(|i| self.movements[i].to_array()[l] as u64)
+                        .collect(),
                     rest_time: self.rest_since[l],
                     energy,
                     state,
