@@ -395,7 +395,7 @@ impl<'a> Chunk<'a> {
             self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t + phase[l]).cos());
             let f = W::new(self.drive[d]);
             for &i in &self.drive_nodes[d] {
-                self.force[i] = self.force[i] + f;
+                self.force[i] += f;
             }
         }
 
@@ -416,7 +416,7 @@ impl<'a> Chunk<'a> {
             let (g, a, stuck) = table.apply(self.v[i], self.force[i]);
             self.friction[i] = g;
             self.accel[i] = a;
-            at_rest = at_rest & stuck;
+            at_rest &= stuck;
         }
         if let Some((p, q)) = self.pair
             && !self.pinned[p]
@@ -427,7 +427,7 @@ impl<'a> Chunk<'a> {
             self.friction[q] = g;
             self.accel[p] = a;
             self.accel[q] = a;
-            at_rest = at_rest & stuck;
+            at_rest &= stuck;
         }
         flags(at_rest)
     }
@@ -495,7 +495,7 @@ impl<'a> Chunk<'a> {
             friction -= (hw * self.friction[i] + impulse) * (half * (v + v_new));
             let started = live & v.simd_eq(zero) & v_new.simd_ne(zero);
             // Counted in f64 lanes: exact below 2^53 movements.
-            self.movements[i] = self.movements[i] + started.select(one, zero);
+            self.movements[i] += started.select(one, zero);
             self.x[i] = live.select(self.x_new[i], self.x[i]);
         }
         let (viscous, muscle, friction) =
