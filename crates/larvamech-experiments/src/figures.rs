@@ -337,7 +337,7 @@ fn fig3a(p: &ReproduceParams) -> Figure {
             long_table("fig3a_energy", "x", "U", std::slice::from_ref(&energy)),
         ],
         panels: vec![
-            lines("Position after release", "time (t_c)", "displacement x", pos),
+            lines("Position after release (single spring to a fixed point)", "time (t_c)", "displacement x", pos),
             Panel::Lines {
                 title: "Elastic energy and static band".into(),
                 x_label: "displacement x".into(),
@@ -401,7 +401,9 @@ fn phase_figure(p: &ReproduceParams, id: &str, vary_fb: bool) -> Figure {
         ],
         tables: vec![long_table(&format!("{id}_phase"), "x", "v", &portraits)],
         panels: vec![Panel::Lines {
-            title: "Phase portraits".into(),
+            title: format!(
+                "Phase portraits as {name} varies (single spring to a fixed point, ζ = 0.25)"
+            ),
             x_label: "displacement x".into(),
             y_label: "velocity v".into(),
             series: portraits,
