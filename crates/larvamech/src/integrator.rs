@@ -135,6 +135,8 @@ pub struct FixedStep {
     /// Friction force on each node.
     friction: Vec<f64>,
     accel: Vec<f64>,
+    /// Mean velocity of the step, `(ẋ + ẋ')/2`.
+    v_mean: Vec<f64>,
     x_new: Vec<f64>,
     v_new: Vec<f64>,
 }
@@ -165,6 +167,7 @@ impl FixedStep {
             force: zeros(),
             friction: zeros(),
             accel: zeros(),
+            v_mean: zeros(),
             x_new: zeros(),
             v_new: zeros(),
         })
@@ -194,15 +197,10 @@ impl FixedStep {
             &self.u[..segments],
         );
         let body = n - 1;
-        for (j, ((t, c), &uj)) in tension
-            .iter_mut()
-            .zip(damper.iter_mut())
-            .zip(u)
-            .enumerate()
-            .take(body)
-        {
-            *c = two_zeta * (v[j + 1] - v[j]);
-            *t = (x[j + 1] - x[j]) + *c + uj;
+        for j in 0..body {
+            let c = two_zeta * (v[j + 1] - v[j]);
+            damper[j] = c;
+            tension[j] = (x[j + 1] - x[j]) + c + u[j];
         }
         if segments == n {
             // The ring's head–tail link.
@@ -227,8 +225,9 @@ impl FixedStep {
         let mut at_rest = true;
         let pair = model.rigid_pair();
         let (p_skip, q_skip) = pair.unwrap_or((usize::MAX, usize::MAX));
+        let pinned = &model.pinned_mask()[..n];
         for i in 0..n {
-            if model.is_pinned(i) || i == p_skip || i == q_skip {
+            if pinned[i] || i == p_skip || i == q_skip {
                 g_out[i] = 0.0;
                 a_out[i] = 0.0;
                 continue;
@@ -284,29 +283,37 @@ impl FixedStep {
         }
 
         // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2.
-        let mean = |i: usize| 0.5 * (v[i] + v_new[i]);
+        let mean = &mut self.v_mean[..n];
+        for i in 0..n {
+            mean[i] = 0.5 * (v[i] + v_new[i]);
+        }
         let ledger = &mut tally.ledger;
         let segments = self.u.len();
+        let (damper, u) = (&self.damper[..segments], &self.u[..segments]);
         let (mut viscous, mut muscle) = (0.0, 0.0);
-        for j in 0..segments {
-            let (a, b) = (j, if j + 1 == n { 0 } else { j + 1 });
-            let stretch_rate = mean(b) - mean(a);
-            viscous += self.damper[j] * stretch_rate;
-            muscle -= self.u[j] * stretch_rate;
+        for j in 0..n - 1 {
+            let stretch_rate = mean[j + 1] - mean[j];
+            viscous += damper[j] * stretch_rate;
+            muscle -= u[j] * stretch_rate;
+        }
+        if segments == n {
+            // The ring's head–tail link.
+            let stretch_rate = mean[0] - mean[n - 1];
+            viscous += damper[n - 1] * stretch_rate;
+            muscle -= u[n - 1] * stretch_rate;
         }
         ledger.viscous += h * viscous;
         ledger.muscle_work += h * muscle;
         for (f, drive) in self.drive.iter().zip(model.drives()) {
-            ledger.drive_work += h * f * drive.nodes.iter().map(|&i| mean(i)).sum::<f64>();
+            ledger.drive_work += h * f * drive.nodes.iter().map(|&i| mean[i]).sum::<f64>();
         }
         let mut friction = 0.0;
+        let (g, movements) = (&self.friction[..n], &mut tally.movements[..n]);
         for i in 0..n {
             // The stick rule's velocity jump is the impulse of static friction.
             let impulse = v_new[i] - (v[i] + h * accel[i]);
-            friction -= (h * self.friction[i] + impulse) * mean(i);
-            if v[i] == 0.0 && v_new[i] != 0.0 {
-                tally.movements[i] += 1;
-            }
+            friction -= (h * g[i] + impulse) * mean[i];
+            movements[i] += u64::from(v[i] == 0.0 && v_new[i] != 0.0);
         }
         ledger.friction += friction;
         std::mem::swap(&mut state.x, &mut self.x_new);
