@@ -1285,7 +1285,27 @@ fn fig7a(p: &ReproduceParams) -> Figure {
                     .collect(),
             },
         ],
-        panels: vec![lines("ΔE over the window", "feedback gain β", "ΔE", s)],
+        panels: vec![Panel::Lines {
+            title: "ΔE over the window (zero crossings marked)".into(),
+            x_label: "feedback gain β".into(),
+            y_label: "sign(ΔE) · log10(1 + |ΔE|)".into(),
+            // A signed log scale shows both the zero crossing and the exponential growth.
+            series: s
+                .iter()
+                .map(|k| {
+                    series(
+                        k.name.clone(),
+                        k.x.clone(),
+                        k.y.iter()
+                            .map(|&e| e.signum() * e.abs().ln_1p() / std::f64::consts::LN_10)
+                            .collect(),
+                    )
+                })
+                .collect(),
+            x_bands: vec![],
+            x_marks: roots.iter().flatten().copied().collect(),
+            log_y: false,
+        }],
         claims,
     }
 }
