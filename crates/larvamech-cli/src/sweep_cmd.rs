@@ -507,10 +507,12 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
 
     // Runs go in chunks: each chunk runs in parallel, then the table is rewritten. Within a
     // chunk, runs that can share the batched engine (same body layout, step, duration and
-    // stopping; passive or feedback control; no trajectories kept) go LANES at a time; its
+    // stopping; passive or feedback control; no trajectories kept) go through it in groups; its
     // results are bit for bit those of the one-body path, so the table does not depend on it.
-    let lanes = larvamech::batch::LANES;
-    let chunk = 4 * lanes * rayon::current_num_threads().max(1);
+    // Groups of four chunks' worth, so that the batched engine can refill a lane whose body
+    // came to rest with the next body of its group.
+    let lanes = 4 * larvamech::batch::LANES;
+    let chunk = 2 * lanes * rayon::current_num_threads().max(1);
     let mut next = start;
     while next < end && !interrupted.load(Ordering::SeqCst) {
         let upto = (next + chunk).min(end);

@@ -119,19 +119,32 @@ pub fn run_batch(
         });
     }
     check_batchable(models, controllers)?;
-    let mut results = Vec::with_capacity(models.len());
-    for start in (0..models.len()).step_by(LANES) {
-        let end = (start + LANES).min(models.len());
-        let mut chunk = Chunk::new(
-            &models[start..end],
-            &controllers[start..end],
-            &initial[start..end],
-            settings,
-        );
-        chunk.run();
-        results.extend(chunk.finish());
+    let Some(first) = models.first() else {
+        return Ok(Vec::new());
+    };
+    // One chunk, refilled: a lane whose body is done takes the next body at once, so bodies
+    // that come to rest (or diverge) early stop costing time.
+    let mut chunk = Chunk::empty(first, settings);
+    let mut results: Vec<Option<RunResult>> = vec![None; models.len()];
+    let mut next = 0;
+    loop {
+        for l in 0..LANES {
+            if chunk.body[l].is_none() && next < models.len() {
+                chunk.load(l, next, models[next], controllers[next], &initial[next]);
+                next += 1;
+            }
+        }
+        if chunk.body.iter().all(Option::is_none) {
+            break;
+        }
+        for (body, result) in chunk.step() {
+            results[body] = Some(result);
+        }
     }
-    Ok(results)
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every body ran"))
+        .collect())
 }
 
 #[inline(always)]
@@ -180,9 +193,10 @@ fn flags(m: W) -> [bool; LANES] {
 
 /// One chunk of up to [`LANES`] bodies.
 struct Chunk<'a> {
-    models: Vec<&'a Model>,
+    /// The body in each lane, by its index in the input, and its model.
+    body: [Option<usize>; LANES],
+    models: [Option<&'a Model>; LANES],
     settings: RunSettings,
-    used: usize,
     n: usize,
     segments: usize,
     ring: bool,
@@ -220,139 +234,150 @@ struct Chunk<'a> {
     rest_since: [Option<f64>; LANES],
     steps: [u64; LANES],
     t: [f64; LANES],
+    /// Each lane's start time (the one-body path keeps time as start + steps·dt).
+    origin: [f64; LANES],
     done: [Option<Termination>; LANES],
     initial_com: [f64; LANES],
 }
 
 impl<'a> Chunk<'a> {
-    fn new(
-        models: &[&'a Model],
-        controllers: &[&dyn Controller],
-        initial: &[State],
-        settings: RunSettings,
-    ) -> Self {
-        let first = models[0];
+    /// A chunk for bodies shaped like `first`, every lane empty.
+    fn empty(first: &'a Model, settings: RunSettings) -> Self {
         let n = first.nodes();
         let segments = first.segments().len();
-        let used = models.len();
-        let lane = |f: &dyn Fn(usize) -> f64| -> V {
-            let mut out = [0.0; LANES];
-            for (l, o) in out.iter_mut().enumerate().take(used) {
-                *o = f(l);
-            }
-            out
-        };
-        let nodes = |f: &dyn Fn(&State) -> &Vec<f64>| -> Vec<W> {
-            (0..n)
-                .map(|i| W::new(lane(&|l| f(&initial[l])[i])))
-                .collect()
-        };
-        let mut feedback = [false; LANES];
-        let mut stick = [false; LANES];
-        let mut ledger = [Ledger::default(); LANES];
-        let mut movements = vec![[0.0; LANES]; n];
-        let mut initial_com = [0.0; LANES];
-        let mut gains = [0.0; LANES];
-        for l in 0..used {
-            let (fb, beta) = feedback_gain(controllers[l]).expect("checked by check_batchable");
-            feedback[l] = fb;
-            gains[l] = beta;
-            stick[l] = models[l].friction().is_active();
-            let tally = Tally::open(models[l], &initial[l]);
-            ledger[l] = tally.ledger;
-            for i in 0..n {
-                movements[i][l] = tally.movements[i] as f64;
-            }
-            initial_com[l] = initial[l].centre_of_mass();
-        }
-        let friction = |l: usize| models[l].friction_params();
         let drives = first.drives().len();
+        let zero_rows = |k: usize| vec![W::splat(0.0); k];
         Chunk {
+            body: [None; LANES],
+            models: [None; LANES],
             settings,
-            used,
             n,
             segments,
             ring: segments == n,
             pinned: first.pinned_mask().to_vec(),
             pair: first.rigid_pair(),
             drive_nodes: first.drives().iter().map(|d| d.nodes.clone()).collect(),
-            two_zeta: lane(&|l| 2.0 * models[l].zeta()),
-            beta: gains,
-            feedback,
-            limit: lane(&|l| models[l].muscle_limit()),
-            forward_static: lane(&|l| friction(l).gamma_fb * friction(l).gamma),
-            backward_static: lane(&|l| friction(l).gamma),
-            forward_kinetic: lane(&|l| {
-                friction(l).gamma_fb * friction(l).gamma_ks * friction(l).gamma
-            }),
-            backward_kinetic: lane(&|l| friction(l).gamma_ks * friction(l).gamma),
-            stick,
-            drive_amplitude: (0..drives)
-                .map(|d| lane(&|l| models[l].drives()[d].amplitude))
-                .collect(),
-            drive_omega: (0..drives)
-                .map(|d| lane(&|l| models[l].drives()[d].omega))
-                .collect(),
-            drive_phase: (0..drives)
-                .map(|d| lane(&|l| models[l].drives()[d].phase))
-                .collect(),
-            x: nodes(&|s| &s.x),
-            v: nodes(&|s| &s.v),
-            x_new: vec![W::splat(0.0); n],
-            v_new: vec![W::splat(0.0); n],
-            u: vec![W::splat(0.0); segments],
-            damper: vec![W::splat(0.0); segments],
-            tension: vec![W::splat(0.0); segments],
+            two_zeta: splat(0.0),
+            beta: splat(0.0),
+            feedback: [false; LANES],
+            limit: splat(0.0),
+            forward_static: splat(0.0),
+            backward_static: splat(0.0),
+            forward_kinetic: splat(0.0),
+            backward_kinetic: splat(0.0),
+            stick: [false; LANES],
+            drive_amplitude: vec![splat(0.0); drives],
+            drive_omega: vec![splat(0.0); drives],
+            drive_phase: vec![splat(0.0); drives],
+            x: zero_rows(n),
+            v: zero_rows(n),
+            x_new: zero_rows(n),
+            v_new: zero_rows(n),
+            u: zero_rows(segments),
+            damper: zero_rows(segments),
+            tension: zero_rows(segments),
             drive: vec![splat(0.0); drives],
-            force: vec![W::splat(0.0); n],
-            friction: vec![W::splat(0.0); n],
-            accel: vec![W::splat(0.0); n],
-            ledger,
-            movements: movements.into_iter().map(W::new).collect(),
+            force: zero_rows(n),
+            friction: zero_rows(n),
+            accel: zero_rows(n),
+            ledger: [Ledger::default(); LANES],
+            movements: zero_rows(n),
             rest_since: [None; LANES],
             steps: [0; LANES],
             t: [0.0; LANES],
-            done: std::array::from_fn(|l| (l >= used).then_some(Termination::Completed)),
-            initial_com,
-            models: models.to_vec(),
+            origin: [0.0; LANES],
+            done: std::array::from_fn(|_| Some(Termination::Completed)),
+            initial_com: [0.0; LANES],
         }
     }
 
-    fn run(&mut self) {
+    /// Puts body `index` into lane `l`, as the one-body path would start it.
+    fn load(
+        &mut self,
+        l: usize,
+        index: usize,
+        model: &'a Model,
+        controller: &dyn Controller,
+        initial: &State,
+    ) {
+        let set = |rows: &mut [W], values: &[f64]| {
+            for (row, &value) in rows.iter_mut().zip(values) {
+                let mut lanes = row.to_array();
+                lanes[l] = value;
+                *row = W::new(lanes);
+            }
+        };
+        set(&mut self.x, &initial.x);
+        set(&mut self.v, &initial.v);
+        let (feedback, beta) = feedback_gain(controller).expect("checked by check_batchable");
+        let f = model.friction_params();
+        self.feedback[l] = feedback;
+        self.beta[l] = beta;
+        self.two_zeta[l] = 2.0 * model.zeta();
+        self.limit[l] = model.muscle_limit();
+        self.forward_static[l] = f.gamma_fb * f.gamma;
+        self.backward_static[l] = f.gamma;
+        self.forward_kinetic[l] = f.gamma_fb * f.gamma_ks * f.gamma;
+        self.backward_kinetic[l] = f.gamma_ks * f.gamma;
+        self.stick[l] = model.friction().is_active();
+        for (d, drive) in model.drives().iter().enumerate() {
+            self.drive_amplitude[d][l] = drive.amplitude;
+            self.drive_omega[d][l] = drive.omega;
+            self.drive_phase[d][l] = drive.phase;
+        }
+        let tally = Tally::open(model, initial);
+        self.ledger[l] = tally.ledger;
+        let counts: Vec<f64> = tally.movements.iter().map(|&m| m as f64).collect();
+        set(&mut self.movements, &counts);
+        self.rest_since[l] = None;
+        self.steps[l] = 0;
+        self.t[l] = initial.t;
+        self.origin[l] = initial.t;
+        self.done[l] = None;
+        self.initial_com[l] = initial.centre_of_mass();
+        self.body[l] = Some(index);
+        self.models[l] = Some(model);
+    }
+
+    /// One step of every live lane; returns the bodies that finished, with their results,
+    /// and frees their lanes.
+    fn step(&mut self) -> Vec<(usize, RunResult)> {
         let total = self.settings.steps();
         let h = self.settings.dt;
-        let mut step = 0u64;
-        loop {
-            let t = step as f64 * h;
-            let at_rest = self.evaluate(t);
-            for l in 0..self.used {
-                if self.done[l].is_some() {
-                    continue;
-                }
-                if !at_rest[l] {
-                    self.rest_since[l] = None;
-                } else if self.rest_since[l].is_none() {
-                    self.rest_since[l] = Some(t);
-                }
-                if self.settings.stop_at_rest && at_rest[l] {
-                    self.done[l] = Some(Termination::AtRest);
-                } else if step >= total {
-                    self.done[l] = Some(Termination::Completed);
-                }
+        let at_rest = self.evaluate();
+        let mut finished = Vec::new();
+        for l in 0..LANES {
+            if self.done[l].is_some() {
+                continue;
             }
-            if self.done.iter().all(Option::is_some) {
-                return;
+            let t = self.t[l];
+            if !at_rest[l] {
+                self.rest_since[l] = None;
+            } else if self.rest_since[l].is_none() {
+                self.rest_since[l] = Some(t);
             }
-            self.commit(t, h);
-            step += 1;
+            if self.settings.stop_at_rest && at_rest[l] {
+                self.done[l] = Some(Termination::AtRest);
+            } else if self.steps[l] >= total {
+                self.done[l] = Some(Termination::Completed);
+            }
         }
+        self.commit(h);
+        for l in 0..LANES {
+            if self.done[l].is_some()
+                && let Some(body) = self.body[l].take()
+            {
+                finished.push((body, self.result(l)));
+            }
+        }
+        finished
     }
 
-    /// Forces and friction at time `t`; returns which lanes are at rest.
+    /// Forces and friction at each lane's time; returns which lanes are at rest.
     ///
     /// Each row of eight lanes is loaded into SIMD registers ([`W`]) and every decision is a
     /// mask and a select, in the one-body path's order of operations.
-    fn evaluate(&mut self, t: f64) -> [bool; LANES] {
+    fn evaluate(&mut self) -> [bool; LANES] {
         let (n, segments, body) = (self.n, self.segments, self.n - 1);
         let zero = W::splat(0.0);
         let (beta, limit, two_zeta) =
@@ -392,7 +417,8 @@ impl<'a> Chunk<'a> {
                 &self.drive_phase[d],
             );
             // std's cos, lane by lane, so that the force is the one-body path's to the bit.
-            self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t + phase[l]).cos());
+            let t = &self.t;
+            self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t[l] + phase[l]).cos());
             let f = W::new(self.drive[d]);
             for &i in &self.drive_nodes[d] {
                 self.force[i] += f;
@@ -432,7 +458,7 @@ impl<'a> Chunk<'a> {
         flags(at_rest)
     }
 
-    fn commit(&mut self, t: f64, h: f64) {
+    fn commit(&mut self, h: f64) {
         let n = self.n;
         let symplectic = self.settings.scheme == Scheme::Symplectic;
         let (zero, hw) = (W::splat(0.0), W::splat(h));
@@ -453,7 +479,7 @@ impl<'a> Chunk<'a> {
         // Only lanes that may have diverged are searched, positions first, then velocities, as
         // the one-body path does.
         let finite = flags(finite);
-        for l in 0..self.used {
+        for l in 0..LANES {
             if finite[l] || self.done[l].is_some() {
                 continue;
             }
@@ -467,7 +493,7 @@ impl<'a> Chunk<'a> {
                 });
             if let Some((node, quantity, value)) = bad {
                 self.done[l] = Some(Termination::Diverged(Divergence {
-                    t,
+                    t: self.t[l],
                     node,
                     quantity,
                     value,
@@ -500,7 +526,7 @@ impl<'a> Chunk<'a> {
         }
         let (viscous, muscle, friction) =
             (viscous.to_array(), muscle.to_array(), friction.to_array());
-        for l in 0..self.used {
+        for l in 0..LANES {
             if !live_flags[l] {
                 continue;
             }
@@ -517,35 +543,33 @@ impl<'a> Chunk<'a> {
             }
             ledger.friction += friction[l];
             self.steps[l] += 1;
-            self.t[l] = 0.0 + self.steps[l] as f64 * h;
+            self.t[l] = self.origin[l] + self.steps[l] as f64 * h;
         }
         for i in 0..n {
             self.v[i] = live.select(self.v_new[i], self.v[i]);
         }
     }
 
-    fn finish(self) -> Vec<RunResult> {
-        (0..self.used)
-            .map(|l| {
-                let state = State {
-                    t: self.t[l],
-                    x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
-                    v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
-                };
-                let energy = self.ledger[l].report(self.models[l], &state);
-                RunResult {
-                    termination: self.done[l].clone().unwrap_or(Termination::Completed),
-                    centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
-                    steps: self.steps[l],
-                    events: 0,
-                    movements_per_node: (0..self.n)
-                        .map(|i| self.movements[i].to_array()[l] as u64)
-                        .collect(),
-                    rest_time: self.rest_since[l],
-                    energy,
-                    state,
-                }
-            })
-            .collect()
+    /// The result of the body in lane `l`.
+    fn result(&self, l: usize) -> RunResult {
+        let model = self.models[l].expect("lane holds a body");
+        let state = State {
+            t: self.t[l],
+            x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
+            v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
+        };
+        let energy = self.ledger[l].report(model, &state);
+        RunResult {
+            termination: self.done[l].clone().unwrap_or(Termination::Completed),
+            centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
+            steps: self.steps[l],
+            events: 0,
+            movements_per_node: (0..self.n)
+                .map(|i| self.movements[i].to_array()[l] as u64)
+                .collect(),
+            rest_time: self.rest_since[l],
+            energy,
+            state,
+        }
     }
 }

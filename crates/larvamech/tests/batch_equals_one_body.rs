@@ -216,3 +216,29 @@ fn incompatible_bodies_are_refused() {
     .unwrap_err();
     assert_eq!(err, BatchError::UnsupportedController { index: 0 });
 }
+
+#[test]
+fn lanes_freed_by_resting_bodies_take_the_next_ones() {
+    // Twenty bodies that come to rest at different times: lanes are refilled as they free up,
+    // and every result is still the one-body path's.
+    let cases: Vec<Case> = (0..20)
+        .map(|k| Case {
+            zeta: 0.05 * k as f64,
+            friction: paper_friction(if k % 2 == 0 { 0.4 } else { 0.9 }),
+            beta: None,
+            d: f64::INFINITY,
+            compression: 1.0 + 0.1 * k as f64,
+            drive: None,
+        })
+        .collect();
+    compare(
+        Topology::Ring,
+        vec![],
+        Scheme::Symplectic,
+        true,
+        &cases,
+        false,
+    )
+    .unwrap();
+    compare(Topology::Rigid, vec![], Scheme::Euler, true, &cases, false).unwrap();
+}
