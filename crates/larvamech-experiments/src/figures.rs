@@ -1,6 +1,7 @@
 //! One function per figure of the paper (MODEL.md §6), registered in [`FIGURES`].
 
 use crate::{Figure, Panel, ReproduceParams, Series, Table};
+use larvamech::batch::run_batch;
 use larvamech::{
     BodyParams, Controller, Drive, FrictionParams, Model, ModelParams, NoRecord, Passive,
     PositiveFeedback, RunResult, RunSettings, Scheme, State, Termination, Topology, Trajectory,
@@ -708,21 +709,26 @@ fn fig4c(p: &ReproduceParams) -> Figure {
 // ---------------------------------------------------------------------------------------------
 // Fig. 5: resonance
 
+/// The resonance experiment: the ring at rest, driven by F cos(ωt) on the tail.
+fn drive_params(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -> ModelParams {
+    ModelParams {
+        body: body(11, Topology::Ring, vec![]),
+        friction: f,
+        zeta,
+        drives: vec![Drive {
+            nodes: vec![0],
+            amplitude: p.fig5_amplitude,
+            omega,
+            phase: 0.0,
+        }],
+        ..ModelParams::default()
+    }
+}
+
 fn mean_power(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -> f64 {
     let t_total = p.fig5_cycles * std::f64::consts::TAU / omega;
     let (r, _) = simulate(
-        ModelParams {
-            body: body(11, Topology::Ring, vec![]),
-            friction: f,
-            zeta,
-            drives: vec![Drive {
-                nodes: vec![0],
-                amplitude: p.fig5_amplitude,
-                omega,
-                phase: 0.0,
-            }],
-            ..ModelParams::default()
-        },
+        drive_params(p, f, zeta, omega),
         &Passive,
         vec![0.0; 11],
         vec![0.0; 11],
@@ -736,18 +742,35 @@ const FIG5_ZETAS: [f64; 6] = [0.005, 0.025, 0.05, 0.5, 1.0, 2.0];
 
 fn power_curves(p: &ReproduceParams, f: FrictionParams) -> (Vec<f64>, Vec<Vec<f64>>) {
     let omegas = linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points);
-    let jobs: Vec<(f64, f64)> = FIG5_ZETAS
-        .iter()
-        .flat_map(|&z| omegas.iter().map(move |&w| (z, w)))
-        .collect();
-    let flat: Vec<f64> = jobs
+    // One batch per frequency: the damping ratios share a duration, so they share SIMD lanes
+    // (bit for bit what mean_power gives one at a time).
+    let by_omega: Vec<Vec<f64>> = omegas
         .par_iter()
-        .map(|&(z, w)| mean_power(p, f, z, w))
+        .map(|&omega| {
+            let models: Vec<Model> = FIG5_ZETAS
+                .iter()
+                .map(|&z| Model::new(drive_params(p, f, z, omega)).expect("valid"))
+                .collect();
+            let refs: Vec<&Model> = models.iter().collect();
+            let controllers: Vec<&dyn Controller> = vec![&Passive; models.len()];
+            let states: Vec<State> = models.iter().map(State::at_rest).collect();
+            let t_total = p.fig5_cycles * std::f64::consts::TAU / omega;
+            run_batch(
+                &refs,
+                &controllers,
+                &states,
+                settings(p.fig5_dt, t_total, u64::MAX / 4, false),
+            )
+            .expect("one body layout")
+            .iter()
+            .map(|r| r.energy.drive_work / r.state.t)
+            .collect()
+        })
         .collect();
-    (
-        omegas.clone(),
-        flat.chunks(omegas.len()).map(|c| c.to_vec()).collect(),
-    )
+    let curves = (0..FIG5_ZETAS.len())
+        .map(|z| by_omega.iter().map(|row| row[z]).collect())
+        .collect();
+    (omegas, curves)
 }
 
 /// Local maxima of a curve, as (x, y).
