@@ -571,13 +571,13 @@ fn fig4a(p: &ReproduceParams) -> Figure {
     }
 }
 
-fn fig4b(p: &ReproduceParams) -> Figure {
-    let (_, tr) = passive_wave(p, Topology::Ring, friction(0.9, 0.1), 0.0, p.fig4_t_end);
+/// Heat maps of each segment's elastic energy and each node's kinetic energy over a run, and
+/// the tables behind them (`{id}_elastic`, `{id}_kinetic`), at most ~600 time columns.
+fn energy_maps(tr: &Trajectory, id: &str) -> (Vec<Panel>, Vec<Table>) {
     let stride = (tr.len() / 600).max(1);
     let cols: Vec<usize> = (0..tr.len()).step_by(stride).collect();
     let t: Vec<f64> = cols.iter().map(|&k| tr.t[k]).collect();
-    let segs = tr.segments;
-    let u_rows: Vec<Vec<f64>> = (0..segs)
+    let u_rows: Vec<Vec<f64>> = (0..tr.segments)
         .map(|j| {
             cols.iter()
                 .map(|&k| {
@@ -591,8 +591,8 @@ fn fig4b(p: &ReproduceParams) -> Figure {
     let k_rows: Vec<Vec<f64>> = (0..tr.nodes)
         .map(|i| cols.iter().map(|&k| 0.5 * tr.v_at(k)[i].powi(2)).collect())
         .collect();
-    let table = |name: &str, prefix: &str, rows: &[Vec<f64>]| Table {
-        name: name.into(),
+    let table = |name: String, prefix: &str, rows: &[Vec<f64>]| Table {
+        name,
         columns: std::iter::once("t".to_string())
             .chain((0..rows.len()).map(|i| format!("{prefix}{i}")))
             .collect(),
@@ -604,35 +604,38 @@ fn fig4b(p: &ReproduceParams) -> Figure {
             })
             .collect(),
     };
+    let tables = vec![
+        table(format!("{id}_elastic"), "U", &u_rows),
+        table(format!("{id}_kinetic"), "K", &k_rows),
+    ];
+    let heatmap = |title: &str, y_label: &str, values: Vec<Vec<f64>>, label: &str| Panel::Heatmap {
+        title: title.into(),
+        x_label: "time (t_c)".into(),
+        y_label: y_label.into(),
+        x: t.clone(),
+        columns: vec![],
+        rows: (0..values.len()).map(|r| r.to_string()).collect(),
+        values,
+        value_label: label.into(),
+    };
+    let panels = vec![
+        heatmap("Elastic energy U_j", "segment", u_rows, "U"),
+        heatmap("Kinetic energy K_i", "node", k_rows, "K"),
+    ];
+    (panels, tables)
+}
+
+fn fig4b(p: &ReproduceParams) -> Figure {
+    let (_, tr) = passive_wave(p, Topology::Ring, friction(0.9, 0.1), 0.0, p.fig4_t_end);
+    let (panels, tables) = energy_maps(&tr, "fig4b");
     Figure {
         id: "fig4b".into(),
         title: "Elastic energy per segment and kinetic energy per node during the passive wave".into(),
         caption: "Elastic energy stored in each segment (top) and kinetic energy of each segment boundary (bottom) during the ring wave of Fig. 4A (γ_fb = 0.9).".into(),
         comparison: "Energy moves from segment to segment as the wave passes; segment 9 (head) and segment 10 (the head–tail link) start loaded.".into(),
         parameters: vec![param("compression", p.compression), param("gamma_fb", 0.9), param("t_end", p.fig4_t_end)],
-        tables: vec![table("fig4b_elastic", "U", &u_rows), table("fig4b_kinetic", "K", &k_rows)],
-        panels: vec![
-            Panel::Heatmap {
-                title: "Elastic energy U_j".into(),
-                x_label: "time (t_c)".into(),
-                y_label: "segment".into(),
-                x: t.clone(),
-                columns: vec![],
-                rows: (0..segs).map(|j| j.to_string()).collect(),
-                values: u_rows,
-                value_label: "U".into(),
-            },
-            Panel::Heatmap {
-                title: "Kinetic energy K_i".into(),
-                x_label: "time (t_c)".into(),
-                y_label: "node".into(),
-                x: t,
-                columns: vec![],
-                rows: (0..tr.nodes).map(|i| i.to_string()).collect(),
-                values: k_rows,
-                value_label: "K".into(),
-            },
-        ],
+        tables,
+        panels,
         claims: vec![],
     }
 }
@@ -1049,9 +1052,7 @@ fn fig6(p: &ReproduceParams) -> Figure {
         true,
     );
     let disp = offset_displacements(&tr, "feedback", p.compression);
-    let stride = (tr.len() / 600).max(1);
-    let cols: Vec<usize> = (0..tr.len()).step_by(stride).collect();
-    let t: Vec<f64> = cols.iter().map(|&k| tr.t[k]).collect();
+    let (energy_panels, energy_tables) = energy_maps(&tr, "fig6");
     let u_max = tr.u.iter().cloned().fold(0.0, f64::max).max(1e-300);
     let tensions: Vec<Series> = (0..tr.segments)
         .map(|j| {
@@ -1064,19 +1065,6 @@ fn fig6(p: &ReproduceParams) -> Figure {
             )
         })
         .collect();
-    let heat = |f: &dyn Fn(usize, usize) -> f64, rows: usize| -> Vec<Vec<f64>> {
-        (0..rows)
-            .map(|r| cols.iter().map(|&k| f(r, k)).collect())
-            .collect()
-    };
-    let u_rows = heat(
-        &|j, k| {
-            let x = tr.x_at(k);
-            0.5 * (x[(j + 1) % 11] - x[j]).powi(2)
-        },
-        tr.segments,
-    );
-    let k_rows = heat(&|i, k| 0.5 * tr.v_at(k)[i].powi(2), 11);
     let sustained =
         continuous(&tr, p.fig7_tail_fraction) && res.termination == Termination::Completed;
     // The same controller with head and tail decoupled.
@@ -1122,44 +1110,30 @@ fn fig6(p: &ReproduceParams) -> Figure {
             param("compression", p.compression),
             param("t_end", p.fig4_t_end),
         ],
-        tables: vec![
-            long_table("fig6_displacements", "t", "x_plus_offset", &disp),
-            long_table("fig6_tensions", "t", "u_normalised_plus_offset", &tensions),
-        ],
-        panels: vec![
-            lines(
+        tables: [
+            vec![
+                long_table("fig6_displacements", "t", "x_plus_offset", &disp),
+                long_table("fig6_tensions", "t", "u_normalised_plus_offset", &tensions),
+            ],
+            energy_tables,
+        ]
+        .concat(),
+        panels: [
+            vec![lines(
                 "Displacements (offset by index)",
                 "time (t_c)",
                 "x_i + offset",
                 disp,
-            ),
-            Panel::Heatmap {
-                title: "Elastic energy U_j".into(),
-                x_label: "time (t_c)".into(),
-                y_label: "segment".into(),
-                x: t.clone(),
-                columns: vec![],
-                rows: (0..11).map(|j| j.to_string()).collect(),
-                values: u_rows,
-                value_label: "U".into(),
-            },
-            Panel::Heatmap {
-                title: "Kinetic energy K_i".into(),
-                x_label: "time (t_c)".into(),
-                y_label: "node".into(),
-                x: t,
-                columns: vec![],
-                rows: (0..11).map(|i| i.to_string()).collect(),
-                values: k_rows,
-                value_label: "K".into(),
-            },
-            lines(
+            )],
+            energy_panels,
+            vec![lines(
                 "Muscle tensions (normalised, offset)",
                 "time (t_c)",
                 "u_j / max u + j",
                 tensions,
-            ),
-        ],
+            )],
+        ]
+        .concat(),
         claims: vec![claim],
     }
 }
