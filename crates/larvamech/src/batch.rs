@@ -386,29 +386,36 @@ impl<'a> Chunk<'a> {
         // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
         // same operations as PositiveFeedback::tensions and Model::clamp_tensions); then each
         // segment's damper force and total tension, as in FixedStep::evaluate.
+        // Disjoint borrows of the rows, taken once: the loops then index plain slices.
+        let (x, v) = (&self.x[..n], &self.v[..n]);
+        let (us, dampers, tension) = (
+            &mut self.u[..segments],
+            &mut self.damper[..segments],
+            &mut self.tension[..segments],
+        );
         for j in 0..segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let (xa, xb, va, vb) = (self.x[j], self.x[b], self.v[j], self.v[b]);
+            let (xa, xb, va, vb) = (x[j], x[b], v[j], v[b]);
             let raw = -beta * (vb - va);
             let clamped = raw
                 .simd_lt(zero)
                 .select(zero, raw.simd_gt(limit).select(limit, raw));
             let u = feedback.select(clamped, zero);
             let c = two_zeta * (vb - va);
-            self.u[j] = u;
-            self.damper[j] = c;
-            self.tension[j] = ((xb - xa) + c) + u;
+            us[j] = u;
+            dampers[j] = c;
+            tension[j] = ((xb - xa) + c) + u;
         }
-        let tension = &self.tension[..segments];
         let link = if self.ring {
             tension[segments - 1]
         } else {
             zero
         };
-        self.force[0] = tension[0] - link;
-        self.force[body] = link - tension[body - 1];
+        let force = &mut self.force[..n];
+        force[0] = tension[0] - link;
+        force[body] = link - tension[body - 1];
         for i in 1..body {
-            self.force[i] = tension[i] - tension[i - 1];
+            force[i] = tension[i] - tension[i - 1];
         }
         for d in 0..self.drive.len() {
             let (amp, omega, phase) = (
