@@ -4,8 +4,16 @@ use larvamech::{BodyParams, Model, ModelParams, Topology, normal_modes};
 use miette::{Result, miette};
 use std::process::ExitCode;
 
+/// Normal modes are found from the dense stiffness matrix: memory N² and time N³.
+const MAX_MODE_NODES: usize = 2000;
+
 /// Prints the modes of an `nodes`-node body as JSON or as a table.
 pub fn modes(nodes: usize, topology: Topology, pinned: Vec<usize>, json: bool) -> Result<ExitCode> {
+    if nodes > MAX_MODE_NODES {
+        return Err(miette!(
+            "--nodes = {nodes} is not allowed: normal modes are computed from the dense N×N stiffness matrix, so at most {MAX_MODE_NODES} nodes"
+        ));
+    }
     let model = Model::new(ModelParams {
         body: BodyParams {
             nodes,

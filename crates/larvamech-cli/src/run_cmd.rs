@@ -14,6 +14,7 @@ use std::process::ExitCode;
 pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<ExitCode> {
     let (config, text) = Config::load(config_path)?;
     let resolved = config.resolve(config_path, &text)?;
+    check_recording_size(&resolved)?;
     // Refuse a non-empty directory before spending time on the run.
     let dir = OutDir::prepare(out, force)?;
 
@@ -50,6 +51,24 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// The trajectory is kept in memory and written three times (CSV, tensions, NPZ): refuse a
+/// recording that could not fit, before running.
+pub fn check_recording_size(r: &Resolved) -> Result<()> {
+    const LIMIT: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+    let s = &r.settings;
+    let samples = (s.steps() / s.record_every) as f64 + 2.0;
+    let per_sample = 1 + 2 * r.model.nodes() + r.model.segments().len();
+    let bytes = samples * per_sample as f64 * 8.0;
+    if bytes > LIMIT {
+        return Err(miette::miette!(
+            "run.record_every = {} is not allowed here: it would record {samples:.3e} samples, about {:.1} GiB in memory (the limit is 4 GiB); raise run.record_every or shorten run.t_end",
+            s.record_every,
+            bytes / 1024f64.powi(3)
+        ));
+    }
+    Ok(())
 }
 
 fn print_report(r: &RunResult, dir: &Path) {

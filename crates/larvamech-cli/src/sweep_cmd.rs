@@ -85,10 +85,10 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
             }
             let (start, stop) = (num("start")?, num("stop")?);
             let count = match range.get("num") {
-                Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
+                Some(toml::Value::Integer(n)) if (1..=10_000_000).contains(n) => *n as usize,
                 Some(other) => {
                     return Err(miette!(
-                        "sweep.\"{path}\".num = {other} is not allowed: must be an integer >= 1"
+                        "sweep.\"{path}\".num = {other} is not allowed: must be an integer from 1 to 10000000"
                     ));
                 }
                 None => return Err(miette!("sweep.\"{path}\" is a range and needs `num`")),
@@ -167,6 +167,19 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
     if axes.is_empty() {
         return Err(miette!(
             "the [sweep] table names no parameter: add e.g. \"damping.zeta\" = [0.0, 0.5]"
+        ));
+    }
+    const MAX_RUNS: usize = 10_000_000;
+    let count = match mode {
+        Mode::Zip => axes[0].values.len(),
+        Mode::Grid => axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
+            .unwrap_or(usize::MAX),
+    };
+    if count > MAX_RUNS {
+        return Err(miette!(
+            "the sweep has {count} runs; at most {MAX_RUNS} are allowed: split it into several sweeps"
         ));
     }
     let runs = match mode {
@@ -474,6 +487,11 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
         .map(|k| run_config(&base, &plan, k, opts.file, &text))
         .collect::<Result<_>>()?;
 
+    if opts.keep_trajectories {
+        for r in &resolved {
+            crate::run_cmd::check_recording_size(r)?;
+        }
+    }
     let header = header(&plan);
     let dir = OutDir::prepare(opts.out, opts.force || opts.resume)?;
     let mut rows = if opts.resume {

@@ -510,3 +510,30 @@ fn modes_table_and_bad_arguments() {
             "unknown topology `donut`: expected one of ring, rigid, open",
         ));
 }
+
+#[test]
+fn runaway_sizes_are_refused_before_running() {
+    let err = refused("[run]\ndt = 1e-320\n");
+    assert!(
+        err.contains("run.dt = 1e-320 is not allowed: t_end / dt = inf steps is more than 1e12"),
+        "{err}"
+    );
+    let err = refused("[run]\nt_end = 1e6\nrecord_every = 1\n");
+    assert!(
+        err.contains("run.record_every = 1 is not allowed here: it would record"),
+        "{err}"
+    );
+    let err = refused("[body]\nnodes = 2000000\n");
+    assert!(
+        err.contains("body.nodes = 2000000 is not allowed: at most 1000000 nodes"),
+        "{err}"
+    );
+    larvamech()
+        .args(["modes", "--nodes", "100000", "--json"])
+        .assert()
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "--nodes = 100000 is not allowed: normal modes are computed from the dense",
+        ));
+}

@@ -249,3 +249,28 @@ fn a_swept_list_entry_changes_only_that_entry() {
     assert_eq!(rows[1][initial].parse::<f64>().unwrap(), 1.0);
     assert_eq!(rows[2][initial].parse::<f64>().unwrap(), 4.0);
 }
+
+#[test]
+fn oversized_sweeps_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "\"damping.zeta\" = { start = 0.0, stop = 1.0, num = 100000000000 }\n",
+    );
+    sweep(&file, &tmp.path().join("o"), &[], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "must be an integer from 1 to 10000000",
+        ));
+    let file = write(
+        tmp.path(),
+        "\"damping.zeta\" = { start = 0.0, stop = 1.0, num = 10000 }\n\"friction.gamma\" = { start = 0.0, stop = 1.0, num = 10000 }\n",
+    );
+    sweep(&file, &tmp.path().join("o"), &[], "2")
+        .failure()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "the sweep has 100000000 runs; at most 10000000",
+        ));
+}

@@ -97,9 +97,15 @@ pub struct ParamError {
 impl ParamError {
     /// A new error for `field`, whose `value` is not `allowed`.
     pub fn new(field: Field, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        let text = value.to_string();
+        // Rust writes tiny and huge floats out in full (1e-320 as 320 digits); use exponent form.
+        let value = match text.parse::<f64>() {
+            Ok(v) if text.len() > 20 && v.is_finite() => format!("{v:e}"),
+            _ => text,
+        };
         ParamError {
             field,
-            value: value.to_string(),
+            value,
             allowed: allowed.into(),
         }
     }

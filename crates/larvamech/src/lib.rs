@@ -50,7 +50,7 @@ pub use error::{Divergence, Field, ParamError, Quantity};
 pub use friction::{Friction, FrictionForce};
 pub use integrator::{Advance, FixedStep, Integrator, Scheme, System};
 pub use ledger::{EnergyReport, Ledger, Tally};
-pub use model::{Model, Segment};
+pub use model::{MAX_NODES, Model, Segment};
 pub use modes::{NormalModes, normal_modes};
 pub use params::{
     BodyParams, DimensionalParams, Drive, FrictionParams, ModelParams, Nondimensional, Scales,

@@ -5,6 +5,10 @@ use crate::friction::Friction;
 use crate::params::{Drive, FrictionParams, ModelParams, Topology};
 use nalgebra::DMatrix;
 
+/// The largest node count a model may have (the state of a million nodes is 16 MB; larger
+/// counts are almost surely a typo).
+pub const MAX_NODES: usize = 1_000_000;
+
 /// A spring and a damper in parallel (and a muscle) between two nodes (MODEL.md §1).
 ///
 /// Its strain is `s = x[head] - x[tail]` (negative = compressed). A muscle tension `u` pulls the
@@ -46,6 +50,12 @@ impl Model {
                 "the {topology} topology needs at least {} nodes",
                 topology.min_nodes()
             ),
+        )?;
+        check(
+            n <= MAX_NODES,
+            Field::Nodes,
+            n,
+            &format!("at most {MAX_NODES} nodes"),
         )?;
         params.friction.validate()?;
         check(
