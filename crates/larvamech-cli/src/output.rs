@@ -82,6 +82,25 @@ impl OutDir {
     }
 }
 
+impl OutDir {
+    /// Writes `name` as CSV (atomically): `header`, then one record per row.
+    pub fn write_csv<R, F>(&self, name: &str, header: &[String], rows: R) -> Result<PathBuf>
+    where
+        R: IntoIterator,
+        R::Item: IntoIterator<Item = F>,
+        F: AsRef<[u8]>,
+    {
+        self.write_atomic(name, |f| {
+            let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+            w.write_record(header).into_diagnostic()?;
+            for row in rows {
+                w.write_record(row).into_diagnostic()?;
+            }
+            w.flush().into_diagnostic()
+        })
+    }
+}
+
 /// A number as written in every CSV: the shortest text that reads back to the same `f64`, in
 /// exponent form when very small or very large (Rust's plain form would spell out every zero).
 pub fn number(v: f64) -> String {

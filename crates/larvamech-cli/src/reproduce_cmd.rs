@@ -169,15 +169,12 @@ fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
 }
 
 fn write_table(dir: &OutDir, table: &Table) -> Result<()> {
-    dir.write_atomic(&format!("{}.csv", table.name), |f| {
-        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
-        w.write_record(&table.columns).into_diagnostic()?;
-        for row in &table.rows {
-            w.write_record(row.iter().map(|&v| crate::output::number(v)))
-                .into_diagnostic()?;
-        }
-        w.flush().into_diagnostic()
-    })?;
+    let rows = table.rows.iter().map(|row| {
+        row.iter()
+            .map(|&v| crate::output::number(v))
+            .collect::<Vec<_>>()
+    });
+    dir.write_csv(&format!("{}.csv", table.name), &table.columns, rows)?;
     Ok(())
 }
 

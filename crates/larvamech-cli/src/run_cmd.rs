@@ -172,6 +172,8 @@ fn write_tensions_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {
     })
 }
 
+/// Writes `rows` numeric rows, each filled by `fill(k, row)`, in shortest round-trip form
+/// (`crate::output::number`): exact and deterministic.
 fn write_csv(
     dir: &OutDir,
     name: &str,
@@ -179,21 +181,15 @@ fn write_csv(
     rows: usize,
     fill: impl Fn(usize, &mut Vec<f64>),
 ) -> Result<()> {
-    dir.write_atomic(name, |f| {
-        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
-        w.write_record(header).into_diagnostic()?;
-        let mut row = Vec::with_capacity(header.len());
-        // Shortest round-trip formatting (crate::output::number): exact and deterministic.
-        let mut fields: Vec<String> = Vec::with_capacity(header.len());
-        for k in 0..rows {
-            row.clear();
-            fill(k, &mut row);
-            fields.clear();
-            fields.extend(row.iter().map(|&v| crate::output::number(v)));
-            w.write_record(&fields).into_diagnostic()?;
-        }
-        w.flush().into_diagnostic()
-    })?;
+    let mut row = Vec::with_capacity(header.len());
+    let records = (0..rows).map(|k| {
+        row.clear();
+        fill(k, &mut row);
+        row.iter()
+            .map(|&v| crate::output::number(v))
+            .collect::<Vec<_>>()
+    });
+    dir.write_csv(name, header, records)?;
     Ok(())
 }
 

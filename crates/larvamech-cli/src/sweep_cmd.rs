@@ -373,16 +373,13 @@ fn header(plan: &Plan) -> Vec<String> {
         .collect()
 }
 
-fn write_table(dir: &OutDir, header: &[String], rows: &[Vec<String>]) -> Result<()> {
-    dir.write_atomic("runs.csv", |f| {
-        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
-        w.write_record(header).into_diagnostic()?;
-        for row in rows {
-            w.write_record(row).into_diagnostic()?;
-        }
-        w.flush().into_diagnostic()
-    })?;
-    crate::parquet_out::write_runs(dir, header, rows)?;
+/// Rewrites `runs.csv`; with `parquet`, `runs.parquet` too (once per invocation: rewriting it
+/// after every chunk would make a long sweep quadratic; `--resume` reads only the CSV).
+fn write_table(dir: &OutDir, header: &[String], rows: &[Vec<String>], parquet: bool) -> Result<()> {
+    dir.write_csv("runs.csv", header, rows)?;
+    if parquet {
+        crate::parquet_out::write_runs(dir, header, rows)?;
+    }
     Ok(())
 }
 
@@ -566,12 +563,10 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
             rows.extend(r?);
         }
         next = upto;
-        write_table(&dir, &header, &rows)?;
+        write_table(&dir, &header, &rows, false)?;
     }
     bar.finish_and_clear();
-    if next == start {
-        write_table(&dir, &header, &rows)?;
-    }
+    write_table(&dir, &header, &rows, true)?;
     let done = rows.len();
     let total = plan.runs.len();
     if done < total {
