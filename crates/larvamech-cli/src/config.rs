@@ -179,7 +179,7 @@ pub struct DriveConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunConfig {
-    /// `euler` or `symplectic` (default).
+    /// `euler`, `symplectic` (default) or `exact`.
     pub scheme: Scheme,
     /// Time step (default 1e-3).
     pub dt: f64,
@@ -189,6 +189,8 @@ pub struct RunConfig {
     pub record_every: u64,
     /// Stop once the body is at rest (default false).
     pub stop_at_rest: bool,
+    /// `exact` only: stop after this many events (default 10⁷).
+    pub max_events: u64,
 }
 
 impl Default for RunConfig {
@@ -200,6 +202,7 @@ impl Default for RunConfig {
             t_end: r.t_end,
             record_every: r.record_every,
             stop_at_rest: r.stop_at_rest,
+            max_events: r.max_events,
         }
     }
 }
@@ -338,6 +341,7 @@ impl Config {
             t_end: r.t_end,
             record_every: r.record_every,
             stop_at_rest: r.stop_at_rest,
+            max_events: r.max_events,
         };
         settings.validate().map_err(fail)?;
         Ok(Resolved {
@@ -425,6 +429,8 @@ fn key_path(field: &Field) -> Vec<Key> {
         Field::Dt => vec![k("run"), k("dt")],
         Field::TEnd => vec![k("run"), k("t_end")],
         Field::RecordEvery => vec![k("run"), k("record_every")],
+        Field::Scheme => vec![k("run"), k("scheme")],
+        Field::MaxEvents => vec![k("run"), k("max_events")],
         Field::Dimensional(name) => vec![k("dimensional"), k(name)],
         Field::Other(name) => name.split('.').map(k).collect(),
     }

@@ -17,7 +17,7 @@ pub fn write_runs(dir: &OutDir, header: &[String], rows: &[Vec<String>]) -> Resu
     for (c, name) in header.iter().enumerate() {
         let cells: Vec<&str> = rows.iter().map(|r| r[c].as_str()).collect();
         let (dtype, array): (DataType, ArrayRef) = match name.as_str() {
-            "run" | "steps" | "movements" => (
+            "run" | "steps" | "events" | "movements" => (
                 DataType::Int64,
                 Arc::new(Int64Array::from(
                     cells

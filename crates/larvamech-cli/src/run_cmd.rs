@@ -44,6 +44,17 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
             );
             Ok(ExitCode::from(3))
         }
+        Termination::TooManyEvents { t, events } => {
+            eprintln!(
+                "error: the exact integrator stopped at t = {t} after {events} events (run.max_events = {}, or a chattering contact: events without time advancing)",
+                settings.max_events
+            );
+            eprintln!(
+                "the results up to t = {t} are in {}; raise run.max_events, or use scheme = \"symplectic\"",
+                dir.path().display()
+            );
+            Ok(ExitCode::from(3))
+        }
         _ => {
             if !quiet {
                 print_report(&result, dir.path());
@@ -76,7 +87,14 @@ fn print_report(r: &RunResult, dir: &Path) {
         Termination::AtRest => "stopped at rest",
         _ => "completed",
     };
-    println!("run {how} at t = {} after {} steps", r.state.t, r.steps);
+    if r.events > 0 {
+        println!(
+            "run {how} at t = {} after {} closed-form spans and {} events",
+            r.state.t, r.steps, r.events
+        );
+    } else {
+        println!("run {how} at t = {} after {} steps", r.state.t, r.steps);
+    }
     println!(
         "  movements: {} in all, per node {:?}",
         r.movements(),
@@ -116,14 +134,22 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
                 "message": d.to_string(),
             }),
         ),
+        Termination::TooManyEvents { .. } => ("too_many_events", serde_json::Value::Null),
+    };
+    let event_limit = match &r.termination {
+        Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),
+        _ => serde_json::Value::Null,
     };
     let summary = json!({
         "program": "larvamech",
         "version": larvamech::VERSION,
         "status": status,
         "divergence": divergence,
+        "event_limit": event_limit,
         "t_end": r.state.t,
+        "scheme": config.run.scheme.name(),
         "steps": r.steps,
+        "events": r.events,
         "samples": samples,
         "x_final": r.state.x,
         "v_final": r.state.v,

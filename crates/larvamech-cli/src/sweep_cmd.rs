@@ -299,10 +299,11 @@ fn set_in(node: &mut toml::Value, parts: &[&str], path: &str, value: toml::Value
 }
 
 /// The summary columns of every row, after `run` and the swept parameters.
-const SUMMARY_COLUMNS: [&str; 16] = [
+const SUMMARY_COLUMNS: [&str; 17] = [
     "status",
     "t_end",
     "steps",
+    "events",
     "movements",
     "rest_time",
     "centre_of_mass_displacement",
@@ -332,10 +333,12 @@ fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
         Termination::Completed => ("completed", "false", String::new()),
         Termination::AtRest => ("at_rest", "false", String::new()),
         Termination::Diverged(d) => ("diverged", "true", number(d.t)),
+        Termination::TooManyEvents { .. } => ("too_many_events", "false", String::new()),
     };
     f.push(status.into());
     f.push(number(r.state.t));
     f.push(r.steps.to_string());
+    f.push(r.events.to_string());
     f.push(r.movements().to_string());
     f.push(r.rest_time.map(number).unwrap_or_default());
     for v in [

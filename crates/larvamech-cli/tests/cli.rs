@@ -281,7 +281,7 @@ fn unknown_topology_and_scheme_are_named() {
     );
     let err = refused("[run]\nscheme = \"rk4\"\n");
     assert!(
-        err.contains("unknown variant `rk4`, expected `euler` or `symplectic`"),
+        err.contains("unknown variant `rk4`, expected one of `euler`, `symplectic`, `exact`"),
         "{err}"
     );
 }

@@ -85,6 +85,7 @@ fn settings(dt: f64, t_end: f64, record_every: u64, stop_at_rest: bool) -> RunSe
         t_end,
         record_every,
         stop_at_rest,
+        ..RunSettings::default()
     }
 }
 

@@ -43,6 +43,7 @@ fn settings() -> RunSettings {
         t_end: STEPS as f64 * 1e-3,
         record_every: STEPS,
         stop_at_rest: false,
+        ..RunSettings::default()
     }
 }
 

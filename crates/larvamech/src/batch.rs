@@ -46,6 +46,10 @@ pub enum BatchError {
         /// The body.
         index: usize,
     },
+    /// The exact scheme is event-driven: each body has its own events, so it runs on the
+    /// one-body path ([`run`](crate::run)).
+    #[error("the batched engine runs the fixed-step schemes (euler, symplectic), not {0}")]
+    UnsupportedScheme(crate::Scheme),
     /// Inputs of different lengths.
     #[error(
         "{models} models, {controllers} controllers and {states} initial states: one of each per body"
@@ -117,6 +121,9 @@ pub fn run_batch(
             controllers: controllers.len(),
             states: initial.len(),
         });
+    }
+    if !settings.scheme.is_fixed_step() {
+        return Err(BatchError::UnsupportedScheme(settings.scheme));
     }
     check_batchable(models, controllers)?;
     let Some(first) = models.first() else {

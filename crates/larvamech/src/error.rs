@@ -45,6 +45,10 @@ pub enum Field {
     TEnd,
     /// `run.record_every`, the recording stride in steps.
     RecordEvery,
+    /// `run.scheme`, the integration scheme.
+    Scheme,
+    /// `run.max_events`, the event limit of the exact scheme.
+    MaxEvents,
     /// A dimensional parameter (`dimensional.m`, `.k`, `.eta`, `.mu`, `.g`, `.b`, `.mu_fb`,
     /// `.mu_ks`, `.d`).
     Dimensional(&'static str),
@@ -73,6 +77,8 @@ impl fmt::Display for Field {
             Field::Dt => f.write_str("run.dt"),
             Field::TEnd => f.write_str("run.t_end"),
             Field::RecordEvery => f.write_str("run.record_every"),
+            Field::Scheme => f.write_str("run.scheme"),
+            Field::MaxEvents => f.write_str("run.max_events"),
             Field::Dimensional(name) => write!(f, "dimensional.{name}"),
             Field::Other(name) => f.write_str(name),
         }

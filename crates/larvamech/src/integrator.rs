@@ -8,8 +8,10 @@
 
 use crate::control::Controller;
 use crate::error::{Divergence, Field, ParamError, Quantity, check};
+use crate::exact::Exact;
 use crate::ledger::Tally;
 use crate::model::Model;
+use crate::run::RunSettings;
 use crate::state::State;
 use std::fmt;
 use std::str::FromStr;
@@ -25,23 +27,50 @@ pub enum Scheme {
     /// keeps the energy ledger balanced where forward Euler gains energy.
     #[default]
     Symplectic,
+    /// The exact event-driven solution of the piecewise-linear system ([`Exact`]): no time
+    /// step; `dt` only sets the sample grid.
+    Exact,
 }
 
 impl Scheme {
     /// All schemes.
-    pub const ALL: [Scheme; 2] = [Scheme::Euler, Scheme::Symplectic];
+    pub const ALL: [Scheme; 3] = [Scheme::Euler, Scheme::Symplectic, Scheme::Exact];
+    /// The fixed-step schemes ([`FixedStep`]).
+    pub const FIXED_STEP: [Scheme; 2] = [Scheme::Euler, Scheme::Symplectic];
 
     /// The lower-case name used in configs.
     pub fn name(self) -> &'static str {
         match self {
             Scheme::Euler => "euler",
             Scheme::Symplectic => "symplectic",
+            Scheme::Exact => "exact",
         }
     }
 
-    /// An integrator of this scheme with time step `dt` for `model`.
-    pub fn integrator(self, model: &Model, dt: f64) -> Result<Box<dyn Integrator>, ParamError> {
-        Ok(Box::new(FixedStep::new(self, model, dt)?))
+    /// Whether this is a fixed-step scheme (`euler`, `symplectic`).
+    pub fn is_fixed_step(self) -> bool {
+        self != Scheme::Exact
+    }
+
+    /// An integrator of this scheme for `model` under `controller` with `settings` (the time step
+    /// of the fixed-step schemes; the event limit of `exact`). `exact` refuses controllers that
+    /// are not piecewise linear.
+    pub fn integrator(
+        self,
+        model: &Model,
+        controller: &dyn Controller,
+        settings: &RunSettings,
+    ) -> Result<Box<dyn Integrator>, ParamError> {
+        Ok(match self {
+            Scheme::Euler | Scheme::Symplectic => {
+                Box::new(FixedStep::new(self, model, settings.dt)?)
+            }
+            Scheme::Exact => Box::new(Exact::with_max_events(
+                model,
+                controller,
+                settings.max_events,
+            )?),
+        })
     }
 }
 
@@ -57,7 +86,9 @@ impl FromStr for Scheme {
         Scheme::ALL
             .into_iter()
             .find(|t| t.name() == s)
-            .ok_or_else(|| format!("unknown scheme `{s}`: expected one of euler, symplectic"))
+            .ok_or_else(|| {
+                format!("unknown scheme `{s}`: expected one of euler, symplectic, exact")
+            })
     }
 }
 
@@ -79,6 +110,14 @@ pub enum Advance {
     AtRest,
     /// The next state would not have been finite; the state is the last finite one.
     Diverged(Divergence),
+    /// An event-driven integrator met more events than allowed (or chattered: events without
+    /// time advancing); the state is where it stopped.
+    TooManyEvents {
+        /// Time reached.
+        t: f64,
+        /// Events located so far.
+        events: u64,
+    },
 }
 
 /// Advances a state in time.
@@ -144,6 +183,12 @@ pub struct FixedStep {
 impl FixedStep {
     /// A fixed-step integrator for `model` with step `dt`, finite and `> 0`.
     pub fn new(scheme: Scheme, model: &Model, dt: f64) -> Result<Self, ParamError> {
+        check(
+            scheme.is_fixed_step(),
+            Field::Scheme,
+            scheme,
+            "a fixed-step integrator is euler or symplectic",
+        )?;
         check(
             dt.is_finite() && dt > 0.0,
             Field::Dt,
@@ -272,9 +317,10 @@ impl FixedStep {
             let raw = v[i] + h * accel[i];
             let stops = stick && v[i] != 0.0 && (raw == 0.0 || (raw > 0.0) != (v[i] > 0.0));
             v_new[i] = if stops { 0.0 } else { raw };
-            let moving = match self.scheme {
-                Scheme::Euler => v[i],
-                Scheme::Symplectic => v_new[i],
+            let moving = if self.scheme == Scheme::Euler {
+                v[i]
+            } else {
+                v_new[i]
             };
             x_new[i] = x[i] + h * moving;
         }

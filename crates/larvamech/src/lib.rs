@@ -15,7 +15,8 @@
 //! * control — the [`Controller`] trait ([`Passive`], [`PositiveFeedback`], [`Prescribed`], or
 //!   your own);
 //! * integration — the [`Integrator`] trait, with [`Scheme::Euler`] and [`Scheme::Symplectic`]
-//!   ([`FixedStep`]); it advances to target times, so an event-driven integrator fits too;
+//!   ([`FixedStep`]) and the exact event-driven [`Scheme::Exact`] ([`Exact`]); it advances to
+//!   target times, so both kinds fit;
 //! * observation — the [`Observer`] trait ([`Trajectory`], [`NoRecord`]) and the running
 //!   [`Tally`] (energy [`Ledger`], movements, rest).
 //!
@@ -36,6 +37,7 @@
 pub mod batch;
 mod control;
 mod error;
+mod exact;
 mod friction;
 mod integrator;
 mod ledger;
@@ -47,6 +49,7 @@ mod state;
 
 pub use control::{ControlLaw, Controller, Passive, PositiveFeedback, Prescribed};
 pub use error::{Divergence, Field, ParamError, Quantity};
+pub use exact::{Exact, first_root};
 pub use friction::{Friction, FrictionForce};
 pub use integrator::{Advance, FixedStep, Integrator, Scheme, System};
 pub use ledger::{EnergyReport, Ledger, Tally};

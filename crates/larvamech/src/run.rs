@@ -20,6 +20,9 @@ pub struct RunSettings {
     pub record_every: u64,
     /// End the run as soon as the body is at rest (MODEL.md §5). Default `false`.
     pub stop_at_rest: bool,
+    /// `exact` only: stop with [`Termination::TooManyEvents`] after this many events. Default
+    /// 10⁷.
+    pub max_events: u64,
 }
 
 impl Default for RunSettings {
@@ -30,6 +33,7 @@ impl Default for RunSettings {
             t_end: 40.0,
             record_every: 10,
             stop_at_rest: false,
+            max_events: 10_000_000,
         }
     }
 }
@@ -53,6 +57,12 @@ impl RunSettings {
             self.record_every >= 1,
             Field::RecordEvery,
             self.record_every,
+            "must be >= 1",
+        )?;
+        check(
+            self.max_events >= 1,
+            Field::MaxEvents,
+            self.max_events,
             "must be >= 1",
         )?;
         let steps = self.t_end / self.dt;
@@ -164,6 +174,13 @@ pub enum Termination {
     AtRest,
     /// The state stopped being finite.
     Diverged(Divergence),
+    /// The exact integrator met more than `max_events` events, or chattered (MODEL.md §4).
+    TooManyEvents {
+        /// Time reached.
+        t: f64,
+        /// Events located.
+        events: u64,
+    },
 }
 
 /// What a run produced: the final state and every count of MODEL.md §3 and §5.
@@ -232,7 +249,7 @@ impl<'a> Simulation<'a> {
             format!("a state of {} nodes", initial.x.len()),
             &format!("the model has {} nodes", model.nodes()),
         )?;
-        let integrator = settings.scheme.integrator(model, settings.dt)?;
+        let integrator = settings.scheme.integrator(model, controller, &settings)?;
         Ok(Simulation {
             model,
             controller,
@@ -293,6 +310,7 @@ impl<'a> Simulation<'a> {
         self.termination = match outcome {
             Advance::AtRest => Some(Termination::AtRest),
             Advance::Diverged(d) => Some(Termination::Diverged(d)),
+            Advance::TooManyEvents { t, events } => Some(Termination::TooManyEvents { t, events }),
             Advance::Reached if target >= t_end => Some(Termination::Completed),
             Advance::Reached => None,
         };

@@ -113,6 +113,7 @@ fn compare(
         t_end: 15.0,
         record_every: 100,
         stop_at_rest,
+        ..RunSettings::default()
     };
     let model_refs: Vec<&Model> = models.iter().collect();
     let controller_refs: Vec<&dyn Controller> = controllers.iter().map(|c| c.as_ref()).collect();
@@ -139,7 +140,7 @@ proptest! {
     fn random_bodies_match_the_one_body_path(
         cases in prop::collection::vec(case(), 1..=(2 * LANES + 3)),
         topology in prop::sample::select(Topology::ALL.to_vec()),
-        scheme in prop::sample::select(Scheme::ALL.to_vec()),
+        scheme in prop::sample::select(Scheme::FIXED_STEP.to_vec()),
         stop_at_rest in any::<bool>(),
         pin in any::<bool>(),
         with_drive in any::<bool>(),

@@ -44,6 +44,7 @@ pub fn settings(scheme: Scheme, dt: f64, t_end: f64) -> RunSettings {
         t_end,
         record_every: 1,
         stop_at_rest: false,
+        ..RunSettings::default()
     }
 }
 

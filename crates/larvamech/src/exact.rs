@@ -1,0 +1,1047 @@
+//! The exact event-driven integrator, `scheme = "exact"` (MODEL.md §4).
+//!
+//! # Why it is exact
+//!
+//! Between events the model is linear (MODEL.md §4): every node is pinned, stuck (held by static
+//! friction, `ẋ = 0`) or sliding (a constant kinetic friction), and every muscle is off, linear in
+//! the strain rate (`u = -β ṡ`) or saturated (`u = d`). With the mode of every node and muscle
+//! fixed, the state `z = (x, ẋ, 1, cos(ωt+φ), sin(ωt+φ), …)` obeys `ż = A z` — the constant
+//! forces ride on the constant state `1`, each sinusoidal drive on two oscillator states — and its
+//! solution is `z(t0 + τ) = exp(τA) z(t0)`.
+//!
+//! The action of the matrix exponential is computed as Al-Mohy and Higham do it
+//! (*Computing the action of the matrix exponential*, SIAM J. Sci. Comput. 2011): over a span `h`
+//! with `h‖A‖∞ ≤ θ = 2`, the Taylor series `Σ (τA)^k z / k!` is summed until its terms fall below
+//! the unit roundoff, which gives `exp(τA) z` to rounding error for every `τ ∈ [0, h]`. The
+//! truncated series is a polynomial in `σ = τ/h` with vector coefficients `w_k = (hA)^k z / k!`,
+//! so every quantity of the span is a polynomial in `σ` known in closed form:
+//!
+//! * the state at any time of the span (dense output: samples land on any requested time);
+//! * every event function — a sliding node's velocity, a stuck node's distance to the edges of its
+//!   static band `[-γ, γ_fb γ]`, a muscle's raw command against `0` and `d` — whose first root in
+//!   the span is located without ever stepping over one (see [`first_root`]);
+//! * the powers of the energy ledger (MODEL.md §3), integrated exactly: friction and saturated
+//!   muscles do work linear in the displacement, the dampers, linear muscles and drives a product
+//!   of two polynomials, integrated coefficient by coefficient.
+//!
+//! # Events
+//!
+//! At an event the state is continuous; only modes change. They are resolved together, so that
+//! simultaneous events (a rigid translation stopping every node at once, a node sticking as its
+//! neighbour breaks away) are one event time: every event function of the current modes that sits
+//! on its boundary is asked which way it heads — the sign of its leading non-vanishing time
+//! derivative under the current modes — and a function heading out of its region switches its
+//! component to the neighbouring mode (a sliding node reaching `ẋ = 0` is set to exactly zero and
+//! consults the friction table; a stuck node at an edge of its band breaks away across it; a
+//! muscle crosses into off, linear or saturated). This repeats until no function heads out, which
+//! is how a grazing contact, or a breakaway with `γ_ks = 1` (zero initial acceleration), is told
+//! apart from a crossing.
+//!
+//! A run that produces more than `max_events` events, or a thousand events without time
+//! advancing (chattering), stops with [`Advance::TooManyEvents`] rather than hang.
+
+use crate::control::{ControlLaw, Controller};
+use crate::error::{Divergence, Field, ParamError, Quantity, check};
+use crate::integrator::{Advance, Integrator, Scheme, System};
+use crate::ledger::Tally;
+use crate::model::Model;
+use crate::state::State;
+
+/// `h‖A‖∞` of a span: the Taylor terms then shrink like `2^k / k!`, so about 25 terms reach the
+/// unit roundoff and rounding is amplified by at most `e² ≈ 7`.
+const THETA: f64 = 2.0;
+/// The most Taylor terms of one span; a span whose series has not converged by then is halved.
+const MAX_TERMS: usize = 48;
+/// Terms used to tell which way an event function heads at an event.
+const PROBE_TERMS: usize = 6;
+/// Relative size below which a Taylor term no longer changes the sum.
+const TRUNCATION: f64 = 1e-17;
+/// Event functions within this many roundoffs (of their magnitude) of zero are on their boundary.
+const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
+/// Events at one instant, in a row, after which the run is declared chattering.
+const MAX_STALLED: u32 = 1000;
+/// Iterations of the safe root search on one event function before it settles for a
+/// conservative event (never reached in practice: convergence is quadratic).
+const MAX_ROOT_ITERATIONS: usize = 400;
+
+/// What a node is doing between events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum NodeMode {
+    /// Held at rest by the model (MODEL.md §2, pinned).
+    Pinned,
+    /// At rest, held by static friction.
+    Stuck,
+    /// Sliding forward, `ẋ > 0`: kinetic friction `-γ_fb γ_ks γ`.
+    Forward,
+    /// Sliding backward, `ẋ < 0`: kinetic friction `+γ_ks γ`.
+    Backward,
+    /// No friction at all (`γ = 0`): the node moves freely and never sticks.
+    Free,
+}
+
+impl NodeMode {
+    fn sliding(self) -> bool {
+        matches!(self, NodeMode::Forward | NodeMode::Backward)
+    }
+    fn moving(self) -> bool {
+        matches!(
+            self,
+            NodeMode::Forward | NodeMode::Backward | NodeMode::Free
+        )
+    }
+}
+
+/// What a muscle's clamp is doing between events (MODEL.md §2, `u = clamp(-β ṡ, 0, d)`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MuscleMode {
+    /// Raw command `≤ 0`: `u = 0`.
+    Off,
+    /// Raw command in `(0, d)`: `u = -β ṡ`.
+    Linear,
+    /// Raw command `≥ d`: `u = d`.
+    Saturated,
+}
+
+/// An event function of the current modes, positive inside its mode's region.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EventFn {
+    /// `±ẋ_i` of a sliding node (`+` forward).
+    Velocity(usize),
+    /// `γ_fb γ - F_i` of a stuck node: reaching 0 breaks it away forward.
+    BandHigh(usize),
+    /// `F_i + γ` of a stuck node: reaching 0 breaks it away backward.
+    BandLow(usize),
+    /// `-c_j` of a muscle that is off (`c_j = -β ṡ_j`, the raw command).
+    MuscleOn(usize),
+    /// `c_j` of a linear muscle: reaching 0 switches it off.
+    MuscleOff(usize),
+    /// `d - c_j` of a linear muscle: reaching 0 saturates it.
+    MuscleSaturate(usize),
+    /// `c_j - d` of a saturated muscle: reaching 0 makes it linear again.
+    MuscleRelease(usize),
+}
+
+/// The exact event-driven integrator (module docs; MODEL.md §4 `exact`).
+///
+/// Built for one model and a piecewise-linear controller ([`ControlLaw::Passive`] or
+/// [`ControlLaw::StrainRateFeedback`]). It lands on any target time: the run's samples every
+/// `dt × record_every` are points of the closed-form solution, not steps.
+#[derive(Debug, Clone)]
+pub struct Exact {
+    n: usize,
+    segments: usize,
+    /// Length of the augmented state: `x`, `ẋ`, the constant `1`, two oscillator states per drive.
+    dim: usize,
+    two_zeta: f64,
+    /// The feedback gain, 0 without feedback.
+    beta: f64,
+    /// The muscle limit `d`.
+    limit: f64,
+    /// Whether muscles can ever pull (feedback with `β > 0` and `d > 0`).
+    muscles: bool,
+    /// Kinetic friction while sliding forward (negative) and backward (positive).
+    kinetic_forward: f64,
+    kinetic_backward: f64,
+    /// The static band `[-γ, γ_fb γ]`.
+    band_low: f64,
+    band_high: f64,
+    friction: bool,
+    pair: Option<(usize, usize)>,
+    pinned: Vec<bool>,
+    /// `(amplitude, ω, φ)` of each drive, and the nodes it acts on.
+    drives: Vec<(f64, f64, f64, Vec<usize>)>,
+    /// `‖A‖∞` bound of the dynamics (see [`Exact::norm_bound`]).
+    norm: f64,
+    max_events: u64,
+
+    node: Vec<NodeMode>,
+    muscle: Vec<MuscleMode>,
+    /// Whether the current sliding episode of each node has been counted as a movement.
+    counted: Vec<bool>,
+    initialised: bool,
+    stalled: u32,
+
+    // Scratch, sized once.
+    /// Taylor terms `w_k`, `(MAX_TERMS + 1) × dim`, row-major.
+    w: Vec<f64>,
+    /// Non-friction force on each node of each term, `(MAX_TERMS + 1) × n`.
+    f: Vec<f64>,
+    terms: usize,
+    tension: Vec<f64>,
+    z: Vec<f64>,
+    coeffs: Vec<f64>,
+    coeffs2: Vec<f64>,
+    /// `σ^m / m` for the ledger's integrals.
+    powers: Vec<f64>,
+    /// Event functions of the current modes.
+    list: Vec<EventFn>,
+    /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
+    touched: Vec<bool>,
+}
+
+impl Exact {
+    /// An exact integrator for `model` under `controller`; refused for controllers whose law is
+    /// not piecewise linear ([`ControlLaw::General`]).
+    pub fn new(model: &Model, controller: &dyn Controller) -> Result<Self, ParamError> {
+        Self::with_max_events(model, controller, crate::RunSettings::default().max_events)
+    }
+
+    /// As [`Exact::new`], stopping a run after `max_events` events.
+    pub fn with_max_events(
+        model: &Model,
+        controller: &dyn Controller,
+        max_events: u64,
+    ) -> Result<Self, ParamError> {
+        let beta = match controller.law() {
+            ControlLaw::Passive => 0.0,
+            ControlLaw::StrainRateFeedback { beta } => beta,
+            ControlLaw::General => {
+                return Err(ParamError::new(
+                    Field::Scheme,
+                    "exact",
+                    "the exact scheme needs a piecewise-linear controller (passive or positive feedback); use euler or symplectic for this one",
+                ));
+            }
+        };
+        check(
+            max_events >= 1,
+            Field::MaxEvents,
+            max_events,
+            "must be >= 1",
+        )?;
+        let n = model.nodes();
+        let segments = model.segments().len();
+        let drives: Vec<_> = model
+            .drives()
+            .iter()
+            .map(|d| (d.amplitude, d.omega, d.phase, d.nodes.clone()))
+            .collect();
+        let dim = 2 * n + 1 + 2 * drives.len();
+        let fr = model.friction();
+        let (band_low, band_high) = fr.static_band();
+        let limit = model.muscle_limit();
+        let muscles = beta > 0.0 && limit > 0.0;
+        let two_zeta = 2.0 * model.zeta();
+        let omega_max = drives.iter().map(|d| d.1.abs()).fold(0.0, f64::max);
+        // Row sums of A: a node has at most two segments, each pulling with unit stiffness, 2ζ
+        // damping and β feedback on both its nodes' velocities.
+        let norm = 1f64
+            .max(4.0 * (1.0 + two_zeta) + if muscles { 4.0 * beta } else { 0.0 })
+            .max(omega_max);
+        Ok(Exact {
+            n,
+            segments,
+            dim,
+            two_zeta,
+            beta,
+            limit,
+            muscles,
+            kinetic_forward: fr.kinetic(true),
+            kinetic_backward: fr.kinetic(false),
+            band_low,
+            band_high,
+            friction: fr.is_active(),
+            pair: model.rigid_pair(),
+            pinned: model.pinned_mask().to_vec(),
+            drives,
+            norm,
+            max_events,
+            node: vec![NodeMode::Stuck; n],
+            muscle: vec![MuscleMode::Off; segments],
+            counted: vec![false; n],
+            initialised: false,
+            stalled: 0,
+            w: vec![0.0; (MAX_TERMS + 1) * dim],
+            f: vec![0.0; (MAX_TERMS + 1) * n],
+            terms: 0,
+            tension: vec![0.0; segments],
+            z: vec![0.0; dim],
+            coeffs: vec![0.0; MAX_TERMS + 1],
+            coeffs2: vec![0.0; MAX_TERMS + 1],
+            powers: vec![0.0; 2 * MAX_TERMS + 3],
+            list: Vec::with_capacity(2 * n + 2 * segments),
+            touched: vec![false; n + segments],
+        })
+    }
+
+    fn idx_const(&self) -> usize {
+        2 * self.n
+    }
+
+    /// The longest span whose Taylor series converges fast: `θ / ‖A‖∞`.
+    fn max_span(&self) -> f64 {
+        THETA / self.norm
+    }
+
+    /// Non-friction force on every node of the augmented vector `w` (spring, damper, muscle,
+    /// drive), as in `FixedStep` (MODEL.md §2), into `f`.
+    fn force_of(&self, w: &[f64], f: &mut [f64], tension: &mut [f64]) {
+        let n = self.n;
+        let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
+        for j in 0..self.segments {
+            let (t, h) = (j, if j + 1 == n { 0 } else { j + 1 });
+            let rate = v[h] - v[t];
+            let u = match self.muscle[j] {
+                MuscleMode::Off => 0.0,
+                MuscleMode::Linear => -self.beta * rate,
+                MuscleMode::Saturated => self.limit * c,
+            };
+            tension[j] = (x[h] - x[t]) + self.two_zeta * rate + u;
+        }
+        f.fill(0.0);
+        for j in 0..self.segments {
+            let (t, h) = (j, if j + 1 == n { 0 } else { j + 1 });
+            f[t] += tension[j];
+            f[h] -= tension[j];
+        }
+        for (d, (amplitude, _, _, nodes)) in self.drives.iter().enumerate() {
+            let force = amplitude * w[2 * n + 1 + 2 * d];
+            for &i in nodes {
+                f[i] += force;
+            }
+        }
+    }
+
+    /// Kinetic friction of a node in `mode`, per unit of the constant state.
+    fn kinetic(&self, mode: NodeMode) -> f64 {
+        match mode {
+            NodeMode::Forward => self.kinetic_forward,
+            NodeMode::Backward => self.kinetic_backward,
+            _ => 0.0,
+        }
+    }
+
+    /// The force the friction table compares with the band: the node's own, or for the rigid
+    /// pair the average of head and tail (MODEL.md §1).
+    fn table_force(&self, f: &[f64], i: usize) -> f64 {
+        match self.pair {
+            Some((p, q)) if i == p || i == q => 0.5 * (f[p] + f[q]),
+            _ => f[i],
+        }
+    }
+
+    /// `out = A w`, given the forces `f` of `w`.
+    fn apply(&self, w: &[f64], f: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let c = w[2 * n];
+        for i in 0..n {
+            let mode = self.node[i];
+            out[i] = if mode.moving() { w[n + i] } else { 0.0 };
+            out[n + i] = if mode.moving() {
+                f[i] + self.kinetic(mode) * c
+            } else {
+                0.0
+            };
+        }
+        if let Some((p, q)) = self.pair {
+            let mode = self.node[p];
+            let a = if mode.moving() {
+                0.5 * (f[p] + f[q]) + self.kinetic(mode) * c
+            } else {
+                0.0
+            };
+            out[n + p] = a;
+            out[n + q] = a;
+        }
+        out[2 * n] = 0.0;
+        for (d, &(_, omega, _, _)) in self.drives.iter().enumerate() {
+            let (ci, si) = (2 * n + 1 + 2 * d, 2 * n + 2 + 2 * d);
+            out[ci] = -omega * w[si];
+            out[si] = omega * w[ci];
+        }
+    }
+
+    /// Loads `w_0` from the state.
+    fn load(&mut self, state: &State) {
+        let n = self.n;
+        self.w[..n].copy_from_slice(&state.x);
+        self.w[n..2 * n].copy_from_slice(&state.v);
+        self.w[2 * n] = 1.0;
+        for (d, &(_, omega, phase, _)) in self.drives.iter().enumerate() {
+            let (s, c) = (omega * state.t + phase).sin_cos();
+            self.w[2 * n + 1 + 2 * d] = c;
+            self.w[2 * n + 2 + 2 * d] = s;
+        }
+    }
+
+    /// Taylor terms `w_k = (hA)^k w_0 / k!` for `k < limit`, stopping early once they no longer
+    /// change the sum; returns whether the series converged.
+    fn series(&mut self, h: f64, limit: usize) -> bool {
+        let (dim, n) = (self.dim, self.n);
+        let mut w = std::mem::take(&mut self.w);
+        let mut f = std::mem::take(&mut self.f);
+        let mut tension = std::mem::take(&mut self.tension);
+        self.force_of(&w[..dim], &mut f[..n], &mut tension);
+        let scale = w[..dim].iter().fold(1.0f64, |m, z| m.max(z.abs()));
+        let mut converged = false;
+        let mut k = 1;
+        let mut previous = f64::INFINITY;
+        while k < limit {
+            let (done, rest) = w.split_at_mut(k * dim);
+            let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
+            self.apply(prev, &f[(k - 1) * n..k * n], next);
+            let factor = h / k as f64;
+            let mut size = 0.0f64;
+            for z in next.iter_mut() {
+                *z *= factor;
+                size = size.max(z.abs());
+            }
+            let (fd, fr) = f.split_at_mut(k * n);
+            let _ = fd;
+            self.force_of(&w[k * dim..(k + 1) * dim], &mut fr[..n], &mut tension);
+            k += 1;
+            if size + previous <= TRUNCATION * scale {
+                converged = true;
+                break;
+            }
+            previous = size;
+        }
+        self.terms = k;
+        self.w = w;
+        self.f = f;
+        self.tension = tension;
+        converged || limit < MAX_TERMS
+    }
+
+    /// The polynomial coefficients of event function `e` over the current terms into `out`;
+    /// returns its tolerance (the roundoff of its value, from the magnitudes involved).
+    fn event_coefficients(&self, e: EventFn, out: &mut [f64], scale_v: f64, scale_f: f64) -> f64 {
+        let (n, dim) = (self.n, self.dim);
+        let c0 = self.idx_const();
+        let command = |w: &[f64], j: usize| {
+            let h = if j + 1 == n { 0 } else { j + 1 };
+            -self.beta * (w[n + h] - w[n + j])
+        };
+        for k in 0..self.terms {
+            let w = &self.w[k * dim..(k + 1) * dim];
+            let f = &self.f[k * n..(k + 1) * n];
+            out[k] = match e {
+                EventFn::Velocity(i) => {
+                    let v = w[n + i];
+                    if self.node[i] == NodeMode::Backward {
+                        -v
+                    } else {
+                        v
+                    }
+                }
+                EventFn::BandHigh(i) => self.band_high * w[c0] - self.table_force(f, i),
+                EventFn::BandLow(i) => self.table_force(f, i) - self.band_low * w[c0],
+                EventFn::MuscleOn(j) => -command(w, j),
+                EventFn::MuscleOff(j) => command(w, j),
+                EventFn::MuscleSaturate(j) => self.limit * w[c0] - command(w, j),
+                EventFn::MuscleRelease(j) => command(w, j) - self.limit * w[c0],
+            };
+        }
+        let magnitude = match e {
+            EventFn::Velocity(_) => scale_v,
+            EventFn::BandHigh(_) | EventFn::BandLow(_) => scale_f,
+            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => 2.0 * self.beta * scale_v,
+            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => {
+                2.0 * self.beta * scale_v + self.limit
+            }
+        };
+        TOL_ULPS * magnitude
+    }
+
+    /// Magnitudes of velocities and forces over the current terms, for tolerances.
+    fn scales(&self) -> (f64, f64) {
+        let (n, dim) = (self.n, self.dim);
+        let mut scale_v = 0.0;
+        let mut scale_x = 0.0f64;
+        for k in 0..self.terms {
+            let w = &self.w[k * dim..(k + 1) * dim];
+            scale_v += w[n..2 * n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+            if k == 0 {
+                scale_x = w[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+            }
+        }
+        let drive: f64 = self
+            .drives
+            .iter()
+            .map(|d| d.0.abs() * d.3.len() as f64)
+            .sum();
+        let scale_f = 4.0 * scale_x
+            + (2.0 * self.two_zeta + 2.0 * self.beta) * scale_v
+            + if self.muscles && self.limit.is_finite() {
+                2.0 * self.limit
+            } else {
+                0.0
+            }
+            + drive
+            + self.band_low.abs()
+            + 1e-300;
+        (scale_v + 1e-300, scale_f)
+    }
+
+    /// Calls `visit` with every event function of the current modes.
+    fn for_each_event(&self, mut visit: impl FnMut(EventFn)) {
+        let skip = self.pair.map(|(_, q)| q);
+        for i in 0..self.n {
+            if Some(i) == skip {
+                continue;
+            }
+            match self.node[i] {
+                NodeMode::Forward | NodeMode::Backward => visit(EventFn::Velocity(i)),
+                NodeMode::Stuck => {
+                    visit(EventFn::BandHigh(i));
+                    visit(EventFn::BandLow(i));
+                }
+                NodeMode::Pinned | NodeMode::Free => {}
+            }
+        }
+        if self.muscles {
+            for j in 0..self.segments {
+                match self.muscle[j] {
+                    MuscleMode::Off => visit(EventFn::MuscleOn(j)),
+                    MuscleMode::Linear => {
+                        visit(EventFn::MuscleOff(j));
+                        if self.limit.is_finite() {
+                            visit(EventFn::MuscleSaturate(j));
+                        }
+                    }
+                    MuscleMode::Saturated => visit(EventFn::MuscleRelease(j)),
+                }
+            }
+        }
+    }
+
+    /// Initial modes from the state: nodes by the sign of `ẋ` or the friction table, muscles by
+    /// their raw command. [`Exact::resolve`] then settles the boundary cases.
+    fn classify(&mut self, state: &State) {
+        let n = self.n;
+        self.load(state);
+        let mut f = vec![0.0; n];
+        // Muscles first: the table force depends on them.
+        if self.muscles {
+            for j in 0..self.segments {
+                let h = (j + 1) % n;
+                let c = -self.beta * (state.v[h] - state.v[j]);
+                self.muscle[j] = if c <= 0.0 {
+                    MuscleMode::Off
+                } else if c < self.limit {
+                    MuscleMode::Linear
+                } else {
+                    MuscleMode::Saturated
+                };
+            }
+        }
+        self.series(0.0, 1);
+        f.copy_from_slice(&self.f[..n]);
+        for i in 0..n {
+            let v = state.v[i];
+            self.node[i] = if self.pinned[i] {
+                NodeMode::Pinned
+            } else if !self.friction {
+                NodeMode::Free
+            } else if v > 0.0 {
+                NodeMode::Forward
+            } else if v < 0.0 {
+                NodeMode::Backward
+            } else {
+                self.rest_mode(self.table_force(&f, i))
+            };
+        }
+        if let Some((p, q)) = self.pair {
+            self.node[q] = self.node[p];
+        }
+        for i in 0..n {
+            self.counted[i] = state.v[i] != 0.0;
+        }
+    }
+
+    /// The friction table for a node at rest under force `f` (MODEL.md §2).
+    fn rest_mode(&self, f: f64) -> NodeMode {
+        if f > self.band_high {
+            NodeMode::Forward
+        } else if f < self.band_low {
+            NodeMode::Backward
+        } else {
+            NodeMode::Stuck
+        }
+    }
+
+    /// Settles the modes at the current state (module docs, *Events*): switches every component
+    /// whose event function is on its boundary and heading out, until none is. Velocities of
+    /// nodes that came to rest are set to exactly zero in `state`. Returns the number of mode
+    /// changes and counts movements into `tally`.
+    fn resolve(&mut self, state: &mut State, tally: &mut Tally) -> u64 {
+        let n = self.n;
+        let mut changes = 0u64;
+        let span = self.max_span();
+        let mut coeffs = std::mem::take(&mut self.coeffs);
+        let rounds = 4 * (n + self.segments) + 8;
+        for _ in 0..rounds {
+            self.load(state);
+            self.series(span, PROBE_TERMS);
+            let (scale_v, scale_f) = self.scales();
+            let mut flips = std::mem::take(&mut self.list);
+            flips.clear();
+            self.for_each_event(|e| flips.push(e));
+            flips.retain(|&e| {
+                let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+                heads_out(&coeffs[..self.terms], tol)
+            });
+            if flips.is_empty() {
+                self.list = flips;
+                break;
+            }
+            let mut touched = std::mem::take(&mut self.touched);
+            touched.fill(false);
+            let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
+            for &e in &flips {
+                match e {
+                    EventFn::Velocity(i) => {
+                        if std::mem::replace(&mut touched_nodes[i], true) {
+                            continue;
+                        }
+                        // Comes to rest: exactly zero, then the friction table decides.
+                        let force = self.table_force(&self.f[..n], i);
+                        let rest = self.rest_mode(force);
+                        // A node heading back through zero under a force inside the band sticks;
+                        // outside it reverses. It cannot carry on the way it came.
+                        let mode = if rest == self.node[i] {
+                            NodeMode::Stuck
+                        } else {
+                            rest
+                        };
+                        self.set_node(i, mode, state);
+                        for k in self.pair_of(i) {
+                            state.v[k] = 0.0;
+                            self.counted[k] = false;
+                        }
+                    }
+                    EventFn::BandHigh(i) | EventFn::BandLow(i) => {
+                        if std::mem::replace(&mut touched_nodes[i], true) {
+                            continue;
+                        }
+                        let mode = if matches!(e, EventFn::BandHigh(_)) {
+                            NodeMode::Forward
+                        } else {
+                            NodeMode::Backward
+                        };
+                        self.set_node(i, mode, state);
+                    }
+                    EventFn::MuscleOn(j)
+                    | EventFn::MuscleOff(j)
+                    | EventFn::MuscleSaturate(j)
+                    | EventFn::MuscleRelease(j) => {
+                        if std::mem::replace(&mut touched_muscles[j], true) {
+                            continue;
+                        }
+                        self.muscle[j] = match e {
+                            EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
+                            EventFn::MuscleOff(_) => MuscleMode::Off,
+                            _ => MuscleMode::Saturated,
+                        };
+                    }
+                }
+                changes += 1;
+            }
+            self.touched = touched;
+            self.list = flips;
+        }
+        self.coeffs = coeffs;
+        for i in 0..n {
+            if self.node[i].sliding() {
+                if !self.counted[i] {
+                    tally.movements[i] += 1;
+                    self.counted[i] = true;
+                }
+            } else if self.node[i] != NodeMode::Free {
+                self.counted[i] = false;
+            }
+        }
+        changes
+    }
+
+    /// The node and, for the rigid pair, its partner (`[i, i]` otherwise).
+    fn pair_of(&self, i: usize) -> [usize; 2] {
+        match self.pair {
+            Some((p, q)) if i == p || i == q => [p, q],
+            _ => [i, i],
+        }
+    }
+
+    fn set_node(&mut self, i: usize, mode: NodeMode, state: &mut State) {
+        for k in self.pair_of(i) {
+            self.node[k] = mode;
+            if mode == NodeMode::Stuck {
+                state.v[k] = 0.0;
+            }
+        }
+    }
+
+    /// Whether every node is stuck or pinned (MODEL.md §5); a frictionless node only when it has
+    /// no velocity and no force.
+    fn at_rest(&self, state: &State) -> bool {
+        let n = self.n;
+        (0..n).all(|i| match self.node[i] {
+            NodeMode::Pinned | NodeMode::Stuck => true,
+            NodeMode::Forward | NodeMode::Backward => false,
+            NodeMode::Free => state.v[i] == 0.0 && self.table_force(&self.f[..n], i) == 0.0,
+        })
+    }
+
+    /// The ledger over `σ ∈ [0, s]` of the current span of length `h` (MODEL.md §3).
+    fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
+        let (n, dim, terms) = (self.n, self.dim, self.terms);
+        let mut owned = std::mem::take(&mut self.powers);
+        let mut p = s;
+        for (m, slot) in owned.iter_mut().enumerate().take(2 * terms + 1).skip(1) {
+            *slot = p / m as f64;
+            p *= s;
+        }
+        let powers = &owned[..];
+        let mut rate = std::mem::take(&mut self.coeffs);
+        let mut speed = std::mem::take(&mut self.coeffs2);
+        // ∫₀ˢ P Q dσ for polynomials with coefficients a, b.
+        let product = |a: &[f64], b: &[f64], powers: &[f64]| {
+            let mut total = 0.0;
+            for (k, ak) in a.iter().enumerate() {
+                if *ak == 0.0 {
+                    continue;
+                }
+                let inner: f64 = b
+                    .iter()
+                    .enumerate()
+                    .map(|(l, bl)| bl * powers[k + l + 1])
+                    .sum();
+                total += ak * inner;
+            }
+            total
+        };
+        // Change of a component over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
+        let change = |w: &[f64], i: usize| {
+            let mut total = 0.0;
+            let mut sk = 1.0;
+            for k in 1..terms {
+                sk *= s;
+                total += w[k * dim + i] * sk;
+            }
+            total
+        };
+        let w = &self.w;
+        let ledger = &mut tally.ledger;
+        let mut friction = 0.0;
+        for i in 0..n {
+            let g = self.kinetic(self.node[i]);
+            if g != 0.0 {
+                friction -= g * change(w, i);
+            }
+        }
+        ledger.friction += friction;
+
+        let (mut viscous, mut linear, mut saturated) = (0.0, 0.0, 0.0);
+        for j in 0..self.segments {
+            let head = if j + 1 == n { 0 } else { j + 1 };
+            let muscle = self.muscle[j];
+            if muscle == MuscleMode::Saturated {
+                saturated += change(w, head) - change(w, j);
+            }
+            if self.two_zeta == 0.0 && muscle != MuscleMode::Linear {
+                continue;
+            }
+            for k in 0..terms {
+                rate[k] = w[k * dim + n + head] - w[k * dim + n + j];
+            }
+            let squared = product(&rate[..terms], &rate[..terms], powers);
+            viscous += squared;
+            if muscle == MuscleMode::Linear {
+                linear += squared;
+            }
+        }
+        ledger.viscous += h * self.two_zeta * viscous;
+        ledger.muscle_work += h * self.beta * linear - self.limit_or_zero() * saturated;
+
+        for (d, (amplitude, _, _, nodes)) in self.drives.iter().enumerate() {
+            let ci = 2 * n + 1 + 2 * d;
+            for k in 0..terms {
+                speed[k] = nodes.iter().map(|&i| w[k * dim + n + i]).sum();
+                rate[k] = w[k * dim + ci];
+            }
+            ledger.drive_work += h * amplitude * product(&rate[..terms], &speed[..terms], powers);
+        }
+        self.coeffs = rate;
+        self.coeffs2 = speed;
+        self.powers = owned;
+    }
+
+    fn limit_or_zero(&self) -> f64 {
+        if self.muscles { self.limit } else { 0.0 }
+    }
+
+    /// The augmented state at `σ = s` of the current span into `self.z`.
+    fn evaluate_at(&mut self, s: f64) {
+        let dim = self.dim;
+        self.z
+            .copy_from_slice(&self.w[(self.terms - 1) * dim..self.terms * dim]);
+        for k in (0..self.terms - 1).rev() {
+            let w = &self.w[k * dim..(k + 1) * dim];
+            for (z, wk) in self.z.iter_mut().zip(w) {
+                *z = *z * s + wk;
+            }
+        }
+        if s == 0.0 {
+            self.z.copy_from_slice(&self.w[..dim]);
+        }
+    }
+
+    /// The first event of the current span in `σ ∈ [0, 1]`, if any.
+    fn first_event(&mut self) -> Option<f64> {
+        let (scale_v, scale_f) = self.scales();
+        let mut coeffs = std::mem::take(&mut self.coeffs);
+        let mut best: Option<f64> = None;
+        let mut events = std::mem::take(&mut self.list);
+        events.clear();
+        self.for_each_event(|e| events.push(e));
+        for &e in &events {
+            let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+            let limit = best.unwrap_or(1.0);
+            if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
+                best = Some(best.map_or(s, |b| b.min(s)));
+            }
+        }
+        self.list = events;
+        self.coeffs = coeffs;
+        best
+    }
+}
+
+/// Whether an event function with Taylor coefficients `a` (in `σ`) is on its boundary and about
+/// to leave its region: `a_0` within `tol` of zero (or below it) and the first coefficient that
+/// is not negligible negative. A function that stays within `tol` of zero throughout (a muscle
+/// whose segment does not move) heads nowhere.
+fn heads_out(a: &[f64], tol: f64) -> bool {
+    if a[0] < -tol {
+        return true;
+    }
+    if a[0] > tol {
+        return false;
+    }
+    a[1..]
+        .iter()
+        .find(|c| c.abs() > tol)
+        .is_some_and(|&c| c < 0.0)
+}
+
+/// The first root in `σ ∈ [0, limit]` of the polynomial `g(σ) = Σ a_k σ^k`, which is positive
+/// (inside its region) just after `σ = 0`.
+///
+/// It never steps over a root: from a point where `g > 0`, with `M₂ = Σ k(k-1)|a_k| ≥ |g''|` on
+/// `[0, 1]`, Taylor's theorem gives `g(σ+δ) ≥ g + g'δ - M₂δ²/2`, which is positive for every `δ`
+/// below the span returned by [`safe_span`]. The search advances by that span; near a simple root
+/// the spans shrink quadratically (as Newton's steps, from the safe side), so the root is found to
+/// within `tol` of `g`, i.e. to rounding. A function that starts on its boundary heading inward
+/// (after the event that put it there) is first moved off it by the size of its leading term.
+pub fn first_root(a: &[f64], tol: f64, limit: f64) -> Option<f64> {
+    let rest: f64 = a[1..].iter().map(|c| c.abs()).sum();
+    if a[0] - rest > tol {
+        return None; // |g - a_0| ≤ Σ|a_k| on [0, 1]: no root.
+    }
+    let m2: f64 = a
+        .iter()
+        .enumerate()
+        .skip(2)
+        .map(|(k, c)| (k * (k - 1)) as f64 * c.abs())
+        .sum();
+    let mut s = 0.0;
+    if a[0] <= tol {
+        // On the boundary at the start: the leading non-negligible term says which way it goes.
+        let Some(k0) = (1..a.len()).find(|&k| a[k].abs() > tol) else {
+            return None; // Stays within rounding of zero: no crossing.
+        };
+        if a[k0] < 0.0 {
+            return Some(0.0);
+        }
+        let higher: f64 = a[k0 + 1..].iter().map(|c| c.abs()).sum();
+        // g ≥ σ^k0 (a_k0 - higher·σ) - (lower terms ≤ tol) > 0 for σ < a_k0 / higher.
+        s = if higher > 0.0 {
+            (0.5 * a[k0] / higher).min(1.0)
+        } else {
+            1.0
+        };
+        if s >= limit {
+            return None;
+        }
+    }
+    for _ in 0..MAX_ROOT_ITERATIONS {
+        let (g, g1) = value_and_slope(a, s);
+        if g <= tol {
+            return Some(s);
+        }
+        let step = safe_span(g, g1, m2);
+        if step.is_nan() || step <= 0.0 {
+            return Some(s);
+        }
+        s += step;
+        if s >= limit {
+            return None;
+        }
+    }
+    Some(s)
+}
+
+/// The largest `δ` with `g + g'δ - M₂δ²/2 > 0` for `g > 0`.
+fn safe_span(g: f64, g1: f64, m2: f64) -> f64 {
+    if m2 == 0.0 {
+        return if g1 >= 0.0 { f64::INFINITY } else { g / -g1 };
+    }
+    let root = (g1 * g1 + 2.0 * m2 * g).sqrt();
+    if g1 >= 0.0 {
+        (g1 + root) / m2
+    } else {
+        2.0 * g / (root - g1)
+    }
+}
+
+fn value_and_slope(a: &[f64], s: f64) -> (f64, f64) {
+    let mut g = 0.0;
+    let mut g1 = 0.0;
+    for &c in a.iter().rev() {
+        g1 = g1 * s + g;
+        g = g * s + c;
+    }
+    (g, g1)
+}
+
+impl Integrator for Exact {
+    fn scheme(&self) -> Scheme {
+        Scheme::Exact
+    }
+
+    fn advance(
+        &mut self,
+        system: System<'_>,
+        state: &mut State,
+        tally: &mut Tally,
+        t_target: f64,
+        stop_at_rest: bool,
+    ) -> Advance {
+        let n = self.n;
+        if !self.initialised {
+            self.classify(state);
+            tally.events += self.resolve(state, tally);
+            self.initialised = true;
+        }
+        let frozen_at_rest = self.drives.is_empty() && !system.controller.is_time_dependent();
+        loop {
+            // Forces of the current state, for the rest test.
+            self.load(state);
+            self.series(0.0, 1);
+            let at_rest = self.at_rest(state);
+            tally.note_rest(state.t, at_rest);
+            if stop_at_rest && at_rest {
+                return Advance::AtRest;
+            }
+            let remaining = t_target - state.t;
+            if remaining <= 0.0 {
+                return Advance::Reached;
+            }
+            if at_rest && frozen_at_rest {
+                // Nothing can change: every force is static and inside its band.
+                state.t = t_target;
+                return Advance::Reached;
+            }
+
+            let mut h = self.max_span().min(remaining);
+            loop {
+                self.load(state);
+                if self.series(h, MAX_TERMS) || h < 1e-300 {
+                    break;
+                }
+                h *= 0.5;
+            }
+            let event = self.first_event();
+            let s = event.unwrap_or(1.0);
+            self.evaluate_at(s);
+            if let Some(d) = divergence(state.t, &self.z[..n], &self.z[n..2 * n]) {
+                return Advance::Diverged(d);
+            }
+            self.integrate_ledger(s, h, tally);
+            let t_new = if event.is_none() && h == remaining {
+                t_target
+            } else {
+                state.t + s * h
+            };
+            for i in 0..n {
+                if self.node[i] == NodeMode::Free && state.v[i] == 0.0 && self.z[n + i] != 0.0 {
+                    tally.movements[i] += 1;
+                }
+            }
+            let advanced = t_new > state.t;
+            state.x.copy_from_slice(&self.z[..n]);
+            for i in 0..n {
+                // Nodes that do not move keep their velocity exactly (zero).
+                if self.node[i].moving() {
+                    state.v[i] = self.z[n + i];
+                }
+            }
+            state.t = t_new;
+            tally.steps += 1;
+            if event.is_some() {
+                let changes = self.resolve(state, tally);
+                tally.events += changes;
+                self.stalled = if advanced { 0 } else { self.stalled + 1 };
+                if self.stalled > MAX_STALLED || tally.events > self.max_events {
+                    return Advance::TooManyEvents {
+                        t: state.t,
+                        events: tally.events,
+                    };
+                }
+            }
+        }
+    }
+}
+
+fn divergence(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
+    let bad = |xs: &[f64], quantity| {
+        xs.iter()
+            .position(|z| !z.is_finite())
+            .map(|node| Divergence {
+                t,
+                node,
+                quantity,
+                value: xs[node],
+            })
+    };
+    bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_of_a_line_is_found_to_rounding() {
+        // g = 1 - 3σ: root at 1/3.
+        let s = first_root(&[1.0, -3.0], 1e-15, 1.0).unwrap();
+        assert!((s - 1.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn two_close_roots_are_not_stepped_over() {
+        // g = (σ - 0.5)² - 1e-10: roots at 0.5 ± 1e-5; the first one is found.
+        let a = [0.25 - 1e-10, -1.0, 1.0];
+        let s = first_root(&a, 1e-16, 1.0).unwrap();
+        assert!((s - (0.5 - 1e-5)).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn a_function_heading_inward_from_its_boundary_is_no_event() {
+        // g = σ² (γ_ks = 1 breakaway: zero value and slope), then a root at σ = 0.8.
+        let a = [0.0, 0.0, 0.8, -1.0];
+        let s = first_root(&a, 1e-16, 1.0).unwrap();
+        assert!((s - 0.8).abs() < 1e-13, "{s}");
+        assert!(!heads_out(&a, 1e-16));
+        assert!(heads_out(&[0.0, 0.0, -1.0], 1e-16));
+        assert!(first_root(&[0.0, 1e-20, 0.0], 1e-16, 1.0).is_none());
+    }
+
+    #[test]
+    fn no_root_means_none() {
+        assert!(first_root(&[1.0, 0.5, -0.2], 1e-16, 1.0).is_none());
+        // Dips to 1e-3 at σ = 0.5 without crossing.
+        let a = [0.25 + 1e-3, -1.0, 1.0];
+        assert!(first_root(&a, 1e-16, 1.0).is_none());
+    }
+}
