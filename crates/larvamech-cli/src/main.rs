@@ -84,6 +84,29 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         params: Option<PathBuf>,
     },
+    /// Measure how forward and semi-implicit Euler converge to the exact solution (the paper's
+    /// Fig. 4A and Fig. 6 cases): errors of the final state, the movement count and the energy
+    /// ledger against dt, with the observed orders and the paper's 1 % test.
+    Convergence {
+        /// Output directory (report.html, claims.json, convergence/{png,svg,csv}).
+        #[arg(long, value_name = "DIR", default_value = "out/convergence_study")]
+        out: PathBuf,
+        /// Write into DIR even if it exists and is not empty.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar and no summary.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Largest time step (steps run 1, 2, 5 per decade).
+        #[arg(long, default_value_t = 1e-1)]
+        dt_max: f64,
+        /// Smallest time step.
+        #[arg(long, default_value_t = 1e-5)]
+        dt_min: f64,
+        /// Duration of every run (the final state is compared at this time).
+        #[arg(long, default_value_t = 40.0)]
+        t_end: f64,
+    },
     /// Print the normal modes (angular frequencies and shapes) of a body.
     Modes {
         /// Node count N.
@@ -145,6 +168,25 @@ fn main() -> ExitCode {
             quiet,
             set: &set,
             params_file: params.as_deref(),
+        }),
+        Command::Convergence {
+            out,
+            force,
+            quiet,
+            dt_max,
+            dt_min,
+            t_end,
+        } => reproduce_cmd::reproduce(reproduce_cmd::Options {
+            figures: &["convergence".to_string()],
+            out: &out,
+            force,
+            quiet,
+            set: &[
+                format!("convergence_dt_max={dt_max}"),
+                format!("convergence_dt_min={dt_min}"),
+                format!("convergence_t_end={t_end}"),
+            ],
+            params_file: None,
         }),
         Command::Modes {
             nodes,

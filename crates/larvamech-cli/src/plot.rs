@@ -82,6 +82,7 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
         x_bands,
         x_marks,
         log_y,
+        log_x,
     } = panel
     else {
         return Ok(());
@@ -94,11 +95,22 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
             y
         }
     };
+    let transform_x = |x: f64| {
+        if *log_x {
+            if x > 0.0 { x.log10() } else { f64::NAN }
+        } else {
+            x
+        }
+    };
     let (x0, x1) = range(
         series
             .iter()
-            .flat_map(|s| s.x.iter().copied())
-            .chain(x_bands.iter().flat_map(|b| [b.0, b.1])),
+            .flat_map(|s| s.x.iter().map(|&x| transform_x(x)))
+            .chain(
+                x_bands
+                    .iter()
+                    .flat_map(|b| [transform_x(b.0), transform_x(b.1)]),
+            ),
     );
     let (y0, y1) = range(
         series
@@ -110,6 +122,11 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
     } else {
         y_label.clone()
     };
+    let x_desc = if *log_x {
+        format!("log10 {x_label}")
+    } else {
+        x_label.clone()
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(12)
@@ -118,7 +135,7 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
-        .x_desc(x_label.as_str())
+        .x_desc(x_desc.as_str())
         .y_desc(y_desc.as_str())
         .label_style(("sans-serif", 13))
         .light_line_style(WHITE.mix(0.0))
@@ -127,7 +144,7 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
         let colour = Palette99::pick(k).mix(0.18);
         chart
             .draw_series(std::iter::once(Rectangle::new(
-                [(*lo, y0), (*hi, y1)],
+                [(transform_x(*lo), y0), (transform_x(*hi), y1)],
                 colour.filled(),
             )))?
             .label(label.clone())
@@ -139,6 +156,7 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
             });
     }
     for &m in x_marks {
+        let m = transform_x(m);
         chart.draw_series(DashedLineSeries::new(
             [(m, y0), (m, y1)],
             4,
@@ -152,9 +170,13 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
         let points: Vec<(f64, f64)> =
             s.x.iter()
                 .zip(&s.y)
-                .map(|(&x, &y)| (x, transform(y)))
-                .filter(|(_, y)| y.is_finite())
+                .map(|(&x, &y)| (transform_x(x), transform(y)))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
+        if *log_x {
+            // Discrete data (a convergence study): mark every point.
+            chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+        }
         let drawn = chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
         if legend {
             drawn.label(s.name.clone()).legend(move |(x, y)| {
@@ -168,7 +190,12 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.3))
             .label_font(("sans-serif", 12))
-            .position(SeriesLabelPosition::UpperRight)
+            // Convergence plots rise to the right: their upper left is free.
+            .position(if *log_x {
+                SeriesLabelPosition::UpperLeft
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .draw()?;
     }
     Ok(())

@@ -140,6 +140,9 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
                 c.measured
             );
         }
+        if let [only] = &figures[..] {
+            println!("  {}", only.comparison);
+        }
         println!("report: {}", dir.path().join("report.html").display());
     }
     Ok(ExitCode::SUCCESS)

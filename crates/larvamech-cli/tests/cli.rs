@@ -537,3 +537,117 @@ fn runaway_sizes_are_refused_before_running() {
             "--nodes = 100000 is not allowed: normal modes are computed from the dense",
         ));
 }
+
+#[test]
+fn exact_scheme_runs_from_a_config_and_reports_its_events() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SHORT_WAVE
+        .replace(
+            "dt = 1e-3",
+            "scheme = \"exact\"\ndt = 1e-2\nstop_at_rest = true",
+        )
+        .replace("t_end = 2.0", "t_end = 40.0");
+    let config = write_config(tmp.path(), &text);
+    let out = tmp.path().join("out");
+    larvamech()
+        .arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("closed-form spans and"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scheme"], "exact");
+    assert_eq!(summary["status"], "at_rest");
+    assert!(summary["events"].as_u64().unwrap() > 0);
+    assert!(summary["energy"]["balance_error"].as_f64().unwrap() < 1e-10);
+    // The samples sit on the dt × record_every grid of the config, then the rest time.
+    let csv = fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let times: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times[1], 0.1);
+    assert_eq!(
+        *times.last().unwrap(),
+        summary["rest_time"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn event_limit_is_reported_with_exit_code_3_and_the_results_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SHORT_WAVE.replace("dt = 1e-3", "scheme = \"exact\"\nmax_events = 2");
+    let config = write_config(tmp.path(), &text);
+    let out = tmp.path().join("out");
+    larvamech()
+        .arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(3)
+        .stderr(
+            predicate::str::contains("after").and(predicate::str::contains("run.max_events = 2")),
+        );
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "too_many_events");
+    assert!(summary["event_limit"]["events"].as_u64().unwrap() > 2);
+    let err = refused(&SHORT_WAVE.replace("dt = 1e-3", "scheme = \"exact\"\nmax_events = 0"));
+    assert!(
+        err.contains("run.max_events = 0 is not allowed: must be >= 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn convergence_command_writes_the_study_and_states_the_papers_test() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("conv");
+    larvamech()
+        .args([
+            "convergence",
+            "--quiet",
+            "--dt-max",
+            "1e-2",
+            "--dt-min",
+            "1e-3",
+            "--t-end",
+            "5",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    for f in [
+        "report.html",
+        "claims.json",
+        "convergence/convergence.png",
+        "convergence/convergence.svg",
+        "convergence/convergence_errors.csv",
+        "convergence/convergence_orders.csv",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let claims = fs::read_to_string(out.join("claims.json")).unwrap();
+    assert!(claims.contains("euler_ledger_criterion"));
+    larvamech()
+        .args([
+            "convergence",
+            "--dt-max",
+            "1e-3",
+            "--dt-min",
+            "1e-2",
+            "--out",
+        ])
+        .arg(tmp.path().join("bad"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "convergence_dt_min = 0.01 is not allowed",
+        ));
+}

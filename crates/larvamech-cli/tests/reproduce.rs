@@ -24,6 +24,12 @@ const REDUCED: &[&str] = &[
     "fig7_points=5",
     "--set",
     "fig7_window=20",
+    "--set",
+    "convergence_dt_min=1e-3",
+    "--set",
+    "convergence_fit_dt_max=1e-2",
+    "--set",
+    "convergence_t_end=5",
 ];
 
 fn reproduce(out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
@@ -47,8 +53,18 @@ fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
         .stdout(predicate::str::contains("claims confirmed"));
 
     let ids = [
-        "fig3a", "fig3b", "fig3c", "fig4a", "fig4b", "fig4c", "fig5a", "fig5b", "fig6", "fig7a",
+        "fig3a",
+        "fig3b",
+        "fig3c",
+        "fig4a",
+        "fig4b",
+        "fig4c",
+        "fig5a",
+        "fig5b",
+        "fig6",
+        "fig7a",
         "fig7b",
+        "convergence",
     ];
     let html = fs::read_to_string(out.join("report.html")).unwrap();
     let md = fs::read_to_string(out.join("report.md")).unwrap();

@@ -37,6 +37,7 @@ const FIGURES: &[(&str, FigureFn)] = &[
     ("fig6", fig6),
     ("fig7a", fig7a),
     ("fig7b", fig7b),
+    ("convergence", crate::convergence::convergence),
 ];
 
 /// The ids of every figure, in order.
@@ -62,7 +63,7 @@ pub fn all_figures(p: &ReproduceParams) -> Vec<Figure> {
 
 const PAIRS: [(f64, f64); 4] = [(0.1, 0.4), (0.9, 0.4), (0.1, 1.0), (0.9, 1.0)];
 
-fn friction(gamma_fb: f64, gamma_ks: f64) -> FrictionParams {
+pub(crate) fn friction(gamma_fb: f64, gamma_ks: f64) -> FrictionParams {
     FrictionParams {
         gamma: 0.9,
         gamma_fb,
@@ -70,7 +71,7 @@ fn friction(gamma_fb: f64, gamma_ks: f64) -> FrictionParams {
     }
 }
 
-fn body(nodes: usize, topology: Topology, pinned: Vec<usize>) -> BodyParams {
+pub(crate) fn body(nodes: usize, topology: Topology, pinned: Vec<usize>) -> BodyParams {
     BodyParams {
         nodes,
         topology,
@@ -78,7 +79,7 @@ fn body(nodes: usize, topology: Topology, pinned: Vec<usize>) -> BodyParams {
     }
 }
 
-fn settings(dt: f64, t_end: f64, record_every: u64, stop_at_rest: bool) -> RunSettings {
+pub(crate) fn settings(dt: f64, t_end: f64, record_every: u64, stop_at_rest: bool) -> RunSettings {
     RunSettings {
         scheme: Scheme::Symplectic,
         dt,
@@ -90,7 +91,7 @@ fn settings(dt: f64, t_end: f64, record_every: u64, stop_at_rest: bool) -> RunSe
 }
 
 /// Runs a configuration the figures build themselves; every value is valid by construction.
-fn simulate(
+pub(crate) fn simulate(
     params: ModelParams,
     controller: &dyn Controller,
     x: Vec<f64>,
@@ -110,7 +111,7 @@ fn simulate(
     (result, traj)
 }
 
-fn head_compressed(n: usize, c: f64) -> Vec<f64> {
+pub(crate) fn head_compressed(n: usize, c: f64) -> Vec<f64> {
     let mut x = vec![0.0; n];
     x[n - 1] = -c;
     x
@@ -122,18 +123,18 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn fmt_list(v: &[f64]) -> String {
+pub(crate) fn fmt_list(v: &[f64]) -> String {
     v.iter()
         .map(|x| format!("{x}"))
         .collect::<Vec<_>>()
         .join(", ")
 }
 
-fn param(name: &str, value: impl ToString) -> (String, String) {
+pub(crate) fn param(name: &str, value: impl ToString) -> (String, String) {
     (name.to_string(), value.to_string())
 }
 
-fn lines(title: &str, x_label: &str, y_label: &str, series: Vec<Series>) -> Panel {
+pub(crate) fn lines(title: &str, x_label: &str, y_label: &str, series: Vec<Series>) -> Panel {
     Panel::Lines {
         title: title.into(),
         x_label: x_label.into(),
@@ -142,10 +143,11 @@ fn lines(title: &str, x_label: &str, y_label: &str, series: Vec<Series>) -> Pane
         x_bands: vec![],
         x_marks: vec![],
         log_y: false,
+        log_x: false,
     }
 }
 
-fn series(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
+pub(crate) fn series(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
     Series {
         name: name.into(),
         x,
@@ -348,6 +350,7 @@ fn fig3a(p: &ReproduceParams) -> Figure {
                 x_bands: vec![(lo, hi, "held by static friction".into())],
                 x_marks: vec![],
                 log_y: false,
+                log_x: false,
             },
         ],
         claims: vec![band_claim, overshoot_claim],
@@ -412,6 +415,7 @@ fn phase_figure(p: &ReproduceParams, id: &str, vary_fb: bool) -> Figure {
             x_bands: bands,
             x_marks: vec![],
             log_y: false,
+            log_x: false,
         }],
         claims: vec![],
     }
@@ -908,6 +912,7 @@ fn resonance_figure(p: &ReproduceParams, id: &str, f: FrictionParams) -> Figure 
             x_bands: vec![],
             x_marks: modes,
             log_y: true,
+            log_x: false,
         }],
         claims,
     }
@@ -1303,6 +1308,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
             x_bands: vec![],
             x_marks: roots.iter().flatten().copied().collect(),
             log_y: false,
+            log_x: false,
         }],
         claims,
     }

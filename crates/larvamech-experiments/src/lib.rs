@@ -5,6 +5,7 @@
 //! maps) plus the [`Table`]s behind it; front ends draw and write them. Sweeps run in parallel
 //! with rayon and collect in input order, so results do not depend on the thread count.
 
+mod convergence;
 mod figures;
 mod params;
 
@@ -52,6 +53,8 @@ pub enum Panel {
         x_marks: Vec<f64>,
         /// Logarithmic y axis.
         log_y: bool,
+        /// Logarithmic x axis (drawn with a marker at every point).
+        log_x: bool,
     },
     /// A heat map of `values[row][col]` over columns `x` and labelled rows.
     Heatmap {

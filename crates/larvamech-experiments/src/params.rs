@@ -92,6 +92,14 @@ reproduce_params! {
     fig7b_d: f64 = f64::INFINITY,
     /// Continuous locomotion (Figs. 6, 7B): in the last fig7_tail_fraction of the window every node slides and the centre of mass advances.
     fig7_tail_fraction: f64 = 0.25,
+    /// Largest time step of the convergence study (steps run 1, 2, 5 per decade down to convergence_dt_min).
+    convergence_dt_max: f64 = 1e-1,
+    /// Smallest time step of the convergence study.
+    convergence_dt_min: f64 = 1e-5,
+    /// Observed orders are fitted over the steps at most this large (the asymptotic range).
+    convergence_fit_dt_max: f64 = 2e-4,
+    /// Duration of the convergence study's runs (its errors are of the state at this time).
+    convergence_t_end: f64 = 40.0,
 }
 
 impl ReproduceParams {
@@ -110,6 +118,10 @@ impl ReproduceParams {
             ("fig5_dt", self.fig5_dt),
             ("fig7_window", self.fig7_window),
             ("fig7_beta_max", self.fig7_beta_max),
+            ("convergence_dt_max", self.convergence_dt_max),
+            ("convergence_dt_min", self.convergence_dt_min),
+            ("convergence_t_end", self.convergence_t_end),
+            ("convergence_fit_dt_max", self.convergence_fit_dt_max),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -147,6 +159,33 @@ impl ReproduceParams {
                 ));
             }
         }
+        if self.convergence_dt_min > self.convergence_dt_max {
+            return Err(ParamError::new(
+                Field::Other("convergence_dt_min"),
+                self.convergence_dt_min,
+                format!(
+                    "must not exceed convergence_dt_max = {}",
+                    self.convergence_dt_max
+                ),
+            ));
+        }
+        if self.convergence_dt_max > self.convergence_t_end {
+            return Err(ParamError::new(
+                Field::Other("convergence_dt_max"),
+                self.convergence_dt_max,
+                format!(
+                    "must not exceed convergence_t_end = {}",
+                    self.convergence_t_end
+                ),
+            ));
+        }
+        if self.convergence_t_end / self.convergence_dt_min > 1e9 {
+            return Err(ParamError::new(
+                Field::Other("convergence_dt_min"),
+                self.convergence_dt_min,
+                "convergence_t_end / convergence_dt_min must be at most 1e9 steps",
+            ));
+        }
         if !(self.fig7_tail_fraction > 0.0 && self.fig7_tail_fraction <= 1.0) {
             return Err(ParamError::new(
                 Field::Other("fig7_tail_fraction"),
@@ -166,6 +205,9 @@ impl ReproduceParams {
             fig5_cycles: 30.0,
             fig5_dt: 1e-2,
             fig7_points: 9,
+            convergence_dt_min: 1e-4,
+            convergence_fit_dt_max: 1e-3,
+            convergence_t_end: 20.0,
             ..Self::default()
         }
     }

@@ -118,7 +118,15 @@ fn unsaturated_energy_change_crosses_zero_once() {
 #[test]
 fn every_figure_has_panels_tables_and_consistent_data() {
     let p = ReproduceParams::reduced();
-    for id in ["fig3a", "fig3b", "fig3c", "fig4a", "fig4b", "fig6"] {
+    for id in [
+        "fig3a",
+        "fig3b",
+        "fig3c",
+        "fig4a",
+        "fig4b",
+        "fig6",
+        "convergence",
+    ] {
         let fig = run_figure(id, &p).unwrap();
         assert_eq!(fig.id, id);
         assert!(!fig.panels.is_empty() && !fig.tables.is_empty() && !fig.caption.is_empty());
@@ -140,7 +148,7 @@ fn every_figure_has_panels_tables_and_consistent_data() {
             }
         }
     }
-    assert_eq!(figure_ids().len(), 11);
+    assert_eq!(figure_ids().len(), 12);
     assert!(run_figure("fig99", &p).is_none());
 }
 
@@ -172,4 +180,41 @@ fn parameters_are_validated_and_listed() {
         p.entries().iter().all(|e| !e.2.is_empty()),
         "every parameter is documented"
     );
+}
+
+#[test]
+fn fixed_step_schemes_converge_to_the_exact_solution_at_first_order() {
+    // Reduced: dt from 1e-1 to 1e-4 over t ∈ [0, 20], orders fitted over dt ≤ 1e-3. There
+    // semi-implicit Euler is first order; forward Euler at least first order (at dt = 1e-3 it
+    // still miscounts the passive wave's movements, so its error falls faster than dt at first).
+    let p = ReproduceParams::reduced();
+    let fig = run_figure("convergence", &p).unwrap();
+    let orders = table(&fig, "convergence_orders");
+    assert_eq!(orders.rows.len(), 4);
+    for row in &orders.rows {
+        let (case, scheme, order) = (row[0], row[1], row[2]);
+        let allowed = if scheme == 1.0 { 0.8..1.3 } else { 0.8..3.0 };
+        assert!(
+            allowed.contains(&order),
+            "case {case} scheme {scheme}: observed order {order}"
+        );
+    }
+    let errors = table(&fig, "convergence_errors");
+    // At the smallest step every run counts the exact movements and the errors are small.
+    let dt_min = errors
+        .rows
+        .iter()
+        .map(|r| r[2])
+        .fold(f64::INFINITY, f64::min);
+    for r in errors.rows.iter().filter(|r| r[2] == dt_min) {
+        assert!(r[3] < 0.05, "state error {} at dt {dt_min}", r[3]);
+    }
+    let exact = table(&fig, "convergence_exact");
+    for r in &exact.rows {
+        assert!(r[5] < 1e-12, "exact ledger {}", r[5]);
+        assert!(r[1] > 10.0, "events {}", r[1]);
+    }
+    // The paper's 1 % test for forward Euler at dt = 1e-3 is reported as a claim.
+    assert_eq!(fig.claims.len(), 1);
+    assert_eq!(fig.claims[0].id, "euler_ledger_criterion");
 }

@@ -751,7 +751,11 @@ impl Exact {
             }
         }
         ledger.viscous += h * self.two_zeta * viscous;
-        ledger.muscle_work += h * self.beta * linear - self.limit_or_zero() * saturated;
+        ledger.muscle_work += h * self.beta * linear;
+        if saturated != 0.0 {
+            // Only with a finite limit: no muscle saturates at d = ∞.
+            ledger.muscle_work -= self.limit * saturated;
+        }
 
         for (d, (amplitude, _, _, nodes)) in self.drives.iter().enumerate() {
             let ci = 2 * n + 1 + 2 * d;
@@ -764,10 +768,6 @@ impl Exact {
         self.coeffs = rate;
         self.coeffs2 = speed;
         self.powers = owned;
-    }
-
-    fn limit_or_zero(&self) -> f64 {
-        if self.muscles { self.limit } else { 0.0 }
     }
 
     /// The augmented state at `σ = s` of the current span into `self.z`.

@@ -285,3 +285,109 @@ fn fixed_step_schemes_converge_to_exact_at_first_order() {
         }
     }
 }
+
+/// Non-friction force on every node (MODEL.md §2) from a recorded sample.
+fn forces(model: &Model, x: &[f64], v: &[f64], u: &[f64]) -> Vec<f64> {
+    let mut f = vec![0.0; x.len()];
+    for (j, seg) in model.segments().iter().enumerate() {
+        let t =
+            (x[seg.head] - x[seg.tail]) + 2.0 * model.zeta() * (v[seg.head] - v[seg.tail]) + u[j];
+        f[seg.tail] += t;
+        f[seg.head] -= t;
+    }
+    f
+}
+
+#[test]
+fn exact_refuses_controllers_it_cannot_solve_exactly() {
+    let model = Model::new(ModelParams::default()).unwrap();
+    let wave = Prescribed::new(|t: f64, u: &mut [f64]| u.fill(t.sin()));
+    let err = Simulation::new(&model, &wave, State::at_rest(&model), exact(1.0))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.starts_with("run.scheme = exact is not allowed"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_event_limit_stops_a_run_with_a_count_instead_of_hanging() {
+    let (result, _) = simulate(
+        params(11, Topology::Ring, vec![], paper_friction(0.9), 0.0),
+        &Passive,
+        head_compressed(11, 2.0),
+        vec![0.0; 11],
+        RunSettings {
+            max_events: 5,
+            ..exact(40.0)
+        },
+    );
+    match result.termination {
+        Termination::TooManyEvents { t, events } => {
+            assert!(events > 5 && t > 0.0 && t < 40.0, "{events} at {t}");
+            assert_eq!(result.state.t, t);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
+
+    /// Over random bodies, frictions, feedback and starts: the exact ledger balances to
+    /// rounding, no resting node is held by more than its static band, and where the fixed-step
+    /// count has converged (dt = 2e-5 and 1e-5 agree) the exact scheme counts the same
+    /// movements.
+    #[test]
+    fn exact_runs_balance_respect_static_friction_and_count_movements(
+        zeta in 0.0..0.6f64,
+        gamma in 0.2..1.2f64,
+        gamma_fb in 0.2..1.0f64,
+        gamma_ks in 0.0..1.0f64,
+        beta in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0..0.4f64],
+        limit in proptest::prop_oneof![proptest::strategy::Just(f64::INFINITY), 0.02..0.5f64],
+        compression in 0.5..3.0f64,
+        topology in proptest::sample::select(Topology::ALL.to_vec()),
+    ) {
+        let mut p = params(11, topology, vec![], FrictionParams { gamma, gamma_fb, gamma_ks }, zeta);
+        p.muscle_limit = limit;
+        let model = Model::new(p.clone()).unwrap();
+        let controller = PositiveFeedback::new(beta).unwrap();
+        let t_end = 4.0;
+        let x0 = head_compressed(11, compression);
+        let (result, traj) = simulate(p.clone(), &controller, x0.clone(), vec![0.0; 11], exact(t_end));
+        proptest::prop_assert!(result.energy.balance_error < 1e-10, "{:?}", result.energy);
+        let (low, high) = model.friction().static_band();
+        for k in 0..traj.len() - 1 {
+            let (x, v, u) = (traj.x_at(k), traj.v_at(k), traj.u_at(k));
+            let v_next = traj.v_at(k + 1);
+            let f = forces(&model, x, v, u);
+            for i in 0..11 {
+                let fi = match model.rigid_pair() {
+                    Some((a, b)) if i == a || i == b => 0.5 * (f[a] + f[b]),
+                    _ => f[i],
+                };
+                // At rest from one sample to the next: held, so inside the band. (A node at rest
+                // at a sample may be breaking away at that instant, as at t = 0.)
+                if v[i] == 0.0 && v_next[i] == 0.0 && !model.is_pinned(i) {
+                    proptest::prop_assert!(
+                        low - 1e-9 <= fi && fi <= high + 1e-9,
+                        "t {}: node {i} at rest under {fi}, band [{low}, {high}]", traj.t[k]
+                    );
+                }
+            }
+        }
+        let count = |dt| {
+            simulate(p.clone(), &controller, x0.clone(), vec![0.0; 11], RunSettings {
+                record_every: 1_000_000,
+                ..settings(Scheme::Symplectic, dt, t_end)
+            }).0.movements()
+        };
+        let (coarse, fine) = (count(2e-5), count(1e-5));
+        if coarse == fine {
+            proptest::prop_assert_eq!(result.movements(), fine);
+        }
+    }
+}
