@@ -37,4 +37,11 @@ for n, b in [(11, 8), (11, 64), (11, 512), (5, 64), (21, 64), (51, 64), (101, 64
 t = ns_per_iter("batched", "node_steps_all_cores_n11", 512) * 1e-9
 rate = STEPS * 11 * 512 / t
 print(f"| batched, all cores, N = 11, 512 bodies, node-steps/s | {rate:.3g} | NumPy (512 bodies, one core) {nb:.3g} | {rate / nb:.1f}x |")
+print()
+print("| whole run | exact, µs | symplectic dt = 1e-3, µs | symplectic / exact |")
+print("|---|---|---|---|")
+for case in ["fig4a_gfb0.9_to_rest", "fig4a_gfb0.4_to_rest", "fig6_40_time_units"]:
+    e = ns_per_iter("exact", "exact", case) * 1e-3
+    f = ns_per_iter("exact", "symplectic_dt1e-3", case) * 1e-3
+    print(f"| {case} | {e:.0f} | {f:.0f} | {f / e:.1f}x |")
 PY

@@ -274,3 +274,47 @@ fn oversized_sweeps_are_refused() {
             "the sweep has 100000000 runs; at most 10000000",
         ));
 }
+
+#[test]
+fn scheme_can_be_swept_and_exact_rows_count_events() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "\"run.scheme\" = [\"symplectic\", \"exact\"]\n\"friction.gamma_fb\" = [0.4, 1.0]\n",
+    );
+    let out = tmp.path().join("out");
+    sweep(&file, &out, &["--quiet"], "2").success();
+    let rows = table(&out);
+    let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    let (scheme, events, movements) = (col("run.scheme"), col("events"), col("movements"));
+    assert_eq!(rows.len(), 5);
+    // The first key varies slowest: rows 1–2 symplectic (no events), 3–4 exact.
+    for r in &rows[1..3] {
+        assert_eq!(r[scheme], "symplectic");
+        assert_eq!(r[events], "0");
+    }
+    for r in &rows[3..5] {
+        assert_eq!(r[scheme], "exact");
+        assert!(r[events].parse::<u64>().unwrap() > 0);
+    }
+    // An exact row is the run of its config: compare with `larvamech run`.
+    let config = tmp.path().join("one.toml");
+    fs::write(
+        &config,
+        BASE.replace("[run]", "[run]\nscheme = \"exact\"")
+            .replace("gamma_fb = 0.4", "gamma_fb = 1.0"),
+    )
+    .unwrap();
+    let one = tmp.path().join("one");
+    Command::cargo_bin("larvamech")
+        .unwrap()
+        .args(["run", "--quiet", "--out"])
+        .arg(&one)
+        .arg(&config)
+        .assert()
+        .success();
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(rows[4][movements], summary["movements"].to_string());
+    assert_eq!(rows[4][events], summary["events"].to_string());
+}

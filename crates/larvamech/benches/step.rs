@@ -117,5 +117,55 @@ fn batched(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_body, batched);
+/// The exact scheme against semi-implicit Euler at the paper's step, on whole runs: the Fig. 4A
+/// passive wave to rest (both frictions), and 40 time units of Fig. 6 feedback locomotion.
+fn exact_vs_fixed_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("exact");
+    g.sample_size(20);
+    let fig4a = |gamma_fb: f64| {
+        let mut p = ModelParams::default();
+        p.friction.gamma_fb = gamma_fb;
+        Model::new(p).unwrap()
+    };
+    let fig6 = {
+        let mut p = ModelParams::default();
+        p.friction.gamma_fb = 0.4;
+        p.muscle_limit = 0.1;
+        Model::new(p).unwrap()
+    };
+    let feedback = PositiveFeedback::new(0.105).unwrap();
+    let cases: [(&str, Model, &dyn Controller, bool); 3] = [
+        ("fig4a_gfb0.9_to_rest", fig4a(0.9), &Passive, true),
+        ("fig4a_gfb0.4_to_rest", fig4a(0.4), &Passive, true),
+        ("fig6_40_time_units", fig6, &feedback, false),
+    ];
+    for (name, m, controller, to_rest) in &cases {
+        let s = start(m);
+        for (scheme, label) in [
+            (Scheme::Exact, "exact"),
+            (Scheme::Symplectic, "symplectic_dt1e-3"),
+        ] {
+            let settings = RunSettings {
+                scheme,
+                dt: 1e-3,
+                t_end: if *to_rest { 100.0 } else { 40.0 },
+                record_every: 1 << 40,
+                stop_at_rest: *to_rest,
+                ..RunSettings::default()
+            };
+            g.bench_with_input(BenchmarkId::new(label, name), name, |b, _| {
+                b.iter(|| {
+                    black_box(
+                        run(m, *controller, s.clone(), settings, &mut NoRecord)
+                            .unwrap()
+                            .movements(),
+                    )
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, one_body, batched, exact_vs_fixed_step);
 criterion_main!(benches);

@@ -58,6 +58,8 @@ const PROBE_TERMS: usize = 6;
 const TRUNCATION: f64 = 1e-17;
 /// Event functions within this many roundoffs (of their magnitude) of zero are on their boundary.
 const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
+/// The next span is this many times the time to the last event (or the last span).
+const SPAN_GROWTH: f64 = 2.0;
 /// Events at one instant, in a row, after which the run is declared chattering.
 const MAX_STALLED: u32 = 1000;
 /// Iterations of the safe root search on one event function before it settles for a
@@ -160,6 +162,8 @@ pub struct Exact {
     counted: Vec<bool>,
     initialised: bool,
     stalled: u32,
+    /// Length of the next span (adapted to the spacing of events, at most `θ / ‖A‖∞`).
+    span: f64,
 
     // Scratch, sized once.
     /// Taylor terms `w_k`, `(MAX_TERMS + 1) × dim`, row-major.
@@ -251,6 +255,7 @@ impl Exact {
             counted: vec![false; n],
             initialised: false,
             stalled: 0,
+            span: f64::INFINITY,
             w: vec![0.0; (MAX_TERMS + 1) * dim],
             f: vec![0.0; (MAX_TERMS + 1) * n],
             terms: 0,
@@ -408,29 +413,51 @@ impl Exact {
     fn event_coefficients(&self, e: EventFn, out: &mut [f64], scale_v: f64, scale_f: f64) -> f64 {
         let (n, dim) = (self.n, self.dim);
         let c0 = self.idx_const();
-        let command = |w: &[f64], j: usize| {
-            let h = if j + 1 == n { 0 } else { j + 1 };
-            -self.beta * (w[n + h] - w[n + j])
+        let terms = self.terms;
+        let out = &mut out[..terms];
+        // Column `i` of the terms: component i of every w_k.
+        let column = |i: usize, out: &mut [f64], sign: f64, offset: f64| {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = sign * self.w[k * dim + i] + if k == 0 { offset } else { 0.0 };
+            }
         };
-        for k in 0..self.terms {
-            let w = &self.w[k * dim..(k + 1) * dim];
-            let f = &self.f[k * n..(k + 1) * n];
-            out[k] = match e {
-                EventFn::Velocity(i) => {
-                    let v = w[n + i];
-                    if self.node[i] == NodeMode::Backward {
-                        -v
-                    } else {
-                        v
-                    }
+        match e {
+            EventFn::Velocity(i) => {
+                let sign = if self.node[i] == NodeMode::Backward {
+                    -1.0
+                } else {
+                    1.0
+                };
+                column(n + i, out, sign, 0.0);
+            }
+            EventFn::BandHigh(i) | EventFn::BandLow(i) => {
+                let (sign, edge) = if matches!(e, EventFn::BandHigh(_)) {
+                    (-1.0, self.band_high)
+                } else {
+                    (1.0, -self.band_low)
+                };
+                for (k, o) in out.iter_mut().enumerate() {
+                    let f = self.table_force(&self.f[k * n..(k + 1) * n], i);
+                    *o = sign * f + edge * self.w[k * dim + c0];
                 }
-                EventFn::BandHigh(i) => self.band_high * w[c0] - self.table_force(f, i),
-                EventFn::BandLow(i) => self.table_force(f, i) - self.band_low * w[c0],
-                EventFn::MuscleOn(j) => -command(w, j),
-                EventFn::MuscleOff(j) => command(w, j),
-                EventFn::MuscleSaturate(j) => self.limit * w[c0] - command(w, j),
-                EventFn::MuscleRelease(j) => command(w, j) - self.limit * w[c0],
-            };
+            }
+            EventFn::MuscleOn(j)
+            | EventFn::MuscleOff(j)
+            | EventFn::MuscleSaturate(j)
+            | EventFn::MuscleRelease(j) => {
+                let h = if j + 1 == n { 0 } else { j + 1 };
+                let (sign, edge) = match e {
+                    EventFn::MuscleOn(_) => (-1.0, 0.0),
+                    EventFn::MuscleOff(_) => (1.0, 0.0),
+                    EventFn::MuscleSaturate(_) => (-1.0, self.limit),
+                    _ => (1.0, -self.limit),
+                };
+                for (k, o) in out.iter_mut().enumerate() {
+                    let w = &self.w[k * dim..(k + 1) * dim];
+                    let command = -self.beta * (w[n + h] - w[n + j]);
+                    *o = sign * command + if edge != 0.0 { edge * w[c0] } else { 0.0 };
+                }
+            }
         }
         let magnitude = match e {
             EventFn::Velocity(_) => scale_v,
@@ -943,7 +970,9 @@ impl Integrator for Exact {
                 return Advance::Reached;
             }
 
-            let mut h = self.max_span().min(remaining);
+            // Spans adapt to the spacing of events: a span much longer than the next event only
+            // costs Taylor terms that are never used.
+            let mut h = self.span.min(self.max_span()).min(remaining);
             loop {
                 self.load(state);
                 if self.series(h, MAX_TERMS) || h < 1e-300 {
@@ -978,6 +1007,11 @@ impl Integrator for Exact {
             }
             state.t = t_new;
             tally.steps += 1;
+            self.span = if event.is_some() {
+                (SPAN_GROWTH * s * h).max(self.max_span() / 64.0)
+            } else {
+                SPAN_GROWTH * h
+            };
             if event.is_some() {
                 let changes = self.resolve(state, tally);
                 tally.events += changes;

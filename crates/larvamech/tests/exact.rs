@@ -391,3 +391,114 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn driven_body_with_friction_balances_and_matches_symplectic() {
+    // Fig. 5B's setting: F cos(ωt) on the tail of a body with friction, from rest. Stuck nodes
+    // break away as the drive's force grows; the drive's work enters the ledger exactly.
+    let mut p = params(11, Topology::Ring, vec![], paper_friction(0.4), 0.05);
+    p.drives = vec![Drive {
+        nodes: vec![0],
+        amplitude: 1.0,
+        omega: 0.6,
+        phase: 0.3,
+    }];
+    let (result, _) = simulate(
+        p.clone(),
+        &Passive,
+        vec![0.0; 11],
+        vec![0.0; 11],
+        exact(30.0),
+    );
+    assert!(result.energy.drive_work > 0.0);
+    assert!(result.energy.balance_error < 1e-10, "{:?}", result.energy);
+    let (fine, _) = simulate(
+        p,
+        &Passive,
+        vec![0.0; 11],
+        vec![0.0; 11],
+        RunSettings {
+            record_every: 1_000_000,
+            ..settings(Scheme::Symplectic, 1e-5, 30.0)
+        },
+    );
+    assert_eq!(result.movements(), fine.movements());
+    for (a, b) in result.state.x.iter().zip(&fine.state.x) {
+        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn breakaway_with_equal_static_and_kinetic_friction_is_not_mistaken_for_a_stop() {
+    // γ_ks = 1 (Fig. 3C): at breakaway the force exactly balances kinetic friction, so the
+    // velocity starts with zero value and zero slope. The integrator must let the node go.
+    let fr = FrictionParams {
+        gamma: 0.9,
+        gamma_fb: 0.4,
+        gamma_ks: 1.0,
+    };
+    let (result, _) = simulate(
+        params(11, Topology::Ring, vec![], fr, 0.0),
+        &Passive,
+        head_compressed(11, 2.0),
+        vec![0.0; 11],
+        RunSettings {
+            stop_at_rest: true,
+            ..exact(100.0)
+        },
+    );
+    assert_eq!(result.termination, Termination::AtRest);
+    assert!(result.movements() > 2);
+    assert!(result.energy.balance_error < 1e-12, "{:?}", result.energy);
+    let (fine, _) = simulate(
+        params(11, Topology::Ring, vec![], fr, 0.0),
+        &Passive,
+        head_compressed(11, 2.0),
+        vec![0.0; 11],
+        RunSettings {
+            stop_at_rest: true,
+            record_every: 1_000_000,
+            ..settings(Scheme::Symplectic, 1e-5, 100.0)
+        },
+    );
+    assert_eq!(result.movements(), fine.movements());
+    assert!((result.rest_time.unwrap() - fine.rest_time.unwrap()).abs() < 1e-3);
+}
+
+#[test]
+fn pinned_nodes_and_exact_output_grid() {
+    // Fig. 3's one boundary between two pinned neighbours, released outside its band, sampled
+    // on the config's grid: samples land exactly on multiples of dt × record_every.
+    let (result, traj) = simulate(
+        params(3, Topology::Open, vec![0, 2], paper_friction(0.4), 0.25),
+        &Passive,
+        vec![0.0, 1.5, 0.0],
+        vec![0.0; 3],
+        RunSettings {
+            dt: 0.01,
+            record_every: 7,
+            ..exact(10.0)
+        },
+    );
+    for (k, &t) in traj.t.iter().enumerate() {
+        assert_eq!(t, ((7 * k) as f64 * 0.01).min(10.0), "sample {k}");
+        assert_eq!(traj.x_at(k)[0], 0.0);
+        assert_eq!(traj.x_at(k)[2], 0.0);
+    }
+    // Stiffness 2, damping 4ζ: it slides back and turns after half a damped period π/ω_d,
+    // ω_d = √(2 - 4ζ²) — beyond the band there (MODEL.md §6), so it sets off forward at once.
+    let wd = (2.0 - 4.0 * 0.25f64 * 0.25).sqrt();
+    let t_turn = PI / wd;
+    assert!(result.movements() >= 2);
+    let forward = traj
+        .t
+        .iter()
+        .zip(traj.v.chunks(3))
+        .find(|(_, v)| v[1] > 0.0)
+        .map(|(t, _)| *t)
+        .unwrap();
+    assert!(
+        forward > t_turn && forward <= t_turn + 0.07,
+        "{forward} vs {t_turn}"
+    );
+}
