@@ -171,6 +171,8 @@ pub struct Exact {
     /// Non-friction force on each node of each term, `(MAX_TERMS + 1) × n`.
     f: Vec<f64>,
     terms: usize,
+    /// The span `h` the current terms were computed for.
+    span_of_terms: f64,
     tension: Vec<f64>,
     z: Vec<f64>,
     coeffs: Vec<f64>,
@@ -259,6 +261,7 @@ impl Exact {
             w: vec![0.0; (MAX_TERMS + 1) * dim],
             f: vec![0.0; (MAX_TERMS + 1) * n],
             terms: 0,
+            span_of_terms: 0.0,
             tension: vec![0.0; segments],
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
@@ -402,6 +405,7 @@ impl Exact {
             previous = size;
         }
         self.terms = k;
+        self.span_of_terms = h;
         self.w = w;
         self.f = f;
         self.tension = tension;
@@ -459,12 +463,16 @@ impl Exact {
                 }
             }
         }
+        // A velocity's Taylor coefficients past the first are the span times forces, so they
+        // carry the forces' rounding: at a breakaway with γ_ks = 1 the acceleration is a
+        // difference of two equal forces, zero to within the band function's tolerance.
+        let velocity = scale_v + self.span_of_terms * scale_f;
         let magnitude = match e {
-            EventFn::Velocity(_) => scale_v,
+            EventFn::Velocity(_) => velocity,
             EventFn::BandHigh(_) | EventFn::BandLow(_) => scale_f,
-            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => 2.0 * self.beta * scale_v,
+            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => 2.0 * self.beta * velocity,
             EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => {
-                2.0 * self.beta * scale_v + self.limit
+                2.0 * self.beta * velocity + self.limit
             }
         };
         TOL_ULPS * magnitude

@@ -336,7 +336,8 @@ fn the_event_limit_stops_a_run_with_a_count_instead_of_hanging() {
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
 
-    /// Over random bodies, frictions, feedback and starts: the exact ledger balances to
+    /// Over random bodies, frictions (γ_ks = 1 included), drives, feedback and starts: the
+    /// exact ledger balances to
     /// rounding, no resting node is held by more than its static band, and where the fixed-step
     /// count has converged (dt = 2e-5 and 1e-5 agree) the exact scheme counts the same
     /// movements.
@@ -345,7 +346,8 @@ proptest::proptest! {
         zeta in 0.0..0.6f64,
         gamma in 0.2..1.2f64,
         gamma_fb in 0.2..1.0f64,
-        gamma_ks in 0.0..1.0f64,
+        gamma_ks in proptest::prop_oneof![proptest::strategy::Just(1.0), 0.0..1.0f64],
+        drive in proptest::option::of((0.1..1.5f64, 0.2..2.0f64)),
         beta in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0..0.4f64],
         limit in proptest::prop_oneof![proptest::strategy::Just(f64::INFINITY), 0.02..0.5f64],
         compression in 0.5..3.0f64,
@@ -353,6 +355,9 @@ proptest::proptest! {
     ) {
         let mut p = params(11, topology, vec![], FrictionParams { gamma, gamma_fb, gamma_ks }, zeta);
         p.muscle_limit = limit;
+        if let Some((amplitude, omega)) = drive {
+            p.drives = vec![Drive { nodes: vec![0], amplitude, omega, phase: 0.0 }];
+        }
         let model = Model::new(p.clone()).unwrap();
         let controller = PositiveFeedback::new(beta).unwrap();
         let t_end = 4.0;
@@ -363,7 +368,12 @@ proptest::proptest! {
         for k in 0..traj.len() - 1 {
             let (x, v, u) = (traj.x_at(k), traj.v_at(k), traj.u_at(k));
             let v_next = traj.v_at(k + 1);
-            let f = forces(&model, x, v, u);
+            let mut f = forces(&model, x, v, u);
+            for d in model.drives() {
+                for &i in &d.nodes {
+                    f[i] += d.force(traj.t[k]);
+                }
+            }
             for i in 0..11 {
                 let fi = match model.rigid_pair() {
                     Some((a, b)) if i == a || i == b => 0.5 * (f[a] + f[b]),
@@ -501,4 +511,48 @@ fn pinned_nodes_and_exact_output_grid() {
         forward > t_turn && forward <= t_turn + 0.07,
         "{forward} vs {t_turn}"
     );
+}
+
+#[test]
+fn breakaway_against_damping_with_equal_static_and_kinetic_friction_does_not_chatter() {
+    // Found by a random search: a stuck node reaches the backward edge of its band while
+    // damping couples its force to its own motion. With γ_ks = 1 the breakaway starts with zero
+    // acceleration, to within the force's rounding; that rounding must not be read as "heading
+    // back", which would stick and release the node forever at one instant.
+    let fr = FrictionParams {
+        gamma: 0.7749426638302581,
+        gamma_fb: 0.6964441828036919,
+        gamma_ks: 1.0,
+    };
+    let x = vec![
+        0.5364584257557233,
+        0.2610728270398066,
+        -1.2370403828747598,
+        0.4207585231463903,
+        0.5869643546015704,
+        -1.0859342492990147,
+        -1.2150981827586311,
+        -1.0381330765740961,
+        0.2955472542329637,
+    ];
+    let mut v = vec![0.0; 9];
+    v[6] = -0.597637308655735;
+    let (result, _) = simulate(
+        params(9, Topology::Rigid, vec![], fr, 1.1358519791939914),
+        &Passive,
+        x,
+        v,
+        RunSettings {
+            max_events: 10_000,
+            record_every: 37,
+            ..exact(20.0)
+        },
+    );
+    assert!(
+        !matches!(result.termination, Termination::TooManyEvents { .. }),
+        "{:?} after {} events",
+        result.termination,
+        result.events
+    );
+    assert!(result.energy.balance_error < 1e-12);
 }
