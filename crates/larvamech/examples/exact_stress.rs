@@ -32,7 +32,11 @@ fn main() {
         p.friction.gamma_fb = 0.1 + rnd() * 1.2;
         p.friction.gamma_ks = if rnd() < 0.2 { 1.0 } else { rnd() };
         p.zeta = if rnd() < 0.3 { 0.0 } else { rnd() * 2.5 };
-        p.muscle_limit = if rnd() < 0.5 { f64::INFINITY } else { rnd() * 0.5 };
+        p.muscle_limit = if rnd() < 0.5 {
+            f64::INFINITY
+        } else {
+            rnd() * 0.5
+        };
         if rnd() < 0.3 {
             p.drives = vec![Drive {
                 nodes: vec![0],
@@ -46,7 +50,13 @@ fn main() {
         let controller = PositiveFeedback::new(beta).expect("valid gain");
         let mut x: Vec<f64> = (0..n).map(|_| (rnd() - 0.5) * 3.0).collect();
         let mut v: Vec<f64> = (0..n)
-            .map(|_| if rnd() < 0.5 { 0.0 } else { (rnd() - 0.5) * 2.0 })
+            .map(|_| {
+                if rnd() < 0.5 {
+                    0.0
+                } else {
+                    (rnd() - 0.5) * 2.0
+                }
+            })
             .collect();
         for i in 0..n {
             if model.is_pinned(i) {

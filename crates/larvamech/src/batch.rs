@@ -4,7 +4,8 @@
 //! chunk, lane `l` of every array belonging to body `l`: `x[i][l]` is node `i` of body `l`. Each
 //! step is the same sequence of operations as [`FixedStep`](crate::FixedStep), written lane-wise
 //! with the friction table and the stick rule as masks and selects (no branches on the data),
-//! so the compiler turns the inner loops into SIMD instructions. Because the operations and
+//! on eight-lane arrays ([`crate::lanes`]); the step runs under `pulp`'s run-time dispatch, so
+//! those become AVX-512 instructions on a CPU that has them (AVX2 or SSE2 otherwise). Because the operations and
 //! their order are those of the one-body path (no fused multiply–add), every result is
 //! bit-for-bit the one [`run`](crate::run) gives.
 //!
@@ -14,18 +15,18 @@
 use crate::control::{ControlLaw, Controller};
 use crate::error::{Divergence, Quantity};
 use crate::integrator::Scheme;
+use crate::lanes::{F8, M8};
 use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
 use crate::run::{RunResult, RunSettings, Termination};
 use crate::state::State;
-use wide::f64x8;
 
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
 pub const LANES: usize = 8;
 
 type V = [f64; LANES];
-/// Eight lanes in SIMD registers (AVX-512 if compiled for it, else pairs of SSE2 registers).
-type W = f64x8;
+/// Eight lanes: one AVX-512 register in the dispatched step ([`crate::lanes`]).
+type W = F8;
 
 /// Why a set of bodies cannot be run as one batch.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -171,7 +172,7 @@ impl Table {
     /// The friction table lane-wise, branch-free: returns (friction, acceleration, stuck mask),
     /// the same decisions as [`Friction::force`](crate::Friction::force).
     #[inline(always)]
-    fn apply(&self, v: W, f: W) -> (W, W, W) {
+    fn apply(&self, v: W, f: W) -> (W, W, M8) {
         let zero = W::splat(0.0);
         // At rest unless strictly positive or negative: NaN counts as at rest, as in the
         // one-body table (where neither comparison holds).
@@ -189,13 +190,36 @@ impl Table {
 }
 
 /// A lane mask from per-lane flags.
-fn mask(flags: [bool; LANES]) -> W {
-    W::new(flags.map(|b| if b { 1.0 } else { 0.0 })).simd_eq(W::splat(1.0))
+#[inline(always)]
+fn mask(flags: [bool; LANES]) -> M8 {
+    M8::from_flags(flags)
 }
 
-fn flags(m: W) -> [bool; LANES] {
-    let bits = m.to_bitmask();
-    std::array::from_fn(|l| bits & (1 << l) != 0)
+#[inline(always)]
+fn flags(m: M8) -> [bool; LANES] {
+    m.flags()
+}
+
+/// [`Chunk::evaluate`] compiled for the instruction set found at run time.
+struct Evaluate<'c, 'a>(&'c mut Chunk<'a>);
+
+impl pulp::WithSimd for Evaluate<'_, '_> {
+    type Output = [bool; LANES];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        self.0.evaluate()
+    }
+}
+
+/// [`Chunk::commit`] compiled for the instruction set found at run time.
+struct Commit<'c, 'a>(&'c mut Chunk<'a>, f64);
+
+impl pulp::WithSimd for Commit<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        self.0.commit(self.1)
+    }
 }
 
 /// One chunk of up to [`LANES`] bodies.
@@ -204,6 +228,8 @@ struct Chunk<'a> {
     body: [Option<usize>; LANES],
     models: [Option<&'a Model>; LANES],
     settings: RunSettings,
+    /// The SIMD instruction set found at run time (AVX-512 here): the step is compiled for it.
+    arch: pulp::Arch,
     n: usize,
     segments: usize,
     ring: bool,
@@ -258,6 +284,7 @@ impl<'a> Chunk<'a> {
             body: [None; LANES],
             models: [None; LANES],
             settings,
+            arch: pulp::Arch::new(),
             n,
             segments,
             ring: segments == n,
@@ -351,7 +378,8 @@ impl<'a> Chunk<'a> {
     fn step(&mut self) -> Vec<(usize, RunResult)> {
         let total = self.settings.steps();
         let h = self.settings.dt;
-        let at_rest = self.evaluate();
+        let arch = self.arch;
+        let at_rest = arch.dispatch(Evaluate(self));
         let mut finished = Vec::new();
         for l in 0..LANES {
             if self.done[l].is_some() {
@@ -369,7 +397,7 @@ impl<'a> Chunk<'a> {
                 self.done[l] = Some(Termination::Completed);
             }
         }
-        self.commit(h);
+        arch.dispatch(Commit(self, h));
         for l in 0..LANES {
             if self.done[l].is_some()
                 && let Some(body) = self.body[l].take()
@@ -384,6 +412,7 @@ impl<'a> Chunk<'a> {
     ///
     /// Each row of eight lanes is loaded into SIMD registers ([`W`]) and every decision is a
     /// mask and a select, in the one-body path's order of operations.
+    #[inline(always)]
     fn evaluate(&mut self) -> [bool; LANES] {
         let (n, segments, body) = (self.n, self.segments, self.n - 1);
         let zero = W::splat(0.0);
@@ -472,6 +501,7 @@ impl<'a> Chunk<'a> {
         flags(at_rest)
     }
 
+    #[inline(always)]
     fn commit(&mut self, h: f64) {
         let n = self.n;
         let symplectic = self.settings.scheme == Scheme::Symplectic;
