@@ -200,6 +200,47 @@ fn flags(m: M8) -> [bool; LANES] {
     m.flags()
 }
 
+/// The running terms of every lane's ledger, lane-wise.
+#[derive(Debug, Clone, Copy)]
+struct Accumulated {
+    viscous: W,
+    friction: W,
+    muscle_work: W,
+    drive_work: W,
+}
+
+impl Default for Accumulated {
+    fn default() -> Self {
+        let zero = W::splat(0.0);
+        Accumulated {
+            viscous: zero,
+            friction: zero,
+            muscle_work: zero,
+            drive_work: zero,
+        }
+    }
+}
+
+impl Accumulated {
+    /// Lane `l` starts from `ledger`'s terms.
+    fn reset(&mut self, l: usize, ledger: &Ledger) {
+        self.viscous.0[l] = ledger.viscous;
+        self.friction.0[l] = ledger.friction;
+        self.muscle_work.0[l] = ledger.muscle_work;
+        self.drive_work.0[l] = ledger.drive_work;
+    }
+    /// Lane `l`'s ledger: `opened`'s initial energy and the accumulated terms.
+    fn ledger(&self, l: usize, opened: Ledger) -> Ledger {
+        Ledger {
+            viscous: self.viscous.0[l],
+            friction: self.friction.0[l],
+            muscle_work: self.muscle_work.0[l],
+            drive_work: self.drive_work.0[l],
+            ..opened
+        }
+    }
+}
+
 /// [`Chunk::evaluate`] compiled for the instruction set found at run time.
 struct Evaluate<'c, 'a>(&'c mut Chunk<'a>);
 
@@ -262,7 +303,9 @@ struct Chunk<'a> {
     friction: Vec<W>,
     accel: Vec<W>,
     // Per-lane bookkeeping.
+    /// Each lane's ledger as opened (its `initial`); the running terms are in `accumulated`.
     ledger: [Ledger; LANES],
+    accumulated: Accumulated,
     movements: Vec<W>,
     rest_since: [Option<f64>; LANES],
     steps: [u64; LANES],
@@ -315,6 +358,7 @@ impl<'a> Chunk<'a> {
             friction: zero_rows(n),
             accel: zero_rows(n),
             ledger: [Ledger::default(); LANES],
+            accumulated: Accumulated::default(),
             movements: zero_rows(n),
             rest_since: [None; LANES],
             steps: [0; LANES],
@@ -361,6 +405,7 @@ impl<'a> Chunk<'a> {
         }
         let tally = Tally::open(model, initial);
         self.ledger[l] = tally.ledger;
+        self.accumulated.reset(l, &tally.ledger);
         let counts: Vec<f64> = tally.movements.iter().map(|&m| m as f64).collect();
         set(&mut self.movements, &counts);
         self.rest_since[l] = None;
@@ -568,24 +613,24 @@ impl<'a> Chunk<'a> {
             self.movements[i] += started.select(one, zero);
             self.x[i] = live.select(self.x_new[i], self.x[i]);
         }
-        let (viscous, muscle, friction) =
-            (viscous.to_array(), muscle.to_array(), friction.to_array());
+        // Accumulated lane-wise: each lane does the one-body path's `ledger.x += h * power`.
+        let acc = &mut self.accumulated;
+        acc.viscous = live.select(acc.viscous + hw * viscous, acc.viscous);
+        acc.muscle_work = live.select(acc.muscle_work + hw * muscle, acc.muscle_work);
+        acc.friction = live.select(acc.friction + friction, acc.friction);
+        for (d, nodes) in self.drive_nodes.iter().enumerate() {
+            // `Iterator::sum` of f64 starts from -0.0.
+            let mut speed = W::splat(-0.0);
+            for &i in nodes {
+                speed += half * (self.v[i] + self.v_new[i]);
+            }
+            let work = hw * W::new(self.drive[d]) * speed;
+            acc.drive_work = live.select(acc.drive_work + work, acc.drive_work);
+        }
         for l in 0..LANES {
             if !live_flags[l] {
                 continue;
             }
-            let ledger = &mut self.ledger[l];
-            ledger.viscous += h * viscous[l];
-            ledger.muscle_work += h * muscle[l];
-            for (d, nodes) in self.drive_nodes.iter().enumerate() {
-                ledger.drive_work += h
-                    * self.drive[d][l]
-                    * nodes
-                        .iter()
-                        .map(|&i| 0.5 * (self.v[i].to_array()[l] + self.v_new[i].to_array()[l]))
-                        .sum::<f64>();
-            }
-            ledger.friction += friction[l];
             self.steps[l] += 1;
             self.t[l] = self.origin[l] + self.steps[l] as f64 * h;
         }
@@ -602,7 +647,7 @@ impl<'a> Chunk<'a> {
             x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
             v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
         };
-        let energy = self.ledger[l].report(model, &state);
+        let energy = self.accumulated.ledger(l, self.ledger[l]).report(model, &state);
         RunResult {
             termination: self.done[l].clone().unwrap_or(Termination::Completed),
             centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
