@@ -647,7 +647,10 @@ impl<'a> Chunk<'a> {
             x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
             v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
         };
-        let energy = self.accumulated.ledger(l, self.ledger[l]).report(model, &state);
+        let energy = self
+            .accumulated
+            .ledger(l, self.ledger[l])
+            .report(model, &state);
         RunResult {
             termination: self.done[l].clone().unwrap_or(Termination::Completed),
             centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],

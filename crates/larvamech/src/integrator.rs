@@ -6,7 +6,7 @@
 //! an event-driven integrator will advance from event to event and land on any target time, so
 //! the trait speaks of target times, not of steps.
 
-use crate::control::Controller;
+use crate::control::{ControlLaw, Controller};
 use crate::error::{Divergence, Field, ParamError, Quantity, check};
 use crate::exact::Exact;
 use crate::ledger::Tally;
@@ -159,6 +159,8 @@ pub struct FixedStep {
     n: u64,
     /// Whether the scratch holds the forces of the current state.
     evaluated: bool,
+    /// The controller's law, read once per [`Integrator::advance`].
+    law: ControlLaw,
     at_rest: bool,
     // Scratch: no allocation once built.
     /// Clamped muscle tension of each segment.
@@ -204,6 +206,7 @@ impl FixedStep {
             origin: None,
             n: 0,
             evaluated: false,
+            law: ControlLaw::General,
             at_rest: false,
             u: vec![0.0; segments],
             damper: vec![0.0; segments],
@@ -228,8 +231,14 @@ impl FixedStep {
         let model = sys.model;
         let n = model.nodes();
         let (x, v) = (&state.x[..n], &state.v[..n]);
-        sys.controller.tensions(model, state.t, x, v, &mut self.u);
-        model.clamp_tensions(&mut self.u);
+        match self.law {
+            // No tension ever: `u` was zeroed when the integrator was built.
+            ControlLaw::Passive => {}
+            _ => {
+                sys.controller.tensions(model, state.t, x, v, &mut self.u);
+                model.clamp_tensions(&mut self.u);
+            }
+        }
 
         // Segment j joins node j to node j + 1 (mod N for the ring's link; Model::new builds them
         // so). Each pushes its tail node by its tension T = s + 2ζ ṡ + u and its head node by -T:
@@ -312,27 +321,40 @@ impl FixedStep {
         let h = self.dt;
         let stick = model.friction().is_active();
         let (x, v) = (&state.x[..n], &state.v[..n]);
-        let (accel, x_new, v_new) = (&self.accel[..n], &mut self.x_new[..n], &mut self.v_new[..n]);
+        let (accel, g) = (&self.accel[..n], &self.friction[..n]);
+        let (x_new, v_new, mean) = (
+            &mut self.x_new[..n],
+            &mut self.v_new[..n],
+            &mut self.v_mean[..n],
+        );
+        let euler = self.scheme == Scheme::Euler;
+        // One pass over the nodes: the step, the finiteness test and the friction power (summed
+        // in node order), so the data are read once.
+        let mut finite = true;
+        let mut friction = 0.0;
         for i in 0..n {
-            let raw = v[i] + h * accel[i];
-            let stops = stick && v[i] != 0.0 && (raw == 0.0 || (raw > 0.0) != (v[i] > 0.0));
-            v_new[i] = if stops { 0.0 } else { raw };
-            let moving = if self.scheme == Scheme::Euler {
-                v[i]
-            } else {
-                v_new[i]
-            };
-            x_new[i] = x[i] + h * moving;
+            let (vi, ai) = (v[i], accel[i]);
+            let raw = vi + h * ai;
+            let stops = stick && vi != 0.0 && (raw == 0.0 || (raw > 0.0) != (vi > 0.0));
+            let vn = if stops { 0.0 } else { raw };
+            let xn = x[i] + h * if euler { vi } else { vn };
+            finite &= xn.is_finite() & vn.is_finite();
+            v_new[i] = vn;
+            x_new[i] = xn;
+            // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2.
+            let m = 0.5 * (vi + vn);
+            mean[i] = m;
+            // The stick rule's velocity jump is the impulse of static friction.
+            let impulse = vn - raw;
+            friction -= (h * g[i] + impulse) * m;
         }
-        if let Some(d) = first_non_finite(state.t, x_new, v_new) {
+        if !finite && let Some(d) = first_non_finite(state.t, x_new, v_new) {
             return Err(d);
         }
-
-        // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2.
-        let mean = &mut self.v_mean[..n];
-        for i in 0..n {
-            mean[i] = 0.5 * (v[i] + v_new[i]);
+        for ((count, &vi), &vn) in tally.movements[..n].iter_mut().zip(v).zip(&*v_new) {
+            *count += u64::from(vi == 0.0 && vn != 0.0);
         }
+
         let ledger = &mut tally.ledger;
         let segments = self.u.len();
         let (damper, u) = (&self.damper[..segments], &self.u[..segments]);
@@ -353,14 +375,6 @@ impl FixedStep {
         for (f, drive) in self.drive.iter().zip(model.drives()) {
             ledger.drive_work += h * f * drive.nodes.iter().map(|&i| mean[i]).sum::<f64>();
         }
-        let mut friction = 0.0;
-        let (g, movements) = (&self.friction[..n], &mut tally.movements[..n]);
-        for i in 0..n {
-            // The stick rule's velocity jump is the impulse of static friction.
-            let impulse = v_new[i] - (v[i] + h * accel[i]);
-            friction -= (h * g[i] + impulse) * mean[i];
-            movements[i] += u64::from(v[i] == 0.0 && v_new[i] != 0.0);
-        }
         ledger.friction += friction;
         std::mem::swap(&mut state.x, &mut self.x_new);
         std::mem::swap(&mut state.v, &mut self.v_new);
@@ -371,11 +385,8 @@ impl FixedStep {
     }
 }
 
+/// The first non-finite position, else the first non-finite velocity.
 fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
-    // One cheap test on the sums first: the common case is all finite.
-    if x.iter().chain(v).sum::<f64>().is_finite() {
-        return None;
-    }
     let bad = |xs: &[f64], quantity| {
         xs.iter()
             .position(|z| !z.is_finite())
@@ -386,7 +397,6 @@ fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
                 value: xs[node],
             })
     };
-    // The sum can overflow while every entry is finite; then this is no divergence.
     bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
 }
 
@@ -405,6 +415,10 @@ impl Integrator for FixedStep {
     ) -> Advance {
         let origin = *self.origin.get_or_insert(state.t);
         let target = ((t_target - origin) / self.dt).round().max(0.0) as u64;
+        self.law = system.controller.law();
+        if self.law == ControlLaw::Passive {
+            self.u.fill(0.0);
+        }
         loop {
             if !self.evaluated {
                 self.at_rest = self.evaluate(system, state);
