@@ -190,15 +190,74 @@ fn lines<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Dr
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.3))
             .label_font(("sans-serif", 12))
-            // Convergence plots rise to the right: their upper left is free.
-            .position(if *log_x {
-                SeriesLabelPosition::UpperLeft
-            } else {
-                SeriesLabelPosition::UpperRight
-            })
+            .position(legend_position(
+                series,
+                &transform_x,
+                &transform,
+                (x0, x1),
+                (y0, y1),
+                series.len() + x_bands.len(),
+            ))
             .draw()?;
     }
     Ok(())
+}
+
+/// The legend corner (or side) that hides the fewest data points: each candidate box is about
+/// 45% of the width and one line per entry high, in the panel's own coordinates.
+fn legend_position(
+    series: &[larvamech_experiments::Series],
+    tx: &dyn Fn(f64) -> f64,
+    ty: &dyn Fn(f64) -> f64,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    entries: usize,
+) -> SeriesLabelPosition {
+    let height = (0.075 * entries as f64).min(0.9);
+    let (w, h) = (0.45, height);
+    let candidates = [
+        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0 - h),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - h),
+        (SeriesLabelPosition::LowerRight, 1.0 - w, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::MiddleRight, 1.0 - w, 0.5 - h / 2.0),
+        (SeriesLabelPosition::MiddleLeft, 0.0, 0.5 - h / 2.0),
+    ];
+    let points: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.x.iter().zip(&s.y))
+        .map(|(&x, &y)| ((tx(x) - x0) / (x1 - x0), (ty(y) - y0) / (y1 - y0)))
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    // Lines between samples count too: sample each segment at a few points.
+    let mut probes = points.clone();
+    for s in series {
+        let p: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .map(|(&x, &y)| ((tx(x) - x0) / (x1 - x0), (ty(y) - y0) / (y1 - y0)))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+        for pair in p.windows(2) {
+            for k in 1..8 {
+                let f = k as f64 / 8.0;
+                probes.push((
+                    pair[0].0 + f * (pair[1].0 - pair[0].0),
+                    pair[0].1 + f * (pair[1].1 - pair[0].1),
+                ));
+            }
+        }
+    }
+    candidates
+        .into_iter()
+        .min_by_key(|&(_, bx, by)| {
+            probes
+                .iter()
+                .filter(|(x, y)| *x >= bx && *x <= bx + w && *y >= by && *y <= by + h)
+                .count()
+        })
+        .map(|(p, _, _)| p)
+        .unwrap_or(SeriesLabelPosition::UpperRight)
 }
 
 fn heatmap<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {

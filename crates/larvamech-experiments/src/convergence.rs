@@ -197,8 +197,13 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                 x.clone(),
                 rs.iter().map(|r| r.state_error).collect(),
             ));
+            let order_text = if order_balance.is_nan() {
+                "balanced to rounding".to_string()
+            } else {
+                format!("order {order_balance:.2}")
+            };
             balance_lines.push(series(
-                format!("{} (order {order_balance:.2})", label(case, scheme)),
+                format!("{} ({order_text})", label(case, scheme)),
                 x.clone(),
                 rs.iter().map(|r| r.balance_error).collect(),
             ));
@@ -229,13 +234,15 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
         vec![lo, hi],
         vec![0.01, 0.01],
     ));
-    for (case, r) in exact.iter().enumerate() {
-        balance_lines.push(series(
-            format!("{}, exact", cases[case].label),
-            vec![lo, hi],
-            vec![r.energy.balance_error.max(1e-17); 2],
-        ));
-    }
+    let exact_worst = exact
+        .iter()
+        .map(|r| r.energy.balance_error)
+        .fold(1e-17, f64::max);
+    balance_lines.push(series(
+        "exact (both cases, the larger)",
+        vec![lo, hi],
+        vec![exact_worst; 2],
+    ));
     let log_log = |title: &str, y_label: &str, series: Vec<Series>, log_y: bool| Panel::Lines {
         title: title.into(),
         x_label: "time step dt".into(),
