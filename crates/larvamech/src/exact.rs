@@ -41,8 +41,8 @@
 //! advancing (chattering), stops with [`Advance::TooManyEvents`] rather than hang.
 
 use crate::control::{ControlLaw, Controller};
-use crate::error::{Divergence, Field, ParamError, Quantity, check};
-use crate::integrator::{Advance, Integrator, Scheme, System};
+use crate::error::{Field, ParamError, check};
+use crate::integrator::{Advance, Integrator, Scheme, System, first_non_finite};
 use crate::ledger::Tally;
 use crate::model::Model;
 use crate::state::State;
@@ -991,7 +991,7 @@ impl Integrator for Exact {
             let event = self.first_event();
             let s = event.unwrap_or(1.0);
             self.evaluate_at(s);
-            if let Some(d) = divergence(state.t, &self.z[..n], &self.z[n..2 * n]) {
+            if let Some(d) = first_non_finite(state.t, &self.z[..n], &self.z[n..2 * n]) {
                 return Advance::Diverged(d);
             }
             self.integrate_ledger(s, h, tally);
@@ -1033,20 +1033,6 @@ impl Integrator for Exact {
             }
         }
     }
-}
-
-fn divergence(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
-    let bad = |xs: &[f64], quantity| {
-        xs.iter()
-            .position(|z| !z.is_finite())
-            .map(|node| Divergence {
-                t,
-                node,
-                quantity,
-                value: xs[node],
-            })
-    };
-    bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
 }
 
 #[cfg(test)]

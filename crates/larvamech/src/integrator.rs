@@ -386,7 +386,7 @@ impl FixedStep {
 }
 
 /// The first non-finite position, else the first non-finite velocity.
-fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
+pub(crate) fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
     let bad = |xs: &[f64], quantity| {
         xs.iter()
             .position(|z| !z.is_finite())
