@@ -173,6 +173,9 @@ pub struct Exact {
     terms: usize,
     /// The span `h` the current terms were computed for.
     span_of_terms: f64,
+    /// `Σ_{k≥1} max_i |ẋ_i|` and `Σ_{k≥1} max_i |F_i|` of the current terms: how far any
+    /// velocity or force can move over the span.
+    tails: (f64, f64),
     tension: Vec<f64>,
     z: Vec<f64>,
     coeffs: Vec<f64>,
@@ -262,6 +265,7 @@ impl Exact {
             f: vec![0.0; (MAX_TERMS + 1) * n],
             terms: 0,
             span_of_terms: 0.0,
+            tails: (0.0, 0.0),
             tension: vec![0.0; segments],
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
@@ -384,6 +388,7 @@ impl Exact {
         let mut converged = false;
         let mut k = 1;
         let mut previous = f64::INFINITY;
+        let (mut tail_v, mut tail_f) = (0.0, 0.0);
         while k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
@@ -397,6 +402,10 @@ impl Exact {
             let (fd, fr) = f.split_at_mut(k * n);
             let _ = fd;
             self.force_of(&w[k * dim..(k + 1) * dim], &mut fr[..n], &mut tension);
+            tail_v += w[k * dim + n..k * dim + 2 * n]
+                .iter()
+                .fold(0.0f64, |m, z| m.max(z.abs()));
+            tail_f += fr[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
             k += 1;
             if size + previous <= TRUNCATION * scale {
                 converged = true;
@@ -405,6 +414,7 @@ impl Exact {
             previous = size;
         }
         self.terms = k;
+        self.tails = (tail_v, tail_f);
         self.span_of_terms = h;
         self.w = w;
         self.f = f;
@@ -463,6 +473,11 @@ impl Exact {
                 }
             }
         }
+        self.tolerance(e, scale_v, scale_f)
+    }
+
+    /// The roundoff of event function `e`'s value, from the magnitudes involved.
+    fn tolerance(&self, e: EventFn, scale_v: f64, scale_f: f64) -> f64 {
         // A velocity's Taylor coefficients past the first are the span times forces, so they
         // carry the forces' rounding: at a breakaway with γ_ks = 1 the acceleration is a
         // difference of two equal forces, zero to within the band function's tolerance.
@@ -480,16 +495,11 @@ impl Exact {
 
     /// Magnitudes of velocities and forces over the current terms, for tolerances.
     fn scales(&self) -> (f64, f64) {
-        let (n, dim) = (self.n, self.dim);
-        let mut scale_v = 0.0;
-        let mut scale_x = 0.0f64;
-        for k in 0..self.terms {
-            let w = &self.w[k * dim..(k + 1) * dim];
-            scale_v += w[n..2 * n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
-            if k == 0 {
-                scale_x = w[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
-            }
-        }
+        let n = self.n;
+        let w = &self.w[..self.dim];
+        // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail kept by `series`.
+        let scale_v = w[n..2 * n].iter().fold(0.0f64, |m, z| m.max(z.abs())) + self.tails.0;
+        let scale_x = w[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
         let drive: f64 = self
             .drives
             .iter()
@@ -613,6 +623,11 @@ impl Exact {
             flips.clear();
             self.for_each_event(|e| flips.push(e));
             flips.retain(|&e| {
+                // Only a function on its boundary can head out: most are far from it.
+                let tol = self.tolerance(e, scale_v, scale_f);
+                if self.start_and_reach(e, 0.0, 0.0).0 > tol {
+                    return false;
+                }
                 let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
                 heads_out(&coeffs[..self.terms], tol)
             });
@@ -821,6 +836,35 @@ impl Exact {
         }
     }
 
+    /// Event function `e` at the start of the span, and a bound on how far its higher terms can
+    /// move it over the span.
+    fn start_and_reach(&self, e: EventFn, tail_v: f64, tail_f: f64) -> (f64, f64) {
+        let n = self.n;
+        let (w, f) = (&self.w[..self.dim], &self.f[..n]);
+        let command = |j: usize| {
+            let h = if j + 1 == n { 0 } else { j + 1 };
+            -self.beta * (w[n + h] - w[n + j])
+        };
+        let muscle_reach = 2.0 * self.beta * tail_v;
+        match e {
+            EventFn::Velocity(i) => {
+                let v = w[n + i];
+                let start = if self.node[i] == NodeMode::Backward {
+                    -v
+                } else {
+                    v
+                };
+                (start, tail_v)
+            }
+            EventFn::BandHigh(i) => (self.band_high - self.table_force(f, i), tail_f),
+            EventFn::BandLow(i) => (self.table_force(f, i) - self.band_low, tail_f),
+            EventFn::MuscleOn(j) => (-command(j), muscle_reach),
+            EventFn::MuscleOff(j) => (command(j), muscle_reach),
+            EventFn::MuscleSaturate(j) => (self.limit - command(j), muscle_reach),
+            EventFn::MuscleRelease(j) => (command(j) - self.limit, muscle_reach),
+        }
+    }
+
     /// The first event of the current span in `σ ∈ [0, 1]`, if any.
     fn first_event(&mut self) -> Option<f64> {
         let (scale_v, scale_f) = self.scales();
@@ -829,7 +873,14 @@ impl Exact {
         let mut events = std::mem::take(&mut self.list);
         events.clear();
         self.for_each_event(|e| events.push(e));
+        let (tail_v, tail_f) = self.tails;
         for &e in &events {
+            // Cheap exclusion first: the function's value now, less the most its terms can
+            // change it over the span, still above its tolerance means no root.
+            let (start, reach) = self.start_and_reach(e, tail_v, tail_f);
+            if start - reach > self.tolerance(e, scale_v, scale_f) {
+                continue;
+            }
             let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
             let limit = best.unwrap_or(1.0);
             if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
@@ -960,9 +1011,11 @@ impl Integrator for Exact {
         }
         let frozen_at_rest = self.drives.is_empty() && !system.controller.is_time_dependent();
         loop {
-            // Forces of the current state, for the rest test.
-            self.load(state);
-            self.series(0.0, 1);
+            // Forces of the current state, for the rest test of frictionless nodes.
+            if self.node.contains(&NodeMode::Free) {
+                self.load(state);
+                self.series(0.0, 1);
+            }
             let at_rest = self.at_rest(state);
             tally.note_rest(state.t, at_rest);
             if stop_at_rest && at_rest {
