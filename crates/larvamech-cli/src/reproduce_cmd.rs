@@ -42,9 +42,10 @@ fn resolve_params(opts: &Options<'_>) -> Result<ReproduceParams> {
             let text = match value {
                 toml::Value::Float(v) => v.to_string(),
                 toml::Value::Integer(v) => v.to_string(),
+                toml::Value::String(v) => v,
                 other => {
                     return Err(miette!(
-                        "{}: {name} = {other} is not allowed: parameters are numbers",
+                        "{}: {name} = {other} is not allowed: parameters are numbers, or a scheme name",
                         path.display()
                     ));
                 }

@@ -79,15 +79,40 @@ pub(crate) fn body(nodes: usize, topology: Topology, pinned: Vec<usize>) -> Body
     }
 }
 
-pub(crate) fn settings(dt: f64, t_end: f64, record_every: u64, stop_at_rest: bool) -> RunSettings {
+pub(crate) fn settings(
+    scheme: Scheme,
+    dt: f64,
+    t_end: f64,
+    record_every: u64,
+    stop_at_rest: bool,
+) -> RunSettings {
     RunSettings {
-        scheme: Scheme::Symplectic,
+        scheme,
         dt,
         t_end,
         record_every,
         stop_at_rest,
         ..RunSettings::default()
     }
+}
+
+/// Runs many bodies of one layout: on the batched engine for the fixed-step schemes, else one
+/// by one in parallel (the exact scheme's events are each body's own).
+fn run_many(
+    models: &[&Model],
+    controllers: &[&dyn Controller],
+    states: &[State],
+    s: RunSettings,
+) -> Vec<RunResult> {
+    if s.scheme.is_fixed_step() {
+        return run_batch(models, controllers, states, s).expect("one body layout");
+    }
+    models
+        .par_iter()
+        .zip(controllers)
+        .zip(states)
+        .map(|((m, c), st)| run(m, *c, st.clone(), s, &mut NoRecord).expect("valid settings"))
+        .collect()
 }
 
 /// Runs a configuration the figures build themselves; every value is valid by construction.
@@ -204,20 +229,20 @@ fn release(p: &ReproduceParams, f: FrictionParams, zeta: f64, start: f64) -> Tra
         &Passive,
         vec![0.0, start],
         vec![0.0, 0.0],
-        settings(p.dt, p.fig3_t_end, 10, false),
+        settings(p.scheme, p.dt, p.fig3_t_end, 10, false),
         true,
     )
     .1
 }
 
 /// Whether a node released at rest at `x` ever moves.
-fn moves_from(f: FrictionParams, x: f64) -> bool {
+fn moves_from(scheme: Scheme, f: FrictionParams, x: f64) -> bool {
     simulate(
         single_spring(f, 0.25),
         &Passive,
         vec![0.0, x],
         vec![0.0; 2],
-        settings(1e-3, 1.0, 1000, false),
+        settings(scheme, 1e-3, 1.0, 1000, false),
         false,
     )
     .0
@@ -249,7 +274,10 @@ fn fig3a(p: &ReproduceParams) -> Figure {
     // Claim: the measured static band. Release the node at rest on a grid, and at the predicted
     // edges and just beyond them.
     let grid = linspace(-1.5, 1.5, 3001);
-    let outcome: Vec<bool> = grid.par_iter().map(|&x| moves_from(f, x)).collect();
+    let outcome: Vec<bool> = grid
+        .par_iter()
+        .map(|&x| moves_from(p.scheme, f, x))
+        .collect();
     let misplaced = grid
         .iter()
         .zip(&outcome)
@@ -266,10 +294,10 @@ fn fig3a(p: &ReproduceParams) -> Figure {
         held.last().copied().unwrap_or(f64::NAN),
     );
     let eps = 1e-9;
-    let edges_ok = !moves_from(f, lo)
-        && !moves_from(f, hi)
-        && moves_from(f, lo - eps)
-        && moves_from(f, hi + eps);
+    let edges_ok = !moves_from(p.scheme, f, lo)
+        && !moves_from(p.scheme, f, hi)
+        && moves_from(p.scheme, f, lo - eps)
+        && moves_from(p.scheme, f, hi + eps);
     let band_claim = Claim {
         id: "static_band".into(),
         statement: "A segment boundary at rest stays at rest exactly when -γ_fb γ ≤ x ≤ γ (single spring to a fixed point).".into(),
@@ -291,7 +319,7 @@ fn fig3a(p: &ReproduceParams) -> Figure {
                 &Passive,
                 vec![0.0, 1.0],
                 vec![0.0; 2],
-                settings(1e-4, 40.0, 1, false),
+                settings(p.scheme, 1e-4, 40.0, 1, false),
                 true,
             )
             .1;
@@ -449,7 +477,7 @@ fn passive_wave(
         &Passive,
         head_compressed(11, p.compression),
         vec![0.0; 11],
-        settings(p.dt, t_end, 10, false),
+        settings(p.scheme, p.dt, t_end, 10, false),
         true,
     )
 }
@@ -657,7 +685,7 @@ fn wave_movements(p: &ReproduceParams, zeta: f64, gamma_ks: f64, gamma_fb: f64) 
         &Passive,
         head_compressed(11, p.compression),
         vec![0.0; 11],
-        settings(p.dt, p.fig4c_t_max, 1000, true),
+        settings(p.scheme, p.dt, p.fig4c_t_max, 1000, true),
         false,
     );
     (r.movements(), r.movements_per_node.iter().all(|&m| m > 0))
@@ -740,7 +768,7 @@ fn mean_power(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -> 
         &Passive,
         vec![0.0; 11],
         vec![0.0; 11],
-        settings(p.fig5_dt, t_total, u64::MAX / 4, false),
+        settings(p.scheme, p.fig5_dt, t_total, u64::MAX / 4, false),
         false,
     );
     r.energy.drive_work / r.state.t
@@ -763,13 +791,12 @@ fn power_curves(p: &ReproduceParams, f: FrictionParams) -> (Vec<f64>, Vec<Vec<f6
             let controllers: Vec<&dyn Controller> = vec![&Passive; models.len()];
             let states: Vec<State> = models.iter().map(State::at_rest).collect();
             let t_total = p.fig5_cycles * std::f64::consts::TAU / omega;
-            run_batch(
+            run_many(
                 &refs,
                 &controllers,
                 &states,
-                settings(p.fig5_dt, t_total, u64::MAX / 4, false),
+                settings(p.scheme, p.fig5_dt, t_total, u64::MAX / 4, false),
             )
-            .expect("one body layout")
             .iter()
             .map(|r| r.energy.drive_work / r.state.t)
             .collect()
@@ -1022,7 +1049,7 @@ fn feedback_run(
         &PositiveFeedback::new(c.beta).expect("gain is valid"),
         head_compressed(11, p.compression),
         vec![0.0; 11],
-        settings(p.dt, t_end, 10, false),
+        settings(p.scheme, p.dt, t_end, 10, false),
         record,
     )
 }

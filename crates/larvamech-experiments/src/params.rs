@@ -1,7 +1,7 @@
 //! Every choice the paper leaves open, as a named parameter with a documented default
 //! (MODEL.md §6, "Unstated amounts").
 
-use larvamech::{Field, ParamError};
+use larvamech::{Field, ParamError, Scheme};
 
 macro_rules! reproduce_params {
     ($( $(#[doc = $doc:literal])* $name:ident : $ty:ty = $default:expr ),* $(,)?) => {
@@ -44,7 +44,9 @@ macro_rules! reproduce_params {
 }
 
 reproduce_params! {
-    /// Time step of every fixed-step run except the resonance sweeps.
+    /// Integration scheme of every figure's runs: symplectic, euler (the paper's) or exact (the convergence study always runs all three).
+    scheme: Scheme = Scheme::Symplectic,
+    /// Time step of every fixed-step run except the resonance sweeps (with scheme = exact, the sample interval is dt × the figure's stride).
     dt: f64 = 1e-3,
     /// Displacement of the free node at the start of Fig. 3 (released from ±this).
     fig3_start: f64 = 2.0,

@@ -218,3 +218,27 @@ fn fixed_step_schemes_converge_to_the_exact_solution_at_first_order() {
     assert_eq!(fig.claims.len(), 1);
     assert_eq!(fig.claims[0].id, "euler_ledger_criterion");
 }
+
+#[test]
+fn figures_run_with_the_exact_scheme_too() {
+    // `--set scheme=exact`: the same figures from the exact solution; their claims still hold.
+    let mut p = ReproduceParams::reduced();
+    p.set("scheme", "exact").unwrap();
+    for id in ["fig3a", "fig4a"] {
+        let fig = run_figure(id, &p).unwrap();
+        for claim in &fig.claims {
+            assert!(claim.holds, "{id}: {} — {}", claim.id, claim.measured);
+        }
+    }
+    assert!(
+        p.entries()
+            .iter()
+            .any(|(name, value, _)| *name == "scheme" && value == "exact")
+    );
+    assert!(
+        p.set("scheme", "rk4")
+            .unwrap_err()
+            .to_string()
+            .contains("scheme")
+    );
+}
