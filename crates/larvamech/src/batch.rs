@@ -295,6 +295,8 @@ struct Chunk<'a> {
     v: Vec<W>,
     x_new: Vec<W>,
     v_new: Vec<W>,
+    /// The step's mean velocity `(ẋ + ẋ')/2` of each row.
+    mean: Vec<W>,
     u: Vec<W>,
     damper: Vec<W>,
     tension: Vec<W>,
@@ -350,6 +352,7 @@ impl<'a> Chunk<'a> {
             v: zero_rows(n),
             x_new: zero_rows(n),
             v_new: zero_rows(n),
+            mean: zero_rows(n),
             u: zero_rows(segments),
             damper: zero_rows(segments),
             tension: zero_rows(segments),
@@ -552,7 +555,11 @@ impl<'a> Chunk<'a> {
         let symplectic = self.settings.scheme == Scheme::Symplectic;
         let (zero, hw) = (W::splat(0.0), W::splat(h));
         let stick = mask(self.stick);
+        let half = W::splat(0.5);
         let mut finite = zero.simd_eq(zero);
+        // One pass over the rows: the step, the finiteness test, the mean velocity and the
+        // friction power (summed in row order, as the one-body path sums its nodes).
+        let mut friction = zero;
         for i in 0..n {
             let (x, v, a) = (self.x[i], self.v[i], self.accel[i]);
             let raw = v + hw * a;
@@ -564,6 +571,10 @@ impl<'a> Chunk<'a> {
             finite = finite & x_new.is_finite() & v_new.is_finite();
             self.v_new[i] = v_new;
             self.x_new[i] = x_new;
+            let mean = half * (v + v_new);
+            self.mean[i] = mean;
+            let impulse = v_new - raw;
+            friction -= (hw * self.friction[i] + impulse) * mean;
         }
         // Only lanes that may have diverged are searched, positions first, then velocities, as
         // the one-body path does.
@@ -593,25 +604,22 @@ impl<'a> Chunk<'a> {
         let live = mask(live_flags);
 
         // The ledger, with the step's mean velocity, in the one-body path's order of sums.
-        let half = W::splat(0.5);
-        let mean = |v: W, v_new: W| half * (v + v_new);
         let (mut viscous, mut muscle) = (zero, zero);
+        let mean = &self.mean[..n];
         for j in 0..self.segments {
             let b = if j + 1 == n { 0 } else { j + 1 };
-            let rate = mean(self.v[b], self.v_new[b]) - mean(self.v[j], self.v_new[j]);
+            let rate = mean[b] - mean[j];
             viscous += self.damper[j] * rate;
             muscle -= self.u[j] * rate;
         }
-        let mut friction = zero;
         let one = W::splat(1.0);
         for i in 0..n {
             let (v, v_new) = (self.v[i], self.v_new[i]);
-            let impulse = v_new - (v + hw * self.accel[i]);
-            friction -= (hw * self.friction[i] + impulse) * (half * (v + v_new));
             let started = live & v.simd_eq(zero) & v_new.simd_ne(zero);
             // Counted in f64 lanes: exact below 2^53 movements.
             self.movements[i] += started.select(one, zero);
             self.x[i] = live.select(self.x_new[i], self.x[i]);
+            self.v[i] = live.select(v_new, v);
         }
         // Accumulated lane-wise: each lane does the one-body path's `ledger.x += h * power`.
         let acc = &mut self.accumulated;
@@ -622,7 +630,7 @@ impl<'a> Chunk<'a> {
             // `Iterator::sum` of f64 starts from -0.0.
             let mut speed = W::splat(-0.0);
             for &i in nodes {
-                speed += half * (self.v[i] + self.v_new[i]);
+                speed += self.mean[i];
             }
             let work = hw * W::new(self.drive[d]) * speed;
             acc.drive_work = live.select(acc.drive_work + work, acc.drive_work);
@@ -633,9 +641,6 @@ impl<'a> Chunk<'a> {
             }
             self.steps[l] += 1;
             self.t[l] = self.origin[l] + self.steps[l] as f64 * h;
-        }
-        for i in 0..n {
-            self.v[i] = live.select(self.v_new[i], self.v[i]);
         }
     }
 
