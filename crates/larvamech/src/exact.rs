@@ -384,7 +384,7 @@ impl Exact {
         let mut f = std::mem::take(&mut self.f);
         let mut tension = std::mem::take(&mut self.tension);
         self.force_of(&w[..dim], &mut f[..n], &mut tension);
-        let scale = w[..dim].iter().fold(1.0f64, |m, z| m.max(z.abs()));
+        let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
         let mut previous = f64::INFINITY;
@@ -394,18 +394,15 @@ impl Exact {
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
             self.apply(prev, &f[(k - 1) * n..k * n], next);
             let factor = h / k as f64;
-            let mut size = 0.0f64;
             for z in next.iter_mut() {
                 *z *= factor;
-                size = size.max(z.abs());
             }
+            let size = max_abs(next);
             let (fd, fr) = f.split_at_mut(k * n);
             let _ = fd;
             self.force_of(&w[k * dim..(k + 1) * dim], &mut fr[..n], &mut tension);
-            tail_v += w[k * dim + n..k * dim + 2 * n]
-                .iter()
-                .fold(0.0f64, |m, z| m.max(z.abs()));
-            tail_f += fr[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+            tail_v += max_abs(&w[k * dim + n..k * dim + 2 * n]);
+            tail_f += max_abs(&fr[..n]);
             k += 1;
             if size + previous <= TRUNCATION * scale {
                 converged = true;
@@ -498,8 +495,8 @@ impl Exact {
         let n = self.n;
         let w = &self.w[..self.dim];
         // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail kept by `series`.
-        let scale_v = w[n..2 * n].iter().fold(0.0f64, |m, z| m.max(z.abs())) + self.tails.0;
-        let scale_x = w[..n].iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        let scale_v = max_abs(&w[n..2 * n]) + self.tails.0;
+        let scale_x = max_abs(&w[..n]);
         let drive: f64 = self
             .drives
             .iter()
@@ -891,6 +888,16 @@ impl Exact {
         self.coeffs = coeffs;
         best
     }
+}
+
+/// The largest magnitude in `xs` (NaNs are skipped: a diverging state is caught at the end of
+/// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element.
+#[inline]
+fn max_abs(xs: &[f64]) -> f64 {
+    xs.iter().fold(0.0, |m, z| {
+        let a = z.abs();
+        if a > m { a } else { m }
+    })
 }
 
 /// Whether an event function with Taylor coefficients `a` (in `σ`) is on its boundary and about
