@@ -228,8 +228,17 @@ impl FixedStep {
 
     /// Forces and friction at the start of a step; returns whether the body is at rest.
     fn evaluate(&mut self, sys: System<'_>, state: &State) -> bool {
+        // The paper's body has 11 nodes: a copy of the step with that count known at compile
+        // time lets the compiler unroll and vectorise its loops (same operations, same bits).
+        match sys.model.nodes() {
+            11 => self.evaluate_n(sys, state, 11),
+            n => self.evaluate_n(sys, state, n),
+        }
+    }
+
+    #[inline(always)]
+    fn evaluate_n(&mut self, sys: System<'_>, state: &State, n: usize) -> bool {
         let model = sys.model;
-        let n = model.nodes();
         let (x, v) = (&state.x[..n], &state.v[..n]);
         match self.law {
             // No tension ever: `u` was zeroed when the integrator was built.
@@ -316,8 +325,21 @@ impl FixedStep {
         state: &mut State,
         tally: &mut Tally,
     ) -> Result<(), Divergence> {
+        match sys.model.nodes() {
+            11 => self.commit_n(sys, state, tally, 11),
+            n => self.commit_n(sys, state, tally, n),
+        }
+    }
+
+    #[inline(always)]
+    fn commit_n(
+        &mut self,
+        sys: System<'_>,
+        state: &mut State,
+        tally: &mut Tally,
+        n: usize,
+    ) -> Result<(), Divergence> {
         let model = sys.model;
-        let n = model.nodes();
         let h = self.dt;
         let stick = model.friction().is_active();
         let (x, v) = (&state.x[..n], &state.v[..n]);
