@@ -4,7 +4,7 @@
 //! chunk, lane `l` of every array belonging to body `l`: `x[i][l]` is node `i` of body `l`. Each
 //! step is the same sequence of operations as [`FixedStep`](crate::FixedStep), written lane-wise
 //! with the friction table and the stick rule as masks and selects (no branches on the data),
-//! on eight-lane arrays ([`crate::lanes`]); the step runs under `pulp`'s run-time dispatch, so
+//! on eight-lane arrays (`src/lanes.rs`); the step runs under `pulp`'s run-time dispatch, so
 //! those become AVX-512 instructions on a CPU that has them (AVX2 or SSE2 otherwise). Because the operations and
 //! their order are those of the one-body path (no fused multiply–add), every result is
 //! bit-for-bit the one [`run`](crate::run) gives.
@@ -25,7 +25,7 @@ use crate::state::State;
 pub const LANES: usize = 8;
 
 type V = [f64; LANES];
-/// Eight lanes: one AVX-512 register in the dispatched step ([`crate::lanes`]).
+/// Eight lanes: one AVX-512 register in the dispatched step (`src/lanes.rs`).
 type W = F8;
 
 /// Why a set of bodies cannot be run as one batch.
@@ -187,17 +187,6 @@ impl Table {
         let a = stuck.select(zero, f + g);
         (g, a, stuck)
     }
-}
-
-/// A lane mask from per-lane flags.
-#[inline(always)]
-fn mask(flags: [bool; LANES]) -> M8 {
-    M8::from_flags(flags)
-}
-
-#[inline(always)]
-fn flags(m: M8) -> [bool; LANES] {
-    m.flags()
 }
 
 /// The running terms of every lane's ledger, lane-wise.
@@ -466,7 +455,7 @@ impl<'a> Chunk<'a> {
         let zero = W::splat(0.0);
         let (beta, limit, two_zeta) =
             (W::new(self.beta), W::new(self.limit), W::new(self.two_zeta));
-        let feedback = mask(self.feedback);
+        let feedback = M8::from_flags(self.feedback);
         // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
         // same operations as PositiveFeedback::tensions and Model::clamp_tensions); then each
         // segment's damper force and total tension, as in FixedStep::evaluate.
@@ -546,7 +535,7 @@ impl<'a> Chunk<'a> {
             self.accel[q] = a;
             at_rest &= stuck;
         }
-        flags(at_rest)
+        at_rest.flags()
     }
 
     #[inline(always)]
@@ -554,7 +543,7 @@ impl<'a> Chunk<'a> {
         let n = self.n;
         let symplectic = self.settings.scheme == Scheme::Symplectic;
         let (zero, hw) = (W::splat(0.0), W::splat(h));
-        let stick = mask(self.stick);
+        let stick = M8::from_flags(self.stick);
         let half = W::splat(0.5);
         let mut finite = zero.simd_eq(zero);
         // One pass over the rows: the step, the finiteness test, the mean velocity and the
@@ -578,7 +567,7 @@ impl<'a> Chunk<'a> {
         }
         // Only lanes that may have diverged are searched, positions first, then velocities, as
         // the one-body path does.
-        let finite = flags(finite);
+        let finite = finite.flags();
         for l in 0..LANES {
             if finite[l] || self.done[l].is_some() {
                 continue;
@@ -601,7 +590,7 @@ impl<'a> Chunk<'a> {
             }
         }
         let live_flags: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
-        let live = mask(live_flags);
+        let live = M8::from_flags(live_flags);
 
         // The ledger, with the step's mean velocity, in the one-body path's order of sums.
         let (mut viscous, mut muscle) = (zero, zero);

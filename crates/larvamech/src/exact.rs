@@ -45,6 +45,7 @@ use crate::error::{Field, ParamError, check};
 use crate::integrator::{Advance, Integrator, Scheme, System, first_non_finite};
 use crate::ledger::Tally;
 use crate::model::Model;
+use crate::params::Drive;
 use crate::state::State;
 
 /// `h‖A‖∞` of a span: the Taylor terms then shrink like `2^k / k!`, so about 25 terms reach the
@@ -150,9 +151,9 @@ pub struct Exact {
     friction: bool,
     pair: Option<(usize, usize)>,
     pinned: Vec<bool>,
-    /// `(amplitude, ω, φ)` of each drive, and the nodes it acts on.
-    drives: Vec<(f64, f64, f64, Vec<usize>)>,
-    /// `‖A‖∞` bound of the dynamics (see [`Exact::norm_bound`]).
+    /// The model's drives (each rides on two oscillator states of the augmented state).
+    drives: Vec<Drive>,
+    /// A bound on `‖A‖∞` of the dynamics, for the span length ([`Exact::max_span`]).
     norm: f64,
     max_events: u64,
 
@@ -220,18 +221,14 @@ impl Exact {
         )?;
         let n = model.nodes();
         let segments = model.segments().len();
-        let drives: Vec<_> = model
-            .drives()
-            .iter()
-            .map(|d| (d.amplitude, d.omega, d.phase, d.nodes.clone()))
-            .collect();
+        let drives = model.drives().to_vec();
         let dim = 2 * n + 1 + 2 * drives.len();
         let fr = model.friction();
         let (band_low, band_high) = fr.static_band();
         let limit = model.muscle_limit();
         let muscles = beta > 0.0 && limit > 0.0;
         let two_zeta = 2.0 * model.zeta();
-        let omega_max = drives.iter().map(|d| d.1.abs()).fold(0.0, f64::max);
+        let omega_max = drives.iter().map(|d| d.omega.abs()).fold(0.0, f64::max);
         // Row sums of A: a node has at most two segments, each pulling with unit stiffness, 2ζ
         // damping and β feedback on both its nodes' velocities.
         let norm = 1f64
@@ -306,9 +303,9 @@ impl Exact {
             f[t] += tension[j];
             f[h] -= tension[j];
         }
-        for (d, (amplitude, _, _, nodes)) in self.drives.iter().enumerate() {
-            let force = amplitude * w[2 * n + 1 + 2 * d];
-            for &i in nodes {
+        for (d, drive) in self.drives.iter().enumerate() {
+            let force = drive.amplitude * w[2 * n + 1 + 2 * d];
+            for &i in &drive.nodes {
                 f[i] += force;
             }
         }
@@ -356,7 +353,8 @@ impl Exact {
             out[n + q] = a;
         }
         out[2 * n] = 0.0;
-        for (d, &(_, omega, _, _)) in self.drives.iter().enumerate() {
+        for (d, drive) in self.drives.iter().enumerate() {
+            let omega = drive.omega;
             let (ci, si) = (2 * n + 1 + 2 * d, 2 * n + 2 + 2 * d);
             out[ci] = -omega * w[si];
             out[si] = omega * w[ci];
@@ -369,8 +367,8 @@ impl Exact {
         self.w[..n].copy_from_slice(&state.x);
         self.w[n..2 * n].copy_from_slice(&state.v);
         self.w[2 * n] = 1.0;
-        for (d, &(_, omega, phase, _)) in self.drives.iter().enumerate() {
-            let (s, c) = (omega * state.t + phase).sin_cos();
+        for (d, drive) in self.drives.iter().enumerate() {
+            let (s, c) = (drive.omega * state.t + drive.phase).sin_cos();
             self.w[2 * n + 1 + 2 * d] = c;
             self.w[2 * n + 2 + 2 * d] = s;
         }
@@ -500,7 +498,7 @@ impl Exact {
         let drive: f64 = self
             .drives
             .iter()
-            .map(|d| d.0.abs() * d.3.len() as f64)
+            .map(|d| d.amplitude.abs() * d.nodes.len() as f64)
             .sum();
         let scale_f = 4.0 * scale_x
             + (2.0 * self.two_zeta + 2.0 * self.beta) * scale_v
@@ -804,13 +802,14 @@ impl Exact {
             ledger.muscle_work -= self.limit * saturated;
         }
 
-        for (d, (amplitude, _, _, nodes)) in self.drives.iter().enumerate() {
+        for (d, drive) in self.drives.iter().enumerate() {
             let ci = 2 * n + 1 + 2 * d;
             for k in 0..terms {
-                speed[k] = nodes.iter().map(|&i| w[k * dim + n + i]).sum();
+                speed[k] = drive.nodes.iter().map(|&i| w[k * dim + n + i]).sum();
                 rate[k] = w[k * dim + ci];
             }
-            ledger.drive_work += h * amplitude * product(&rate[..terms], &speed[..terms], powers);
+            ledger.drive_work +=
+                h * drive.amplitude * product(&rate[..terms], &speed[..terms], powers);
         }
         self.coeffs = rate;
         self.coeffs2 = speed;
@@ -922,7 +921,7 @@ fn heads_out(a: &[f64], tol: f64) -> bool {
 ///
 /// It never steps over a root: from a point where `g > 0`, with `M₂ = Σ k(k-1)|a_k| ≥ |g''|` on
 /// `[0, 1]`, Taylor's theorem gives `g(σ+δ) ≥ g + g'δ - M₂δ²/2`, which is positive for every `δ`
-/// below the span returned by [`safe_span`]. The search advances by that span; near a simple root
+/// below the span returned by `safe_span`. The search advances by that span; near a simple root
 /// the spans shrink quadratically (as Newton's steps, from the safe side), so the root is found to
 /// within `tol` of `g`, i.e. to rounding. A function that starts on its boundary heading inward
 /// (after the event that put it there) is first moved off it by the size of its leading term.
