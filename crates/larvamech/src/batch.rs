@@ -1,20 +1,23 @@
 //! Many bodies at once: the fixed-step schemes in structure-of-arrays form.
 //!
 //! Bodies of one node count, topology, pinned set and drive layout are packed [`LANES`] to a
-//! chunk, lane `l` of every array belonging to body `l`: `x[i][l]` is node `i` of body `l`. Each
-//! step is the same sequence of operations as [`FixedStep`](crate::FixedStep), written lane-wise
-//! with the friction table and the stick rule as masks and selects (no branches on the data),
-//! on eight-lane arrays (`src/lanes.rs`); the step runs under `pulp`'s run-time dispatch, so
-//! those become AVX-512 instructions on a CPU that has them (AVX2 or SSE2 otherwise). Because the operations and
-//! their order are those of the one-body path (no fused multiply–add), every result is
-//! bit-for-bit the one [`run`](crate::run) gives.
+//! chunk, lane `l` of every array belonging to body `l`: `x[i][l]` is node `i` of body `l`. The
+//! step is the crate's one fixed-step kernel (`src/kernel.rs`, the same code
+//! [`FixedStep`](crate::FixedStep) runs on one body) instantiated on eight-lane arrays
+//! (`src/lanes.rs`), with the friction table and the stick rule as masks and selects (no
+//! branches on the data). Steps are taken in blocks inside one call compiled under `pulp`'s
+//! run-time dispatch, so the whole loop becomes AVX-512 instructions on a CPU that has them
+//! (AVX2 or SSE2 otherwise); a block ends only when some lane needs attention (its body came to
+//! rest, reached the end, or may have diverged). Because every lane does the one-body path's
+//! operations in its order (no fused multiply–add), every result is bit for bit the one
+//! [`run`](crate::run) gives.
 //!
-//! A chunk stops stepping once all its bodies are done (at rest with `stop_at_rest`, diverged,
-//! or at `t_end`). Chunks are independent: callers spread them over threads.
+//! A lane whose body is done takes the next body at once, so bodies that come to rest early stop
+//! costing time. Chunks are independent: callers spread them over threads.
 
 use crate::control::{ControlLaw, Controller};
-use crate::error::{Divergence, Quantity};
 use crate::integrator::Scheme;
+use crate::kernel::{self, Accumulators, Coefficients, Lane, Rows, Shape, muscles};
 use crate::lanes::{F8, M8};
 use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
@@ -24,7 +27,6 @@ use crate::state::State;
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
 pub const LANES: usize = 8;
 
-type V = [f64; LANES];
 /// Eight lanes: one AVX-512 register in the dispatched step (`src/lanes.rs`).
 type W = F8;
 
@@ -145,7 +147,9 @@ pub fn run_batch(
         if chunk.body.iter().all(Option::is_none) {
             break;
         }
-        for (body, result) in chunk.step() {
+        let arch = chunk.arch;
+        let stop = arch.dispatch(Block(&mut chunk));
+        for (body, result) in chunk.settle(stop) {
             results[body] = Some(result);
         }
     }
@@ -155,100 +159,31 @@ pub fn run_batch(
         .collect())
 }
 
-#[inline(always)]
-fn splat(v: f64) -> V {
-    [v; LANES]
-}
-
-/// The friction table's four thresholds, lane-wise.
-struct Table {
-    forward_static: W,
-    backward_static: W,
-    forward_kinetic: W,
-    backward_kinetic: W,
-}
-
-impl Table {
-    /// The friction table lane-wise, branch-free: returns (friction, acceleration, stuck mask),
-    /// the same decisions as [`Friction::force`](crate::Friction::force).
-    #[inline(always)]
-    fn apply(&self, v: W, f: W) -> (W, W, M8) {
-        let zero = W::splat(0.0);
-        // At rest unless strictly positive or negative: NaN counts as at rest, as in the
-        // one-body table (where neither comparison holds).
-        let rest = v.simd_eq(zero) | v.is_nan();
-        let forward = v.simd_gt(zero) | (rest & f.simd_gt(self.forward_static));
-        let backward = !forward & (v.simd_lt(zero) | (rest & f.simd_lt(-self.backward_static)));
-        let stuck = !(forward | backward);
-        let g = forward.select(
-            -self.forward_kinetic,
-            backward.select(self.backward_kinetic, -f),
-        );
-        let a = stuck.select(zero, f + g);
-        (g, a, stuck)
-    }
-}
-
-/// The running terms of every lane's ledger, lane-wise.
+/// Why a block of steps ended: the lanes that need attention before the next step is kept.
 #[derive(Debug, Clone, Copy)]
-struct Accumulated {
-    viscous: W,
-    friction: W,
-    muscle_work: W,
-    drive_work: W,
+struct Stop {
+    /// At rest, with stopping at rest asked for.
+    resting: M8,
+    /// At the end of the run.
+    at_end: M8,
+    /// The new state may not be finite.
+    suspect: M8,
 }
 
-impl Default for Accumulated {
-    fn default() -> Self {
-        let zero = W::splat(0.0);
-        Accumulated {
-            viscous: zero,
-            friction: zero,
-            muscle_work: zero,
-            drive_work: zero,
-        }
-    }
-}
+/// [`Chunk::block`] compiled for the instruction set found at run time.
+struct Block<'c, 'a>(&'c mut Chunk<'a>);
 
-impl Accumulated {
-    /// Lane `l` starts from `ledger`'s terms.
-    fn reset(&mut self, l: usize, ledger: &Ledger) {
-        self.viscous.0[l] = ledger.viscous;
-        self.friction.0[l] = ledger.friction;
-        self.muscle_work.0[l] = ledger.muscle_work;
-        self.drive_work.0[l] = ledger.drive_work;
-    }
-    /// Lane `l`'s ledger: `opened`'s initial energy and the accumulated terms.
-    fn ledger(&self, l: usize, opened: Ledger) -> Ledger {
-        Ledger {
-            viscous: self.viscous.0[l],
-            friction: self.friction.0[l],
-            muscle_work: self.muscle_work.0[l],
-            drive_work: self.drive_work.0[l],
-            ..opened
-        }
-    }
-}
-
-/// [`Chunk::evaluate`] compiled for the instruction set found at run time.
-struct Evaluate<'c, 'a>(&'c mut Chunk<'a>);
-
-impl pulp::WithSimd for Evaluate<'_, '_> {
-    type Output = [bool; LANES];
+impl pulp::WithSimd for Block<'_, '_> {
+    type Output = Stop;
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        self.0.evaluate()
-    }
-}
-
-/// [`Chunk::commit`] compiled for the instruction set found at run time.
-struct Commit<'c, 'a>(&'c mut Chunk<'a>, f64);
-
-impl pulp::WithSimd for Commit<'_, '_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        self.0.commit(self.1)
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Stop {
+        let euler = self.0.settings.scheme == Scheme::Euler;
+        match (euler, self.0.feedback) {
+            (true, false) => self.0.block::<true, { muscles::NONE }>(),
+            (false, false) => self.0.block::<false, { muscles::NONE }>(),
+            (true, true) => self.0.block::<true, { muscles::FEEDBACK }>(),
+            (false, true) => self.0.block::<false, { muscles::FEEDBACK }>(),
+        }
     }
 }
 
@@ -260,102 +195,99 @@ struct Chunk<'a> {
     settings: RunSettings,
     /// The SIMD instruction set found at run time (AVX-512 here): the step is compiled for it.
     arch: pulp::Arch,
-    n: usize,
-    segments: usize,
-    ring: bool,
-    pinned: Vec<bool>,
-    pair: Option<(usize, usize)>,
+    shape: Shape,
     drive_nodes: Vec<Vec<usize>>,
-    // Per-lane parameters.
-    two_zeta: V,
-    beta: V,
-    feedback: [bool; LANES],
-    limit: V,
-    forward_static: V,
-    backward_static: V,
-    forward_kinetic: V,
-    backward_kinetic: V,
-    stick: [bool; LANES],
-    drive_amplitude: Vec<V>,
-    drive_omega: Vec<V>,
-    drive_phase: Vec<V>,
-    // State and scratch, node- (or segment-) major.
-    x: Vec<W>,
-    v: Vec<W>,
-    x_new: Vec<W>,
-    v_new: Vec<W>,
-    /// The step's mean velocity `(ẋ + ẋ')/2` of each row.
-    mean: Vec<W>,
-    u: Vec<W>,
-    damper: Vec<W>,
-    tension: Vec<W>,
-    drive: Vec<V>,
-    force: Vec<W>,
-    friction: Vec<W>,
-    accel: Vec<W>,
+    /// Each lane's coefficients, as `Coefficients::of` gives them for its body.
+    k: Coefficients<W>,
+    /// Whether any lane has had strain-rate feedback (the others have `u = 0`).
+    feedback: bool,
+    drive_amplitude: Vec<W>,
+    drive_omega: Vec<W>,
+    drive_phase: Vec<W>,
+    /// The state and running counts now, and after the step being taken.
+    now: Rows<W>,
+    next: Rows<W>,
+    /// Drive force on each node.
+    drive: Vec<W>,
     // Per-lane bookkeeping.
-    /// Each lane's ledger as opened (its `initial`); the running terms are in `accumulated`.
-    ledger: [Ledger; LANES],
-    accumulated: Accumulated,
-    movements: Vec<W>,
-    rest_since: [Option<f64>; LANES],
-    steps: [u64; LANES],
-    t: [f64; LANES],
-    /// Each lane's start time (the one-body path keeps time as start + steps·dt).
-    origin: [f64; LANES],
+    /// Lanes holding a body that is still running.
+    live: M8,
+    /// Each lane's ledger as opened (its `initial`).
+    opened: [Ledger; LANES],
+    /// Since when each lane has been at rest; NaN if it is not.
+    rest_since: W,
+    /// Steps taken, and the start time: a lane's time is `origin + steps·dt`, as on the
+    /// one-body path.
+    steps: W,
+    origin: W,
     done: [Option<Termination>; LANES],
     initial_com: [f64; LANES],
+}
+
+/// Lane `l` of every row in `rows` set from `values`.
+fn set_lane(rows: &mut [W], l: usize, values: impl IntoIterator<Item = f64>) {
+    for (row, value) in rows.iter_mut().zip(values) {
+        row.0[l] = value;
+    }
+}
+
+/// Every row of `rows`: `take` where `m` is set, else as it is.
+fn merge(rows: &mut [W], take: &[W], m: M8) {
+    for (row, &t) in rows.iter_mut().zip(take) {
+        *row = m.select(t, *row);
+    }
+}
+
+/// Calls `f` on each row vector of `rows` with the matching one of `other`.
+fn each_row(rows: &mut Rows<W>, other: &Rows<W>, mut f: impl FnMut(&mut [W], &[W])) {
+    f(&mut rows.x, &other.x);
+    f(&mut rows.v, &other.v);
+    f(&mut rows.movements, &other.movements);
+    let (a, b) = (&mut rows.ledger, &other.ledger);
+    f(&mut a.viscous, &b.viscous);
+    f(&mut a.muscle, &b.muscle);
+    f(&mut a.friction, &b.friction);
+    f(&mut a.drive, &b.drive);
 }
 
 impl<'a> Chunk<'a> {
     /// A chunk for bodies shaped like `first`, every lane empty.
     fn empty(first: &'a Model, settings: RunSettings) -> Self {
-        let n = first.nodes();
-        let segments = first.segments().len();
+        let shape = Shape::of(first);
         let drives = first.drives().len();
-        let zero_rows = |k: usize| vec![W::splat(0.0); k];
+        let zero = W::splat(0.0);
+        let no = M8::from_flags([false; LANES]);
         Chunk {
             body: [None; LANES],
             models: [None; LANES],
             settings,
             arch: pulp::Arch::new(),
-            n,
-            segments,
-            ring: segments == n,
-            pinned: first.pinned_mask().to_vec(),
-            pair: first.rigid_pair(),
             drive_nodes: first.drives().iter().map(|d| d.nodes.clone()).collect(),
-            two_zeta: splat(0.0),
-            beta: splat(0.0),
-            feedback: [false; LANES],
-            limit: splat(0.0),
-            forward_static: splat(0.0),
-            backward_static: splat(0.0),
-            forward_kinetic: splat(0.0),
-            backward_kinetic: splat(0.0),
-            stick: [false; LANES],
-            drive_amplitude: vec![splat(0.0); drives],
-            drive_omega: vec![splat(0.0); drives],
-            drive_phase: vec![splat(0.0); drives],
-            x: zero_rows(n),
-            v: zero_rows(n),
-            x_new: zero_rows(n),
-            v_new: zero_rows(n),
-            mean: zero_rows(n),
-            u: zero_rows(segments),
-            damper: zero_rows(segments),
-            tension: zero_rows(segments),
-            drive: vec![splat(0.0); drives],
-            force: zero_rows(n),
-            friction: zero_rows(n),
-            accel: zero_rows(n),
-            ledger: [Ledger::default(); LANES],
-            accumulated: Accumulated::default(),
-            movements: zero_rows(n),
-            rest_since: [None; LANES],
-            steps: [0; LANES],
-            t: [0.0; LANES],
-            origin: [0.0; LANES],
+            k: Coefficients {
+                h: W::splat(settings.dt),
+                two_zeta: zero,
+                neg_beta: zero,
+                limit: zero,
+                feedback: no,
+                forward_static: zero,
+                neg_backward_static: zero,
+                neg_forward_kinetic: zero,
+                backward_kinetic: zero,
+                stick: no,
+            },
+            feedback: false,
+            drive_amplitude: vec![zero; drives],
+            drive_omega: vec![zero; drives],
+            drive_phase: vec![zero; drives],
+            now: Rows::zeros(&shape),
+            next: Rows::zeros(&shape),
+            drive: vec![zero; shape.n],
+            shape,
+            live: no,
+            opened: [Ledger::default(); LANES],
+            rest_since: W::splat(f64::NAN),
+            steps: zero,
+            origin: zero,
             done: std::array::from_fn(|_| Some(Termination::Completed)),
             initial_com: [0.0; LANES],
         }
@@ -370,290 +302,233 @@ impl<'a> Chunk<'a> {
         controller: &dyn Controller,
         initial: &State,
     ) {
-        let set = |rows: &mut [W], values: &[f64]| {
-            for (row, &value) in rows.iter_mut().zip(values) {
-                let mut lanes = row.to_array();
-                lanes[l] = value;
-                *row = W::new(lanes);
-            }
-        };
-        set(&mut self.x, &initial.x);
-        set(&mut self.v, &initial.v);
         let (feedback, beta) = feedback_gain(controller).expect("checked by check_batchable");
-        let f = model.friction_params();
-        self.feedback[l] = feedback;
-        self.beta[l] = beta;
-        self.two_zeta[l] = 2.0 * model.zeta();
-        self.limit[l] = model.muscle_limit();
-        self.forward_static[l] = f.gamma_fb * f.gamma;
-        self.backward_static[l] = f.gamma;
-        self.forward_kinetic[l] = f.gamma_fb * f.gamma_ks * f.gamma;
-        self.backward_kinetic[l] = f.gamma_ks * f.gamma;
-        self.stick[l] = model.friction().is_active();
+        let c = Coefficients::of(model, self.settings.dt, feedback.then_some(beta));
+        let k = &mut self.k;
+        for (lanes, value) in [
+            (&mut k.two_zeta, c.two_zeta),
+            (&mut k.neg_beta, c.neg_beta),
+            (&mut k.limit, c.limit),
+            (&mut k.forward_static, c.forward_static),
+            (&mut k.neg_backward_static, c.neg_backward_static),
+            (&mut k.neg_forward_kinetic, c.neg_forward_kinetic),
+            (&mut k.backward_kinetic, c.backward_kinetic),
+        ] {
+            lanes.0[l] = value;
+        }
+        k.feedback.set(l, c.feedback);
+        k.stick.set(l, c.stick);
+        self.feedback |= c.feedback;
         for (d, drive) in model.drives().iter().enumerate() {
-            self.drive_amplitude[d][l] = drive.amplitude;
-            self.drive_omega[d][l] = drive.omega;
-            self.drive_phase[d][l] = drive.phase;
+            self.drive_amplitude[d].0[l] = drive.amplitude;
+            self.drive_omega[d].0[l] = drive.omega;
+            self.drive_phase[d].0[l] = drive.phase;
         }
         let tally = Tally::open(model, initial);
-        self.ledger[l] = tally.ledger;
-        self.accumulated.reset(l, &tally.ledger);
-        let counts: Vec<f64> = tally.movements.iter().map(|&m| m as f64).collect();
-        set(&mut self.movements, &counts);
-        self.rest_since[l] = None;
-        self.steps[l] = 0;
-        self.t[l] = initial.t;
-        self.origin[l] = initial.t;
+        self.opened[l] = tally.ledger;
+        // Both row sets: a lane is wholly this body's, whichever set the next step reads.
+        for rows in [&mut self.now, &mut self.next] {
+            set_lane(&mut rows.x, l, initial.x.iter().copied());
+            set_lane(&mut rows.v, l, initial.v.iter().copied());
+            set_lane(
+                &mut rows.movements,
+                l,
+                tally.movements.iter().map(|&m| m as f64),
+            );
+            let acc = &mut rows.ledger;
+            for row in [
+                &mut acc.viscous,
+                &mut acc.muscle,
+                &mut acc.friction,
+                &mut acc.drive,
+            ] {
+                set_lane(row, l, std::iter::repeat(0.0));
+            }
+        }
+        self.rest_since.0[l] = f64::NAN;
+        self.steps.0[l] = 0.0;
+        self.origin.0[l] = initial.t;
+        self.live.set(l, true);
         self.done[l] = None;
         self.initial_com[l] = initial.centre_of_mass();
         self.body[l] = Some(index);
         self.models[l] = Some(model);
     }
 
-    /// One step of every live lane; returns the bodies that finished, with their results,
-    /// and frees their lanes.
-    fn step(&mut self) -> Vec<(usize, RunResult)> {
-        let total = self.settings.steps();
+    /// Empties lane `l`: zero state and coefficients, so that it computes nothing that could
+    /// slow the others (no NaN, no subnormal) until a body is loaded.
+    fn unload(&mut self, l: usize) {
+        for rows in [&mut self.now, &mut self.next] {
+            let zeros = rows.clone();
+            each_row(rows, &zeros, |r, _| set_lane(r, l, std::iter::repeat(0.0)));
+        }
+        let k = &mut self.k;
+        for lanes in [
+            &mut k.two_zeta,
+            &mut k.neg_beta,
+            &mut k.limit,
+            &mut k.forward_static,
+            &mut k.neg_backward_static,
+            &mut k.neg_forward_kinetic,
+            &mut k.backward_kinetic,
+        ] {
+            lanes.0[l] = 0.0;
+        }
+        k.feedback.set(l, false);
+        k.stick.set(l, false);
+        for d in 0..self.drive_nodes.len() {
+            self.drive_amplitude[d].0[l] = 0.0;
+            self.drive_omega[d].0[l] = 0.0;
+            self.drive_phase[d].0[l] = 0.0;
+        }
+        self.live.set(l, false);
+        self.models[l] = None;
+    }
+
+    /// Steps every live lane until one needs attention; the step that found it is left in
+    /// `next`, not taken.
+    #[inline(always)]
+    fn block<const EULER: bool, const MUSCLES: u8>(&mut self) -> Stop {
+        let n = self.shape.n;
+        let (zero, one) = (W::splat(0.0), W::splat(1.0));
+        let end = W::splat(self.settings.steps() as f64);
+        let stop_at_rest = W::flag(self.settings.stop_at_rest);
+        let h = self.k.h;
+        loop {
+            let t = self.origin + self.steps * h;
+            for (d, nodes) in self.drive_nodes.iter().enumerate() {
+                for &i in nodes {
+                    self.drive[i] = zero;
+                }
+                let (amp, omega, phase) = (
+                    &self.drive_amplitude[d].0,
+                    &self.drive_omega[d].0,
+                    &self.drive_phase[d].0,
+                );
+                // std's cos, lane by lane, so that the force is `Drive::force`'s to the bit.
+                let f = W::new(std::array::from_fn(|l| {
+                    amp[l] * (omega[l] * t.0[l] + phase[l]).cos()
+                }));
+                for &i in nodes {
+                    self.drive[i] += f;
+                }
+            }
+            let out = if n == 11 {
+                kernel::step::<W, EULER, MUSCLES>(
+                    &self.shape,
+                    11,
+                    &self.k,
+                    &[],
+                    &self.drive,
+                    &self.now,
+                    &mut self.next,
+                )
+            } else {
+                kernel::step::<W, EULER, MUSCLES>(
+                    &self.shape,
+                    n,
+                    &self.k,
+                    &[],
+                    &self.drive,
+                    &self.now,
+                    &mut self.next,
+                )
+            };
+            // Each live lane notes whether its state is at rest (`Tally::note_rest`).
+            let since = self.rest_since;
+            let noted = out
+                .at_rest
+                .select(since.is_nan().select(t, since), W::splat(f64::NAN));
+            self.rest_since = self.live.select(noted, since);
+            let resting = self.live & out.at_rest & stop_at_rest;
+            let at_end = self.live & !resting & !self.steps.simd_lt(end);
+            let suspect = self.live & !resting & !at_end & !out.probe.is_finite();
+            if (resting | at_end | suspect).any() {
+                return Stop {
+                    resting,
+                    at_end,
+                    suspect,
+                };
+            }
+            std::mem::swap(&mut self.now, &mut self.next);
+            self.steps += self.live.select(one, zero);
+        }
+    }
+
+    /// Deals with the lanes a block stopped for: ends the runs that are over (and frees their
+    /// lanes), takes the pending step on every other lane, and returns the finished results.
+    fn settle(&mut self, stop: Stop) -> Vec<(usize, RunResult)> {
         let h = self.settings.dt;
-        let arch = self.arch;
-        let at_rest = arch.dispatch(Evaluate(self));
-        let mut finished = Vec::new();
+        let mut continuing = self.live;
         for l in 0..LANES {
-            if self.done[l].is_some() {
+            if !self.live.get(l) {
                 continue;
             }
-            let t = self.t[l];
-            if !at_rest[l] {
-                self.rest_since[l] = None;
-            } else if self.rest_since[l].is_none() {
-                self.rest_since[l] = Some(t);
-            }
-            if self.settings.stop_at_rest && at_rest[l] {
-                self.done[l] = Some(Termination::AtRest);
-            } else if self.steps[l] >= total {
-                self.done[l] = Some(Termination::Completed);
+            let t = self.origin.0[l] + self.steps.0[l] * h;
+            let ended = if stop.resting.get(l) {
+                Some(Termination::AtRest)
+            } else if stop.at_end.get(l) {
+                Some(Termination::Completed)
+            } else if stop.suspect.get(l) {
+                // Positions first, then velocities, as the one-body path looks.
+                let lane = |rows: &[W]| rows.iter().map(|r| r.0[l]).collect::<Vec<f64>>();
+                crate::integrator::first_non_finite(t, &lane(&self.next.x), &lane(&self.next.v))
+                    .map(Termination::Diverged)
+            } else {
+                None
+            };
+            if ended.is_some() {
+                self.done[l] = ended;
+                continuing.set(l, false);
             }
         }
-        arch.dispatch(Commit(self, h));
+        // The pending step is kept where the run goes on.
+        each_row(&mut self.now, &self.next, |rows, take| {
+            merge(rows, take, continuing)
+        });
+        self.steps += continuing.select(W::splat(1.0), W::splat(0.0));
+        let mut finished = Vec::new();
         for l in 0..LANES {
-            if self.done[l].is_some()
+            if self.live.get(l)
+                && !continuing.get(l)
                 && let Some(body) = self.body[l].take()
             {
                 finished.push((body, self.result(l)));
+                self.unload(l);
             }
         }
         finished
     }
 
-    /// Forces and friction at each lane's time; returns which lanes are at rest.
-    ///
-    /// Each row of eight lanes is loaded into SIMD registers ([`W`]) and every decision is a
-    /// mask and a select, in the one-body path's order of operations.
-    #[inline(always)]
-    fn evaluate(&mut self) -> [bool; LANES] {
-        let (n, segments, body) = (self.n, self.segments, self.n - 1);
-        let zero = W::splat(0.0);
-        let (beta, limit, two_zeta) =
-            (W::new(self.beta), W::new(self.limit), W::new(self.two_zeta));
-        let feedback = M8::from_flags(self.feedback);
-        // Muscle tensions: u = clamp(-β ṡ, 0, d) for feedback lanes, 0 for passive ones (the
-        // same operations as PositiveFeedback::tensions and Model::clamp_tensions); then each
-        // segment's damper force and total tension, as in FixedStep::evaluate.
-        // Disjoint borrows of the rows, taken once: the loops then index plain slices.
-        let (x, v) = (&self.x[..n], &self.v[..n]);
-        let (us, dampers, tension) = (
-            &mut self.u[..segments],
-            &mut self.damper[..segments],
-            &mut self.tension[..segments],
-        );
-        for j in 0..segments {
-            let b = if j + 1 == n { 0 } else { j + 1 };
-            let (xa, xb, va, vb) = (x[j], x[b], v[j], v[b]);
-            let raw = -beta * (vb - va);
-            let clamped = raw
-                .simd_lt(zero)
-                .select(zero, raw.simd_gt(limit).select(limit, raw));
-            let u = feedback.select(clamped, zero);
-            let c = two_zeta * (vb - va);
-            us[j] = u;
-            dampers[j] = c;
-            tension[j] = ((xb - xa) + c) + u;
-        }
-        let link = if self.ring {
-            tension[segments - 1]
-        } else {
-            zero
-        };
-        let force = &mut self.force[..n];
-        force[0] = tension[0] - link;
-        force[body] = link - tension[body - 1];
-        for i in 1..body {
-            force[i] = tension[i] - tension[i - 1];
-        }
-        for d in 0..self.drive.len() {
-            let (amp, omega, phase) = (
-                &self.drive_amplitude[d],
-                &self.drive_omega[d],
-                &self.drive_phase[d],
-            );
-            // std's cos, lane by lane, so that the force is the one-body path's to the bit.
-            let t = &self.t;
-            self.drive[d] = std::array::from_fn(|l| amp[l] * (omega[l] * t[l] + phase[l]).cos());
-            let f = W::new(self.drive[d]);
-            for &i in &self.drive_nodes[d] {
-                self.force[i] += f;
-            }
-        }
-
-        let table = Table {
-            forward_static: W::new(self.forward_static),
-            backward_static: W::new(self.backward_static),
-            forward_kinetic: W::new(self.forward_kinetic),
-            backward_kinetic: W::new(self.backward_kinetic),
-        };
-        let mut at_rest = zero.simd_eq(zero);
-        let (p_skip, q_skip) = self.pair.unwrap_or((usize::MAX, usize::MAX));
-        for i in 0..n {
-            if self.pinned[i] || i == p_skip || i == q_skip {
-                self.friction[i] = zero;
-                self.accel[i] = zero;
-                continue;
-            }
-            let (g, a, stuck) = table.apply(self.v[i], self.force[i]);
-            self.friction[i] = g;
-            self.accel[i] = a;
-            at_rest &= stuck;
-        }
-        if let Some((p, q)) = self.pair
-            && !self.pinned[p]
-        {
-            let f = W::splat(0.5) * (self.force[p] + self.force[q]);
-            let (g, a, stuck) = table.apply(self.v[p], f);
-            self.friction[p] = g;
-            self.friction[q] = g;
-            self.accel[p] = a;
-            self.accel[q] = a;
-            at_rest &= stuck;
-        }
-        at_rest.flags()
-    }
-
-    #[inline(always)]
-    fn commit(&mut self, h: f64) {
-        let n = self.n;
-        let symplectic = self.settings.scheme == Scheme::Symplectic;
-        let (zero, hw) = (W::splat(0.0), W::splat(h));
-        let stick = M8::from_flags(self.stick);
-        let half = W::splat(0.5);
-        let mut finite = zero.simd_eq(zero);
-        // One pass over the rows: the step, the finiteness test, the mean velocity and the
-        // friction power (summed in row order, as the one-body path sums its nodes).
-        let mut friction = zero;
-        for i in 0..n {
-            let (x, v, a) = (self.x[i], self.v[i], self.accel[i]);
-            let raw = v + hw * a;
-            let stops = stick
-                & v.simd_ne(zero)
-                & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ v.simd_gt(zero)));
-            let v_new = stops.select(zero, raw);
-            let x_new = x + hw * if symplectic { v_new } else { v };
-            finite = finite & x_new.is_finite() & v_new.is_finite();
-            self.v_new[i] = v_new;
-            self.x_new[i] = x_new;
-            let mean = half * (v + v_new);
-            self.mean[i] = mean;
-            let impulse = v_new - raw;
-            friction -= (hw * self.friction[i] + impulse) * mean;
-        }
-        // Only lanes that may have diverged are searched, positions first, then velocities, as
-        // the one-body path does.
-        let finite = finite.flags();
-        for l in 0..LANES {
-            if finite[l] || self.done[l].is_some() {
-                continue;
-            }
-            let bad = (0..n)
-                .find(|&i| !self.x_new[i].to_array()[l].is_finite())
-                .map(|i| (i, Quantity::Position, self.x_new[i].to_array()[l]))
-                .or_else(|| {
-                    (0..n)
-                        .find(|&i| !self.v_new[i].to_array()[l].is_finite())
-                        .map(|i| (i, Quantity::Velocity, self.v_new[i].to_array()[l]))
-                });
-            if let Some((node, quantity, value)) = bad {
-                self.done[l] = Some(Termination::Diverged(Divergence {
-                    t: self.t[l],
-                    node,
-                    quantity,
-                    value,
-                }));
-            }
-        }
-        let live_flags: [bool; LANES] = std::array::from_fn(|l| self.done[l].is_none());
-        let live = M8::from_flags(live_flags);
-
-        // The ledger, with the step's mean velocity, in the one-body path's order of sums.
-        let (mut viscous, mut muscle) = (zero, zero);
-        let mean = &self.mean[..n];
-        for j in 0..self.segments {
-            let b = if j + 1 == n { 0 } else { j + 1 };
-            let rate = mean[b] - mean[j];
-            viscous += self.damper[j] * rate;
-            muscle -= self.u[j] * rate;
-        }
-        let one = W::splat(1.0);
-        for i in 0..n {
-            let (v, v_new) = (self.v[i], self.v_new[i]);
-            let started = live & v.simd_eq(zero) & v_new.simd_ne(zero);
-            // Counted in f64 lanes: exact below 2^53 movements.
-            self.movements[i] += started.select(one, zero);
-            self.x[i] = live.select(self.x_new[i], self.x[i]);
-            self.v[i] = live.select(v_new, v);
-        }
-        // Accumulated lane-wise: each lane does the one-body path's `ledger.x += h * power`.
-        let acc = &mut self.accumulated;
-        acc.viscous = live.select(acc.viscous + hw * viscous, acc.viscous);
-        acc.muscle_work = live.select(acc.muscle_work + hw * muscle, acc.muscle_work);
-        acc.friction = live.select(acc.friction + friction, acc.friction);
-        for (d, nodes) in self.drive_nodes.iter().enumerate() {
-            // `Iterator::sum` of f64 starts from -0.0.
-            let mut speed = W::splat(-0.0);
-            for &i in nodes {
-                speed += self.mean[i];
-            }
-            let work = hw * W::new(self.drive[d]) * speed;
-            acc.drive_work = live.select(acc.drive_work + work, acc.drive_work);
-        }
-        for l in 0..LANES {
-            if !live_flags[l] {
-                continue;
-            }
-            self.steps[l] += 1;
-            self.t[l] = self.origin[l] + self.steps[l] as f64 * h;
-        }
-    }
-
     /// The result of the body in lane `l`.
     fn result(&self, l: usize) -> RunResult {
         let model = self.models[l].expect("lane holds a body");
+        let lane = |rows: &[W]| rows.iter().map(|r| r.0[l]).collect::<Vec<f64>>();
+        let steps = self.steps.0[l];
         let state = State {
-            t: self.t[l],
-            x: (0..self.n).map(|i| self.x[i].to_array()[l]).collect(),
-            v: (0..self.n).map(|i| self.v[i].to_array()[l]).collect(),
+            t: self.origin.0[l] + steps * self.settings.dt,
+            x: lane(&self.now.x),
+            v: lane(&self.now.v),
         };
-        let energy = self
-            .accumulated
-            .ledger(l, self.ledger[l])
-            .report(model, &state);
+        let acc = &self.now.ledger;
+        let accumulated = Accumulators {
+            viscous: lane(&acc.viscous),
+            muscle: lane(&acc.muscle),
+            friction: lane(&acc.friction),
+            drive: lane(&acc.drive),
+        };
+        let energy = accumulated.ledger(self.opened[l]).report(model, &state);
+        let rest = self.rest_since.0[l];
         RunResult {
             termination: self.done[l].clone().unwrap_or(Termination::Completed),
             centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
-            steps: self.steps[l],
+            steps: steps as u64,
             events: 0,
-            movements_per_node: (0..self.n)
-                .map(|i| self.movements[i].to_array()[l] as u64)
+            movements_per_node: lane(&self.now.movements)
+                .into_iter()
+                .map(|m| m as u64)
                 .collect(),
-            rest_time: self.rest_since[l],
+            rest_time: (!rest.is_nan()).then_some(rest),
             energy,
             state,
         }

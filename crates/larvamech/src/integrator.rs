@@ -9,7 +9,8 @@
 use crate::control::{ControlLaw, Controller};
 use crate::error::{Divergence, Field, ParamError, Quantity, check};
 use crate::exact::Exact;
-use crate::ledger::Tally;
+use crate::kernel::{self, Coefficients, Outcome, Rows, Shape, muscles};
+use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
 use crate::run::RunSettings;
 use crate::state::State;
@@ -144,42 +145,37 @@ pub trait Integrator: Send {
 /// `[0, d]`), drive, then friction from the table (for `rigid`, once for the head–tail pair on the
 /// average of their forces); form `ẋ' = ẋ + h ẍ`; stop every node that was sliding and whose
 /// velocity would be zero or reversed (only when `γ > 0`: without friction there is nothing to
-/// stop it, and the table gives `G = 0`); then form `x'`.
+/// stop it, and the table gives `G = 0`); then form `x'`. The step itself is the crate's one
+/// fixed-step kernel (`src/kernel.rs`), which the batched engine runs on eight bodies at once.
 ///
 /// Time is kept as `t0 + n·dt` from the integer step count, so long runs do not drift.
 ///
 /// The ledger integrates each power with the step's average velocity `(ẋ + ẋ')/2` (the
 /// trapezoid rule); the velocity removed by the stick rule is the stiction impulse and is
-/// charged to friction. What is left unbalanced is then only the integrator's own error.
+/// charged to friction. What is left unbalanced is then only the integrator's own error. Each
+/// node and segment keeps its own running sum, and the [`Tally`]'s ledger is their total, brought
+/// up to date whenever [`Integrator::advance`] returns; a `FixedStep` therefore integrates one run
+/// (one tally) from its first `advance` on.
 #[derive(Debug, Clone)]
 pub struct FixedStep {
     scheme: Scheme,
     dt: f64,
     origin: Option<f64>,
     n: u64,
-    /// Whether the scratch holds the forces of the current state.
-    evaluated: bool,
     /// The controller's law, read once per [`Integrator::advance`].
     law: ControlLaw,
-    at_rest: bool,
-    // Scratch: no allocation once built.
-    /// Clamped muscle tension of each segment.
+    shape: Shape,
+    coefficients: Coefficients<f64>,
+    /// The tally's ledger and movements when this integrator first advanced it.
+    base: Option<(Ledger, Vec<u64>)>,
+    /// The state and running counts at the current step (`x`, `v` lent by the state while
+    /// advancing), and the next step's, written by the kernel.
+    now: Rows<f64>,
+    next: Rows<f64>,
+    /// Clamped muscle tension of each segment, for controllers the kernel does not know.
     u: Vec<f64>,
-    /// Damper force `2ζ ṡ_j` of each segment.
-    damper: Vec<f64>,
-    /// Total tension `s_j + 2ζ ṡ_j + u_j` of each segment.
-    tension: Vec<f64>,
-    /// Force of each drive at the start of the step.
+    /// Drive force on each node at the start of the step.
     drive: Vec<f64>,
-    /// Total non-friction force on each node.
-    force: Vec<f64>,
-    /// Friction force on each node.
-    friction: Vec<f64>,
-    accel: Vec<f64>,
-    /// Mean velocity of the step, `(ẋ + ẋ')/2`.
-    v_mean: Vec<f64>,
-    x_new: Vec<f64>,
-    v_new: Vec<f64>,
 }
 
 impl FixedStep {
@@ -197,27 +193,20 @@ impl FixedStep {
             dt,
             "must be finite and > 0",
         )?;
-        let n = model.nodes();
-        let segments = model.segments().len();
-        let zeros = || vec![0.0; n];
+        let shape = Shape::of(model);
         Ok(FixedStep {
             scheme,
             dt,
             origin: None,
             n: 0,
-            evaluated: false,
             law: ControlLaw::General,
-            at_rest: false,
-            u: vec![0.0; segments],
-            damper: vec![0.0; segments],
-            tension: vec![0.0; segments],
-            drive: vec![0.0; model.drives().len()],
-            force: zeros(),
-            friction: zeros(),
-            accel: zeros(),
-            v_mean: zeros(),
-            x_new: zeros(),
-            v_new: zeros(),
+            coefficients: Coefficients::of(model, dt, None),
+            base: None,
+            now: Rows::zeros(&shape),
+            next: Rows::zeros(&shape),
+            u: vec![0.0; shape.segments()],
+            drive: vec![0.0; shape.n],
+            shape,
         })
     }
 
@@ -226,184 +215,78 @@ impl FixedStep {
         self.dt
     }
 
-    /// Forces and friction at the start of a step; returns whether the body is at rest.
-    fn evaluate(&mut self, sys: System<'_>, state: &State) -> bool {
-        // The paper's body has 11 nodes: a copy of the step with that count known at compile
-        // time lets the compiler unroll and vectorise its loops (same operations, same bits).
-        match sys.model.nodes() {
-            11 => self.evaluate_n(sys, state, 11),
-            n => self.evaluate_n(sys, state, n),
-        }
-    }
-
-    #[inline(always)]
-    fn evaluate_n(&mut self, sys: System<'_>, state: &State, n: usize) -> bool {
+    /// One pass of the kernel from `now` into `next` at time `t`.
+    fn pass(&mut self, sys: System<'_>, t: f64) -> Outcome<f64> {
         let model = sys.model;
-        let (x, v) = (&state.x[..n], &state.v[..n]);
-        match self.law {
-            // No tension ever: `u` was zeroed when the integrator was built.
-            ControlLaw::Passive => {}
-            _ => {
-                sys.controller.tensions(model, state.t, x, v, &mut self.u);
-                model.clamp_tensions(&mut self.u);
+        if self.law == ControlLaw::General {
+            sys.controller
+                .tensions(model, t, &self.now.x, &self.now.v, &mut self.u);
+            model.clamp_tensions(&mut self.u);
+        }
+        if !model.drives().is_empty() {
+            for (i, f) in self.drive.iter_mut().enumerate() {
+                if self.shape.driven[i] {
+                    *f = 0.0;
+                }
+            }
+            for drive in model.drives() {
+                let f = drive.force(t);
+                for &i in &drive.nodes {
+                    self.drive[i] += f;
+                }
             }
         }
-
-        // Segment j joins node j to node j + 1 (mod N for the ring's link; Model::new builds them
-        // so). Each pushes its tail node by its tension T = s + 2ζ ṡ + u and its head node by -T:
-        // this is -D2 x - 2ζ D2 ẋ + B u without forming D2 (MODEL.md §2).
-        let two_zeta = 2.0 * model.zeta();
-        let segments = self.u.len();
-        let (tension, damper, u) = (
-            &mut self.tension[..segments],
-            &mut self.damper[..segments],
-            &self.u[..segments],
-        );
-        let body = n - 1;
-        for j in 0..body {
-            let c = two_zeta * (v[j + 1] - v[j]);
-            damper[j] = c;
-            tension[j] = (x[j + 1] - x[j]) + c + u[j];
-        }
-        if segments == n {
-            // The ring's head–tail link.
-            damper[body] = two_zeta * (v[0] - v[body]);
-            tension[body] = (x[0] - x[body]) + damper[body] + u[body];
-        }
-        let force = &mut self.force[..n];
-        force[0] = tension[0] - if segments == n { tension[body] } else { 0.0 };
-        for i in 1..body {
-            force[i] = tension[i] - tension[i - 1];
-        }
-        force[body] = if segments == n { tension[body] } else { 0.0 } - tension[body - 1];
-        for (f, drive) in self.drive.iter_mut().zip(model.drives()) {
-            *f = drive.force(state.t);
-            for &i in &drive.nodes {
-                force[i] += *f;
-            }
-        }
-
-        let friction = model.friction();
-        let (g_out, a_out) = (&mut self.friction[..n], &mut self.accel[..n]);
-        let mut at_rest = true;
-        let pair = model.rigid_pair();
-        let (p_skip, q_skip) = pair.unwrap_or((usize::MAX, usize::MAX));
-        let pinned = &model.pinned_mask()[..n];
-        for i in 0..n {
-            if pinned[i] || i == p_skip || i == q_skip {
-                g_out[i] = 0.0;
-                a_out[i] = 0.0;
-                continue;
-            }
-            let g = friction.force(v[i], force[i]);
-            g_out[i] = g.force;
-            a_out[i] = if g.stuck { 0.0 } else { force[i] + g.force };
-            at_rest &= g.stuck;
-        }
-        if let Some((p, q)) = pair
-            && !model.is_pinned(p)
-        {
-            // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and
-            // apply the friction table once; each node contributes its own band, so the pair
-            // holds twice the force of one node.
-            let f = 0.5 * (force[p] + force[q]);
-            let g = friction.force(v[p], f);
-            let a = if g.stuck { 0.0 } else { f + g.force };
-            g_out[p] = g.force;
-            g_out[q] = g.force;
-            a_out[p] = a;
-            a_out[q] = a;
-            at_rest &= g.stuck;
-        }
-        at_rest
-    }
-
-    /// One step from the evaluated forces.
-    fn commit(
-        &mut self,
-        sys: System<'_>,
-        state: &mut State,
-        tally: &mut Tally,
-    ) -> Result<(), Divergence> {
-        match sys.model.nodes() {
-            11 => self.commit_n(sys, state, tally, 11),
-            n => self.commit_n(sys, state, tally, n),
-        }
-    }
-
-    #[inline(always)]
-    fn commit_n(
-        &mut self,
-        sys: System<'_>,
-        state: &mut State,
-        tally: &mut Tally,
-        n: usize,
-    ) -> Result<(), Divergence> {
-        let model = sys.model;
-        let h = self.dt;
-        let stick = model.friction().is_active();
-        let (x, v) = (&state.x[..n], &state.v[..n]);
-        let (accel, g) = (&self.accel[..n], &self.friction[..n]);
-        let (x_new, v_new, mean) = (
-            &mut self.x_new[..n],
-            &mut self.v_new[..n],
-            &mut self.v_mean[..n],
-        );
         let euler = self.scheme == Scheme::Euler;
-        // One pass over the nodes: the step, the finiteness test and the friction power (summed
-        // in node order), so the data are read once.
-        let mut finite = true;
-        let mut friction = 0.0;
-        for i in 0..n {
-            let (vi, ai) = (v[i], accel[i]);
-            let raw = vi + h * ai;
-            let stops = stick && vi != 0.0 && (raw == 0.0 || (raw > 0.0) != (vi > 0.0));
-            let vn = if stops { 0.0 } else { raw };
-            let xn = x[i] + h * if euler { vi } else { vn };
-            finite &= xn.is_finite() & vn.is_finite();
-            v_new[i] = vn;
-            x_new[i] = xn;
-            // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2.
-            let m = 0.5 * (vi + vn);
-            mean[i] = m;
-            // The stick rule's velocity jump is the impulse of static friction.
-            let impulse = vn - raw;
-            friction -= (h * g[i] + impulse) * m;
+        match (euler, self.law) {
+            (true, ControlLaw::Passive) => self.kernel::<true, { muscles::NONE }>(),
+            (false, ControlLaw::Passive) => self.kernel::<false, { muscles::NONE }>(),
+            (true, ControlLaw::StrainRateFeedback { .. }) => {
+                self.kernel::<true, { muscles::FEEDBACK }>()
+            }
+            (false, ControlLaw::StrainRateFeedback { .. }) => {
+                self.kernel::<false, { muscles::FEEDBACK }>()
+            }
+            (true, ControlLaw::General) => self.kernel::<true, { muscles::GIVEN }>(),
+            (false, ControlLaw::General) => self.kernel::<false, { muscles::GIVEN }>(),
         }
-        if !finite && let Some(d) = first_non_finite(state.t, x_new, v_new) {
-            return Err(d);
-        }
-        for ((count, &vi), &vn) in tally.movements[..n].iter_mut().zip(v).zip(&*v_new) {
-            *count += u64::from(vi == 0.0 && vn != 0.0);
-        }
+    }
 
-        let ledger = &mut tally.ledger;
-        let segments = self.u.len();
-        let (damper, u) = (&self.damper[..segments], &self.u[..segments]);
-        let (mut viscous, mut muscle) = (0.0, 0.0);
-        for j in 0..n - 1 {
-            let stretch_rate = mean[j + 1] - mean[j];
-            viscous += damper[j] * stretch_rate;
-            muscle -= u[j] * stretch_rate;
+    #[inline(always)]
+    fn kernel<const EULER: bool, const MUSCLES: u8>(&mut self) -> Outcome<f64> {
+        let (shape, k) = (&self.shape, &self.coefficients);
+        let (u, drive, now) = (&self.u, &self.drive, &self.now);
+        // The paper's body has 11 nodes: with the count known at compile time the compiler
+        // unrolls the pass (same operations, same bits).
+        match shape.n {
+            11 => kernel::step::<f64, EULER, MUSCLES>(shape, 11, k, u, drive, now, &mut self.next),
+            n => kernel::step::<f64, EULER, MUSCLES>(shape, n, k, u, drive, now, &mut self.next),
         }
-        if segments == n {
-            // The ring's head–tail link.
-            let stretch_rate = mean[0] - mean[n - 1];
-            viscous += damper[n - 1] * stretch_rate;
-            muscle -= u[n - 1] * stretch_rate;
+    }
+
+    /// Whether the current state is at rest. A node the friction table sees that is sliding
+    /// settles it at once; otherwise a pass of the kernel is made and its step thrown away.
+    fn at_rest_now(&mut self, sys: System<'_>, t: f64) -> bool {
+        let shape = &self.shape;
+        let sliding = (0..shape.n).any(|i| {
+            let seen = !(shape.pinned[i] || (shape.rigid && i == shape.n - 1));
+            let v = self.now.v[i];
+            seen && v != 0.0
+        });
+        !sliding && self.pass(sys, t).at_rest
+    }
+
+    /// Brings `tally` up to date with the running counts.
+    fn report(&self, tally: &mut Tally) {
+        let (ledger, movements) = self.base.as_ref().expect("set by advance");
+        tally.ledger = self.now.ledger.ledger(*ledger);
+        for ((total, &base), &count) in tally
+            .movements
+            .iter_mut()
+            .zip(movements)
+            .zip(&self.now.movements)
+        {
+            *total = base + count as u64;
         }
-        ledger.viscous += h * viscous;
-        ledger.muscle_work += h * muscle;
-        for (f, drive) in self.drive.iter().zip(model.drives()) {
-            ledger.drive_work += h * f * drive.nodes.iter().map(|&i| mean[i]).sum::<f64>();
-        }
-        ledger.friction += friction;
-        std::mem::swap(&mut state.x, &mut self.x_new);
-        std::mem::swap(&mut state.v, &mut self.v_new);
-        self.n += 1;
-        state.t = self.origin.unwrap_or(0.0) + self.n as f64 * h;
-        tally.steps += 1;
-        Ok(())
     }
 }
 
@@ -438,25 +321,44 @@ impl Integrator for FixedStep {
         let origin = *self.origin.get_or_insert(state.t);
         let target = ((t_target - origin) / self.dt).round().max(0.0) as u64;
         self.law = system.controller.law();
-        if self.law == ControlLaw::Passive {
-            self.u.fill(0.0);
-        }
-        loop {
-            if !self.evaluated {
-                self.at_rest = self.evaluate(system, state);
-                self.evaluated = true;
-                tally.note_rest(state.t, self.at_rest);
-            }
-            if stop_at_rest && self.at_rest {
-                return Advance::AtRest;
-            }
+        let beta = match self.law {
+            ControlLaw::StrainRateFeedback { beta } => Some(beta),
+            _ => None,
+        };
+        self.coefficients = Coefficients::of(system.model, self.dt, beta);
+        self.base
+            .get_or_insert_with(|| (tally.ledger, tally.movements.clone()));
+        // The state lends its vectors to the kernel's rows while the steps are taken.
+        std::mem::swap(&mut state.x, &mut self.now.x);
+        std::mem::swap(&mut state.v, &mut self.now.v);
+        let outcome = loop {
             if self.n >= target {
-                return Advance::Reached;
+                let at_rest = self.at_rest_now(system, state.t);
+                tally.note_rest(state.t, at_rest);
+                break if stop_at_rest && at_rest {
+                    Advance::AtRest
+                } else {
+                    Advance::Reached
+                };
             }
-            if let Err(d) = self.commit(system, state, tally) {
-                return Advance::Diverged(d);
+            let out = self.pass(system, state.t);
+            tally.note_rest(state.t, out.at_rest);
+            if stop_at_rest && out.at_rest {
+                break Advance::AtRest;
             }
-            self.evaluated = false;
-        }
+            if !out.probe.is_finite()
+                && let Some(d) = first_non_finite(state.t, &self.next.x, &self.next.v)
+            {
+                break Advance::Diverged(d);
+            }
+            std::mem::swap(&mut self.now, &mut self.next);
+            self.n += 1;
+            state.t = origin + self.n as f64 * self.dt;
+            tally.steps += 1;
+        };
+        std::mem::swap(&mut state.x, &mut self.now.x);
+        std::mem::swap(&mut state.v, &mut self.now.v);
+        self.report(tally);
+        outcome
     }
 }

@@ -36,10 +36,6 @@ impl F8 {
         F8(lanes)
     }
     #[inline(always)]
-    pub fn to_array(self) -> [f64; N] {
-        self.0
-    }
-    #[inline(always)]
     fn compare(self, other: F8, op: impl Fn(f64, f64) -> bool) -> M8 {
         let mut m = [0u64; N];
         for l in 0..N {
@@ -80,9 +76,25 @@ impl M8 {
         M8(flags.map(|b| 0u64.wrapping_sub(u64::from(b))))
     }
     /// The flags as booleans.
+    #[cfg(test)]
     #[inline(always)]
     pub fn flags(self) -> [bool; N] {
         self.0.map(|m| m != 0)
+    }
+    /// Whether any flag is set.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().any(|&m| m != 0)
+    }
+    /// Sets lane `l`'s flag.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, flag: bool) {
+        self.0[l] = 0u64.wrapping_sub(u64::from(flag));
+    }
+    /// Lane `l`'s flag.
+    #[inline(always)]
+    pub fn get(self, l: usize) -> bool {
+        self.0[l] != 0
     }
     /// `t` where the flag is set, else `f` (a bitwise blend: exact for every value, NaN too).
     #[inline(always)]

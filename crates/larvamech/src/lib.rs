@@ -40,6 +40,7 @@ mod error;
 mod exact;
 mod friction;
 mod integrator;
+mod kernel;
 mod lanes;
 mod ledger;
 mod model;

@@ -1,0 +1,710 @@
+//! The fixed step of MODEL.md §4, written once for any lane type.
+//!
+//! [`step`] is the whole of one `euler` or `symplectic` step — spring, damper and muscle
+//! tensions, the friction table, the stick rule, the update, the movement count and the energy
+//! ledger — in one pass over the nodes. It is generic over [`Lane`]: with `f64` it is the
+//! one-body path ([`FixedStep`](crate::FixedStep)), with [`F8`] it advances eight bodies at once
+//! ([`batch`](crate::batch)). Both run the same operations in the same order on every lane, so
+//! the batched engine gives the one-body results bit for bit by construction, not by keeping two
+//! copies in step.
+//!
+//! The pass reads one [`Rows`] (the state and the running counts at the start of the step) and
+//! writes another (at its end); the caller keeps the old one when a step must not be taken (the
+//! body is at rest and stopping was asked for, or the new state is not finite), so nothing is
+//! ever undone.
+//!
+//! **Order of the pass.** The interior nodes `1..N-1` are streamed in order: each new segment
+//! tension gives one node its force, and that node is advanced at once, so no force or tension
+//! is stored. The two end nodes are done last, because the `rigid` topology treats them as one
+//! body that needs both their forces (MODEL.md §1); the ring's head–tail link tension is formed
+//! first. The ledger is kept per node and per segment, as running sums of `h × power`
+//! ([`Rows::friction`] etc.), and summed over the body only when it is read
+//! ([`Accumulators::ledger`]): no sum across nodes is needed in the step, which is what lets a
+//! vectorised step keep the nodes in lanes.
+
+use crate::lanes::{F8, M8};
+use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
+
+/// A number type the step can run on: `f64` (one body) or [`F8`] (eight bodies, one per lane).
+///
+/// Every operation is the IEEE one, lane by lane; comparisons follow Rust's (with a NaN, `==`,
+/// `<`, `>` are false and `!=` is true).
+pub(crate) trait Lane:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+{
+    /// One flag per lane.
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + BitXor<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Every flag `b`.
+    fn flag(b: bool) -> Self::Mask;
+    /// `self > o`.
+    fn gt(self, o: Self) -> Self::Mask;
+    /// `self < o`.
+    fn lt(self, o: Self) -> Self::Mask;
+    /// `self == o`.
+    fn eq(self, o: Self) -> Self::Mask;
+    /// `self != o`.
+    fn ne(self, o: Self) -> Self::Mask;
+    /// `t` where `m` is set, else `f`.
+    fn select(m: Self::Mask, t: Self, f: Self) -> Self;
+
+    /// The friction table (MODEL.md §2) on a node whose velocity moves as `m` under
+    /// non-friction force `f`. Branch-free unless a lane type does better with branches: every
+    /// lane type must give the same decisions and the same arithmetic, `G = -f` or a kinetic
+    /// force, `ẍ = f + G`.
+    #[inline(always)]
+    fn table(k: &Coefficients<Self>, m: Motion<Self>, f: Self) -> Friction<Self> {
+        let zero = Self::splat(0.0);
+        let rest = !m.moving;
+        let forward = m.forward | (rest & f.gt(k.forward_static));
+        // The two static limits bracket 0 (`-γ ≤ 0 ≤ γ_fb γ`), so a resting node cannot break
+        // away both ways.
+        let backward = (m.moving & !m.forward) | (rest & f.lt(k.neg_backward_static));
+        let stuck = !(forward | backward);
+        let g = Self::select(
+            forward,
+            k.neg_forward_kinetic,
+            Self::select(backward, k.backward_kinetic, -f),
+        );
+        let a = Self::select(stuck, zero, f + g);
+        Friction { g, a, stuck }
+    }
+
+    /// The stick rule (MODEL.md §4): whether a node moving as `m` whose velocity would become
+    /// `raw` is stopped — it was sliding, `raw` is zero or reversed, and there is friction.
+    #[inline(always)]
+    fn stops(stick: Self::Mask, m: Motion<Self>, raw: Self) -> Self::Mask {
+        let zero = Self::splat(0.0);
+        stick & m.moving & (raw.eq(zero) | (raw.gt(zero) ^ m.forward))
+    }
+}
+
+impl Lane for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn flag(b: bool) -> bool {
+        b
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> bool {
+        self == o
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> bool {
+        self != o
+    }
+    #[inline(always)]
+    fn select(m: bool, t: Self, f: Self) -> Self {
+        if m { t } else { f }
+    }
+    // One body: branches, which the predictor gets right almost always (a node keeps sliding
+    // or stays stuck for many steps), are cheaper than evaluating every case. Same decisions,
+    // same arithmetic as the branch-free default.
+    #[inline(always)]
+    fn table(k: &Coefficients<f64>, m: Motion<f64>, f: f64) -> Friction<f64> {
+        let slide = |g: f64| Friction {
+            g,
+            a: f + g,
+            stuck: false,
+        };
+        if m.forward {
+            slide(k.neg_forward_kinetic)
+        } else if m.moving {
+            slide(k.backward_kinetic)
+        } else if f > k.forward_static {
+            slide(k.neg_forward_kinetic)
+        } else if f < k.neg_backward_static {
+            slide(k.backward_kinetic)
+        } else {
+            Friction {
+                g: -f,
+                a: 0.0,
+                stuck: true,
+            }
+        }
+    }
+    #[inline(always)]
+    fn stops(stick: bool, m: Motion<f64>, raw: f64) -> bool {
+        stick && m.moving && (raw == 0.0 || (raw > 0.0) != m.forward)
+    }
+}
+
+impl Lane for F8 {
+    type Mask = M8;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        F8::splat(v)
+    }
+    #[inline(always)]
+    fn flag(b: bool) -> M8 {
+        M8::from_flags([b; crate::lanes::N])
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> M8 {
+        self.simd_gt(o)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> M8 {
+        self.simd_lt(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> M8 {
+        self.simd_eq(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> M8 {
+        self.simd_ne(o)
+    }
+    #[inline(always)]
+    fn select(m: M8, t: Self, f: Self) -> Self {
+        m.select(t, f)
+    }
+}
+
+/// How the muscle tensions of a step are found (a const parameter of [`step`], so that each
+/// case compiles to its own loop).
+pub(crate) mod muscles {
+    /// No muscles: the passive body (`u = 0`, not even added).
+    pub const NONE: u8 = 0;
+    /// `u_j = clamp(-β ṡ_j, 0, d)` formed in the pass (MODEL.md §2), on the lanes whose
+    /// [`Coefficients::feedback`](super::Coefficients::feedback) flag is set (0 on the others).
+    pub const FEEDBACK: u8 = 1;
+    /// Tensions given per segment, already clamped (any other controller).
+    pub const GIVEN: u8 = 2;
+}
+
+/// The shape shared by every lane: node count, topology, pinned and driven nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Shape {
+    /// Node count `N`.
+    pub n: usize,
+    /// Whether the head–tail link is a segment (`ring`).
+    pub ring: bool,
+    /// Whether head and tail move as one body (`rigid`).
+    pub rigid: bool,
+    /// Pinned flag of each node.
+    pub pinned: Vec<bool>,
+    /// Whether each node receives a drive force.
+    pub driven: Vec<bool>,
+}
+
+impl Shape {
+    /// The shape of `model`.
+    pub fn of(model: &crate::Model) -> Shape {
+        let mut driven = vec![false; model.nodes()];
+        for d in model.drives() {
+            for &i in &d.nodes {
+                driven[i] = true;
+            }
+        }
+        Shape {
+            n: model.nodes(),
+            ring: model.topology() == crate::Topology::Ring,
+            rigid: model.topology() == crate::Topology::Rigid,
+            pinned: model.pinned_mask().to_vec(),
+            driven,
+        }
+    }
+    /// Segment count.
+    pub fn segments(&self) -> usize {
+        if self.ring { self.n } else { self.n - 1 }
+    }
+}
+
+/// Per-lane coefficients of the step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Coefficients<L: Lane> {
+    /// Time step `h`.
+    pub h: L,
+    /// `2ζ`.
+    pub two_zeta: L,
+    /// `-β`.
+    pub neg_beta: L,
+    /// Muscle saturation `d`.
+    pub limit: L,
+    /// Lanes under strain-rate feedback ([`muscles::FEEDBACK`]).
+    pub feedback: L::Mask,
+    /// Static limit against forward motion, `γ_fb γ`.
+    pub forward_static: L,
+    /// Minus the static limit against backward motion, `-γ`.
+    pub neg_backward_static: L,
+    /// Friction while sliding forward, `-γ_fb γ_ks γ`.
+    pub neg_forward_kinetic: L,
+    /// Friction while sliding backward, `γ_ks γ`.
+    pub backward_kinetic: L,
+    /// Lanes with friction (`γ > 0`): only there does the stick rule stop a node.
+    pub stick: L::Mask,
+}
+
+impl Coefficients<f64> {
+    /// The coefficients of `model` with step `h` and feedback gain `beta` (if any).
+    pub fn of(model: &crate::Model, h: f64, beta: Option<f64>) -> Self {
+        let f = model.friction();
+        let (neg_backward_static, forward_static) = f.static_band();
+        Coefficients {
+            h,
+            two_zeta: 2.0 * model.zeta(),
+            neg_beta: -beta.unwrap_or(0.0),
+            limit: model.muscle_limit(),
+            feedback: beta.is_some(),
+            forward_static,
+            neg_backward_static,
+            neg_forward_kinetic: f.kinetic(true),
+            backward_kinetic: f.kinetic(false),
+            stick: f.is_active(),
+        }
+    }
+}
+
+/// The state and running counts of every node and segment, one [`Lane`] each: what a step
+/// reads (at its start) and writes (at its end).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Rows<L> {
+    /// Displacement of each node.
+    pub x: Vec<L>,
+    /// Velocity of each node.
+    pub v: Vec<L>,
+    /// Movements (sliding episodes) started by each node, counted in `f64` (exact below 2⁵³).
+    pub movements: Vec<L>,
+    /// Accumulators of the ledger.
+    pub ledger: Accumulators<L>,
+}
+
+/// The energy ledger kept per node and per segment (MODEL.md §3): each entry is the running sum
+/// of `h × power` of one node or segment.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Accumulators<L> {
+    /// Viscous loss of each segment.
+    pub viscous: Vec<L>,
+    /// Muscle work of each segment.
+    pub muscle: Vec<L>,
+    /// Friction loss of each node, the stiction impulse included.
+    pub friction: Vec<L>,
+    /// Drive work on each node.
+    pub drive: Vec<L>,
+}
+
+impl<L: Lane> Rows<L> {
+    /// All zeros for `shape`.
+    pub fn zeros(shape: &Shape) -> Self {
+        let zero = L::splat(0.0);
+        let (n, s) = (shape.n, shape.segments());
+        Rows {
+            x: vec![zero; n],
+            v: vec![zero; n],
+            movements: vec![zero; n],
+            ledger: Accumulators {
+                viscous: vec![zero; s],
+                muscle: vec![zero; s],
+                friction: vec![zero; n],
+                drive: vec![zero; n],
+            },
+        }
+    }
+}
+
+impl Accumulators<f64> {
+    /// The four ledger terms (viscous, friction, muscle work, drive work), each summed over the
+    /// body in index order.
+    pub fn terms(&self) -> [f64; 4] {
+        let sum = |xs: &[f64]| xs.iter().fold(0.0, |s, &x| s + x);
+        [
+            sum(&self.viscous),
+            sum(&self.friction),
+            sum(&self.muscle),
+            sum(&self.drive),
+        ]
+    }
+
+    /// `base` with the accumulated terms added.
+    pub fn ledger(&self, base: crate::Ledger) -> crate::Ledger {
+        let [viscous, friction, muscle, drive] = self.terms();
+        crate::Ledger {
+            viscous: base.viscous + viscous,
+            friction: base.friction + friction,
+            muscle_work: base.muscle_work + muscle,
+            drive_work: base.drive_work + drive,
+            ..base
+        }
+    }
+}
+
+/// What a step found, per lane.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Outcome<L: Lane> {
+    /// Whether the state at the start of the step is at rest: every node that the friction
+    /// table sees is stuck (MODEL.md §5).
+    pub at_rest: L::Mask,
+    /// A sum over the new state, `Σ (x' + ẋ')`: finite whenever the new state is (a non-finite
+    /// term can never cancel); it may overflow for a finite state, so a non-finite probe is a
+    /// reason to look, not a verdict.
+    pub probe: L,
+}
+
+/// Which way a node moves at the start of the step. The state a step starts from is always
+/// finite (a step whose result is not is never taken), so `v` is either `0` or of one sign.
+#[derive(Clone, Copy)]
+pub(crate) struct Motion<L: Lane> {
+    /// `v > 0`.
+    forward: L::Mask,
+    /// `v != 0`.
+    moving: L::Mask,
+}
+
+impl<L: Lane> Motion<L> {
+    #[inline(always)]
+    fn of(v: L) -> Self {
+        let zero = L::splat(0.0);
+        Motion {
+            forward: v.gt(zero),
+            moving: v.ne(zero),
+        }
+    }
+}
+
+/// What the friction table says of one node.
+pub(crate) struct Friction<L: Lane> {
+    /// Friction force `G_i`.
+    g: L,
+    /// Acceleration `ẍ_i` (0 where stuck).
+    a: L,
+    /// Held by static friction.
+    stuck: L::Mask,
+}
+
+/// Views of the rows a step reads, cut to the node and segment counts once (so that the
+/// compiler sees every index in range).
+struct In<'a, L> {
+    x: &'a [L],
+    v: &'a [L],
+    movements: &'a [L],
+    friction: &'a [L],
+    drive: &'a [L],
+}
+
+/// Mutable views of the rows a step writes.
+struct Out<'a, L> {
+    x: &'a mut [L],
+    v: &'a mut [L],
+    movements: &'a mut [L],
+    friction: &'a mut [L],
+    drive: &'a mut [L],
+}
+
+/// Advances node `i` from its friction: the stick rule, the update, the movement count, the
+/// friction and drive ledgers. Returns the step's mean velocity `(ẋ + ẋ')/2` and adds the new
+/// state to `probe`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn advance_node<L: Lane, const EULER: bool>(
+    k: &Coefficients<L>,
+    old: &In<'_, L>,
+    out: &mut Out<'_, L>,
+    i: usize,
+    m: Motion<L>,
+    fr: &Friction<L>,
+    drive: Option<L>,
+    probe: &mut L,
+) -> L {
+    let zero = L::splat(0.0);
+    let (x, v) = (old.x[i], old.v[i]);
+    let raw = v + k.h * fr.a;
+    let v_new = L::select(L::stops(k.stick, m, raw), zero, raw);
+    let x_new = x + k.h * if EULER { v } else { v_new };
+    out.x[i] = x_new;
+    out.v[i] = v_new;
+    *probe = *probe + (x_new + v_new);
+    // A movement starts when a node at rest begins to slide (MODEL.md §5).
+    let started = !m.moving & v_new.ne(zero);
+    out.movements[i] = old.movements[i] + L::select(started, L::splat(1.0), zero);
+    // Every power is integrated with the step's mean velocity (the trapezoid rule); the stick
+    // rule's velocity jump is the impulse of static friction and is charged to friction.
+    let mean = L::splat(0.5) * (v + v_new);
+    let impulse = v_new - raw;
+    out.friction[i] = old.friction[i] - (k.h * fr.g + impulse) * mean;
+    if let Some(f) = drive {
+        out.drive[i] = old.drive[i] + k.h * (f * mean);
+    }
+    mean
+}
+
+impl<L: Lane> Friction<L> {
+    /// A pinned node: no friction, no acceleration, and not seen by the rest test.
+    #[inline(always)]
+    fn still() -> Self {
+        Friction {
+            g: L::splat(0.0),
+            a: L::splat(0.0),
+            stuck: L::flag(true),
+        }
+    }
+}
+
+/// The friction of a node (none if it is pinned), and-ing its stuck flag into `at_rest`.
+#[inline(always)]
+fn node_friction<L: Lane>(
+    k: &Coefficients<L>,
+    pinned: bool,
+    m: Motion<L>,
+    f: L,
+    at_rest: &mut L::Mask,
+) -> Friction<L> {
+    if pinned {
+        Friction::still()
+    } else {
+        let fr = L::table(k, m, f);
+        *at_rest = *at_rest & fr.stuck;
+        fr
+    }
+}
+
+/// Segment `j` from node `a` (its tail side) to node `b`: its tension `T = s + 2ζ ṡ + u`, its
+/// damper force `2ζ ṡ` and its muscle tension `u` (MODEL.md §2: the sum over segments is
+/// `-D2 x - 2ζ D2 ẋ + B u`, without forming `D2`).
+#[inline(always)]
+fn segment<L: Lane, const MUSCLES: u8>(
+    k: &Coefficients<L>,
+    x: &[L],
+    v: &[L],
+    tensions: &[L],
+    j: usize,
+    a: usize,
+    b: usize,
+) -> (L, L, L) {
+    let zero = L::splat(0.0);
+    let rate = v[b] - v[a];
+    let c = k.two_zeta * rate;
+    let t = (x[b] - x[a]) + c;
+    match MUSCLES {
+        muscles::NONE => (t, c, zero),
+        muscles::FEEDBACK => {
+            // clamp(-β ṡ, 0, d) by comparisons, not min/max: those would turn a NaN into a
+            // bound and hide a divergence.
+            let raw = k.neg_beta * rate;
+            let clamped = L::select(raw.lt(zero), zero, L::select(raw.gt(k.limit), k.limit, raw));
+            // Lanes without feedback keep the passive tension as it is (not `+ 0`, which would
+            // turn a -0 into +0), so that they match a passive body to the bit.
+            let u = L::select(k.feedback, clamped, zero);
+            (L::select(k.feedback, t + u, t), c, u)
+        }
+        _ => {
+            let u = tensions[j];
+            (t + u, c, u)
+        }
+    }
+}
+
+/// The per-segment ledger rows a step reads and writes.
+struct SegmentLedger<'a, L> {
+    old_viscous: &'a [L],
+    old_muscle: &'a [L],
+    viscous: &'a mut [L],
+    muscle: &'a mut [L],
+}
+
+impl<L: Lane> SegmentLedger<'_, L> {
+    /// The step's ledger of segment `j` (damper force `c`, muscle tension `u`), whose ends
+    /// moved with mean velocities `tail` and `head`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add<const MUSCLES: u8>(
+        &mut self,
+        k: &Coefficients<L>,
+        j: usize,
+        c: L,
+        u: L,
+        tail: L,
+        head: L,
+    ) {
+        let rate = head - tail;
+        self.viscous[j] = self.old_viscous[j] + k.h * (c * rate);
+        if MUSCLES != muscles::NONE {
+            self.muscle[j] = self.old_muscle[j] - k.h * (u * rate);
+        }
+    }
+}
+
+/// One fixed step of every lane, from `old` into `new` (MODEL.md §4): see the module
+/// documentation for the order of the pass. `n` is `shape.n`, passed apart so that a caller can
+/// give it as a constant and have the loop unrolled. `tensions` are the clamped muscle tensions
+/// per segment for [`muscles::GIVEN`] (ignored otherwise); `drive` the drive force on each node
+/// (read where `shape.driven`).
+#[inline(always)]
+pub(crate) fn step<L: Lane, const EULER: bool, const MUSCLES: u8>(
+    shape: &Shape,
+    n: usize,
+    k: &Coefficients<L>,
+    tensions: &[L],
+    drive: &[L],
+    old: &Rows<L>,
+    new: &mut Rows<L>,
+) -> Outcome<L> {
+    // The common body (nothing pinned, nothing driven) gets a loop without those tests.
+    if shape.pinned.iter().any(|&p| p) || shape.driven.iter().any(|&d| d) {
+        step_with::<L, EULER, MUSCLES, false>(shape, n, k, tensions, drive, old, new)
+    } else {
+        step_with::<L, EULER, MUSCLES, true>(shape, n, k, tensions, drive, old, new)
+    }
+}
+
+/// [`step`], for a body with no pinned and no driven node if `PLAIN`.
+#[inline(always)]
+fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    shape: &Shape,
+    n: usize,
+    k: &Coefficients<L>,
+    tensions: &[L],
+    drive: &[L],
+    old: &Rows<L>,
+    new: &mut Rows<L>,
+) -> Outcome<L> {
+    let zero = L::splat(0.0);
+    let last = n - 1;
+    let segments = if shape.ring { n } else { n - 1 };
+    let (x, v) = (&old.x[..n], &old.v[..n]);
+    let (pinned, driven, drive) = (&shape.pinned[..n], &shape.driven[..n], &drive[..n]);
+    let tensions = if MUSCLES == muscles::GIVEN {
+        &tensions[..segments]
+    } else {
+        tensions
+    };
+    let (old_viscous, old_muscle) = (
+        &old.ledger.viscous[..segments],
+        &old.ledger.muscle[..segments],
+    );
+    let old = In {
+        x,
+        v,
+        movements: &old.movements[..n],
+        friction: &old.ledger.friction[..n],
+        drive: &old.ledger.drive[..n],
+    };
+    let (s_link, s_body) = (last, n.saturating_sub(2));
+    let (t_link, c_link, u_link) = if shape.ring {
+        segment::<L, MUSCLES>(k, x, v, tensions, s_link, last, 0)
+    } else {
+        (zero, zero, zero)
+    };
+    let (t0, c0, u0) = segment::<L, MUSCLES>(k, x, v, tensions, 0, 0, 1);
+
+    let Rows {
+        x: x_new,
+        v: v_new,
+        movements,
+        ledger: acc,
+    } = new;
+    let (viscous, muscle) = (&mut acc.viscous[..segments], &mut acc.muscle[..segments]);
+    let mut out = Out {
+        x: &mut x_new[..n],
+        v: &mut v_new[..n],
+        movements: &mut movements[..n],
+        friction: &mut acc.friction[..n],
+        drive: &mut acc.drive[..n],
+    };
+    let mut probe = zero;
+    let mut at_rest = L::flag(true);
+    let mut ledger = SegmentLedger {
+        old_viscous,
+        old_muscle,
+        viscous,
+        muscle,
+    };
+
+    // The interior nodes, streamed: node i's force is T_i - T_{i-1}.
+    let (mut t_prev, mut c_prev, mut u_prev) = (t0, c0, u0);
+    let (mut first_mean, mut mean_prev) = (zero, zero);
+    for i in 1..last {
+        let (t, c, u) = segment::<L, MUSCLES>(k, x, v, tensions, i, i, i + 1);
+        let mut f = t - t_prev;
+        let d = if !PLAIN && driven[i] {
+            Some(drive[i])
+        } else {
+            None
+        };
+        if let Some(d) = d {
+            f = f + d;
+        }
+        let m = Motion::of(v[i]);
+        let fr = node_friction(k, !PLAIN && pinned[i], m, f, &mut at_rest);
+        let mean = advance_node::<L, EULER>(k, &old, &mut out, i, m, &fr, d, &mut probe);
+        if i == 1 {
+            first_mean = mean;
+        } else {
+            ledger.add::<MUSCLES>(k, i - 1, c_prev, u_prev, mean_prev, mean);
+        }
+        (t_prev, c_prev, u_prev, mean_prev) = (t, c, u, mean);
+    }
+
+    // The end nodes: tail 0 (pushed by segment 0 and pulled by the link) and head N-1.
+    let mut f0 = t0 - t_link;
+    let mut f_last = t_link - t_prev;
+    let d0 = if driven[0] { Some(drive[0]) } else { None };
+    let d_last = if driven[last] {
+        Some(drive[last])
+    } else {
+        None
+    };
+    if let Some(d) = d0 {
+        f0 = f0 + d;
+    }
+    if let Some(d) = d_last {
+        f_last = f_last + d;
+    }
+    let (fr0, fr_last) = if shape.rigid {
+        if pinned[0] {
+            (Friction::still(), Friction::still())
+        } else {
+            // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and
+            // apply the friction table once; each node contributes its own band, so the pair
+            // holds twice the force of one node.
+            let f = L::splat(0.5) * (f0 + f_last);
+            let fr = L::table(k, Motion::of(v[0]), f);
+            at_rest = at_rest & fr.stuck;
+            let twin = Friction {
+                g: fr.g,
+                a: fr.a,
+                stuck: fr.stuck,
+            };
+            (fr, twin)
+        }
+    } else {
+        (
+            node_friction(k, pinned[0], Motion::of(v[0]), f0, &mut at_rest),
+            node_friction(k, pinned[last], Motion::of(v[last]), f_last, &mut at_rest),
+        )
+    };
+    let (m0, m_last) = (Motion::of(v[0]), Motion::of(v[last]));
+    let mean0 = advance_node::<L, EULER>(k, &old, &mut out, 0, m0, &fr0, d0, &mut probe);
+    let mean_last = advance_node::<L, EULER>(
+        k, &old, &mut out, last, m_last, &fr_last, d_last, &mut probe,
+    );
+
+    // The segments that touch an end node: 0, N-2 (the same one when N = 2) and the link.
+    if n >= 3 {
+        ledger.add::<MUSCLES>(k, 0, c0, u0, mean0, first_mean);
+    } else {
+        mean_prev = mean0;
+    }
+    ledger.add::<MUSCLES>(k, s_body, c_prev, u_prev, mean_prev, mean_last);
+    if shape.ring {
+        ledger.add::<MUSCLES>(k, s_link, c_link, u_link, mean_last, mean0);
+    }
+    Outcome { at_rest, probe }
+}
