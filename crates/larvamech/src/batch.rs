@@ -517,7 +517,9 @@ impl<'a> Chunk<'a> {
             friction: lane(&acc.friction),
             drive: lane(&acc.drive),
         };
-        let energy = accumulated.ledger(self.opened[l]).report(model, &state);
+        let energy = accumulated
+            .ledger(self.opened[l], self.settings.dt)
+            .report(model, &state);
         let rest = self.rest_since.0[l];
         RunResult {
             termination: self.done[l].clone().unwrap_or(Termination::Completed),

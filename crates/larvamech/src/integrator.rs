@@ -278,7 +278,7 @@ impl FixedStep {
     /// Brings `tally` up to date with the running counts.
     fn report(&self, tally: &mut Tally) {
         let (ledger, movements) = self.base.as_ref().expect("set by advance");
-        tally.ledger = self.now.ledger.ledger(*ledger);
+        tally.ledger = self.now.ledger.ledger(*ledger, self.dt);
         for ((total, &base), &count) in tally
             .movements
             .iter_mut()

@@ -55,8 +55,8 @@ pub(crate) trait Lane:
 
     /// The friction table (MODEL.md §2) on a node whose velocity moves as `m` under
     /// non-friction force `f`. Branch-free unless a lane type does better with branches: every
-    /// lane type must give the same decisions and the same arithmetic, `G = -f` or a kinetic
-    /// force, `ẍ = f + G`.
+    /// lane type must give the same decisions and the same arithmetic, `ẍ = f + G` with `G` a
+    /// kinetic force, or `ẍ = 0` where the node is held (`G = -f`).
     #[inline(always)]
     fn table(k: &Coefficients<Self>, m: Motion<Self>, f: Self) -> Friction<Self> {
         let zero = Self::splat(0.0);
@@ -65,14 +65,16 @@ pub(crate) trait Lane:
         // The two static limits bracket 0 (`-γ ≤ 0 ≤ γ_fb γ`), so a resting node cannot break
         // away both ways.
         let backward = (m.moving & !m.forward) | (rest & f.lt(k.neg_backward_static));
-        let stuck = !(forward | backward);
-        let g = Self::select(
+        // ẍ = F + G with G the kinetic force of the way the node goes; 0 where it is held.
+        let a = Self::select(
             forward,
-            k.neg_forward_kinetic,
-            Self::select(backward, k.backward_kinetic, -f),
+            f + k.neg_forward_kinetic,
+            Self::select(backward, f + k.backward_kinetic, zero),
         );
-        let a = Self::select(stuck, zero, f + g);
-        Friction { g, a, stuck }
+        Friction {
+            a,
+            stuck: !(forward | backward),
+        }
     }
 
     /// The stick rule (MODEL.md §4): whether a node moving as `m` whose velocity would become
@@ -120,7 +122,6 @@ impl Lane for f64 {
     #[inline(always)]
     fn table(k: &Coefficients<f64>, m: Motion<f64>, f: f64) -> Friction<f64> {
         let slide = |g: f64| Friction {
-            g,
             a: f + g,
             stuck: false,
         };
@@ -134,7 +135,6 @@ impl Lane for f64 {
             slide(k.backward_kinetic)
         } else {
             Friction {
-                g: -f,
                 a: 0.0,
                 stuck: true,
             }
@@ -288,7 +288,8 @@ pub(crate) struct Rows<L> {
 }
 
 /// The energy ledger kept per node and per segment (MODEL.md §3): each entry is the running sum
-/// of `h × power` of one node or segment.
+/// of one node's or segment's power over the steps, in the units [`Accumulators::terms`]
+/// explains.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Accumulators<L> {
     /// Viscous loss of each segment.
@@ -321,21 +322,24 @@ impl<L: Lane> Rows<L> {
 }
 
 impl Accumulators<f64> {
-    /// The four ledger terms (viscous, friction, muscle work, drive work), each summed over the
-    /// body in index order.
-    pub fn terms(&self) -> [f64; 4] {
+    /// The four ledger terms (viscous, friction, muscle work, drive work) of a run with step
+    /// `h`: each entry summed over the body in index order, then scaled. The step adds its
+    /// powers times `ẋ + ẋ'`, twice the mean velocity, and friction's already times `h` (see
+    /// `advance_node`), so the scales are `h/2` and `1/2`.
+    pub fn terms(&self, h: f64) -> [f64; 4] {
         let sum = |xs: &[f64]| xs.iter().fold(0.0, |s, &x| s + x);
+        let half_h = 0.5 * h;
         [
-            sum(&self.viscous),
-            sum(&self.friction),
-            sum(&self.muscle),
-            sum(&self.drive),
+            half_h * sum(&self.viscous),
+            0.5 * sum(&self.friction),
+            half_h * sum(&self.muscle),
+            half_h * sum(&self.drive),
         ]
     }
 
-    /// `base` with the accumulated terms added.
-    pub fn ledger(&self, base: crate::Ledger) -> crate::Ledger {
-        let [viscous, friction, muscle, drive] = self.terms();
+    /// `base` with the terms accumulated over a run with step `h` added.
+    pub fn ledger(&self, base: crate::Ledger, h: f64) -> crate::Ledger {
+        let [viscous, friction, muscle, drive] = self.terms(h);
         crate::Ledger {
             viscous: base.viscous + viscous,
             friction: base.friction + friction,
@@ -381,9 +385,7 @@ impl<L: Lane> Motion<L> {
 
 /// What the friction table says of one node.
 pub(crate) struct Friction<L: Lane> {
-    /// Friction force `G_i`.
-    g: L,
-    /// Acceleration `ẍ_i` (0 where stuck).
+    /// Acceleration `ẍ_i = F_i + G_i` (0 where stuck).
     a: L,
     /// Held by static friction.
     stuck: L::Mask,
@@ -409,8 +411,8 @@ struct Out<'a, L> {
 }
 
 /// Advances node `i` from its friction: the stick rule, the update, the movement count, the
-/// friction and drive ledgers. Returns the step's mean velocity `(ẋ + ẋ')/2` and adds the new
-/// state to `probe`.
+/// friction and drive ledgers. `f` is the non-friction force the friction table was given.
+/// Returns `ẋ + ẋ'`, twice the step's mean velocity, and adds what must be finite to `probe`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn advance_node<L: Lane, const EULER: bool>(
@@ -420,6 +422,7 @@ fn advance_node<L: Lane, const EULER: bool>(
     i: usize,
     m: Motion<L>,
     fr: &Friction<L>,
+    f: L,
     drive: Option<L>,
     probe: &mut L,
 ) -> L {
@@ -430,19 +433,23 @@ fn advance_node<L: Lane, const EULER: bool>(
     let x_new = x + k.h * if EULER { v } else { v_new };
     out.x[i] = x_new;
     out.v[i] = v_new;
-    *probe = *probe + (x_new + v_new);
+    // Semi-implicit Euler's x' = x + h ẋ' is finite only if ẋ' is (x is finite, h > 0): one
+    // term tells for both. Forward Euler's x' does not see ẋ'.
+    *probe = *probe + if EULER { x_new + v_new } else { x_new };
     // A movement starts when a node at rest begins to slide (MODEL.md §5).
     let started = !m.moving & v_new.ne(zero);
-    out.movements[i] = old.movements[i] + L::select(started, L::splat(1.0), zero);
-    // Every power is integrated with the step's mean velocity (the trapezoid rule); the stick
-    // rule's velocity jump is the impulse of static friction and is charged to friction.
-    let mean = L::splat(0.5) * (v + v_new);
-    let impulse = v_new - raw;
-    out.friction[i] = old.friction[i] - (k.h * fr.g + impulse) * mean;
-    if let Some(f) = drive {
-        out.drive[i] = old.drive[i] + k.h * (f * mean);
+    let count = old.movements[i];
+    out.movements[i] = L::select(started, count + L::splat(1.0), count);
+    // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2, the trapezoid rule
+    // (the 1/2 is applied when the ledger is read). Friction's impulse over the step is
+    // h G = ẋ' - ẋ - h F: the velocity change that the other forces do not explain, the stick
+    // rule's stop included.
+    let sum = v + v_new;
+    out.friction[i] = old.friction[i] - ((v_new - v) - k.h * f) * sum;
+    if let Some(d) = drive {
+        out.drive[i] = old.drive[i] + d * sum;
     }
-    mean
+    sum
 }
 
 impl<L: Lane> Friction<L> {
@@ -450,7 +457,6 @@ impl<L: Lane> Friction<L> {
     #[inline(always)]
     fn still() -> Self {
         Friction {
-            g: L::splat(0.0),
             a: L::splat(0.0),
             stuck: L::flag(true),
         }
@@ -521,12 +527,10 @@ struct SegmentLedger<'a, L> {
 
 impl<L: Lane> SegmentLedger<'_, L> {
     /// The step's ledger of segment `j` (damper force `c`, muscle tension `u`), whose ends
-    /// moved with mean velocities `tail` and `head`.
-    #[allow(clippy::too_many_arguments)]
+    /// moved with velocities summing to `tail` and `head` over the step (`ẋ + ẋ'`).
     #[inline(always)]
     fn add<const MUSCLES: u8>(
         &mut self,
-        k: &Coefficients<L>,
         j: usize,
         c: L,
         u: L,
@@ -534,9 +538,9 @@ impl<L: Lane> SegmentLedger<'_, L> {
         head: L,
     ) {
         let rate = head - tail;
-        self.viscous[j] = self.old_viscous[j] + k.h * (c * rate);
+        self.viscous[j] = self.old_viscous[j] + c * rate;
         if MUSCLES != muscles::NONE {
-            self.muscle[j] = self.old_muscle[j] - k.h * (u * rate);
+            self.muscle[j] = self.old_muscle[j] - u * rate;
         }
     }
 }
@@ -643,11 +647,11 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         }
         let m = Motion::of(v[i]);
         let fr = node_friction(k, !PLAIN && pinned[i], m, f, &mut at_rest);
-        let mean = advance_node::<L, EULER>(k, &old, &mut out, i, m, &fr, d, &mut probe);
+        let mean = advance_node::<L, EULER>(k, &old, &mut out, i, m, &fr, f, d, &mut probe);
         if i == 1 {
             first_mean = mean;
         } else {
-            ledger.add::<MUSCLES>(k, i - 1, c_prev, u_prev, mean_prev, mean);
+            ledger.add::<MUSCLES>(i - 1, c_prev, u_prev, mean_prev, mean);
         }
         (t_prev, c_prev, u_prev, mean_prev) = (t, c, u, mean);
     }
@@ -667,44 +671,46 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     if let Some(d) = d_last {
         f_last = f_last + d;
     }
-    let (fr0, fr_last) = if shape.rigid {
+    // Each end's friction, and the force its table saw.
+    let (fr0, fr_last, f0, f_last) = if shape.rigid {
+        // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and apply
+        // the friction table once; each node contributes its own band, so the pair holds twice
+        // the force of one node.
+        let f = L::splat(0.5) * (f0 + f_last);
         if pinned[0] {
-            (Friction::still(), Friction::still())
+            (Friction::still(), Friction::still(), f, f)
         } else {
-            // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and
-            // apply the friction table once; each node contributes its own band, so the pair
-            // holds twice the force of one node.
-            let f = L::splat(0.5) * (f0 + f_last);
             let fr = L::table(k, Motion::of(v[0]), f);
             at_rest = at_rest & fr.stuck;
             let twin = Friction {
-                g: fr.g,
                 a: fr.a,
                 stuck: fr.stuck,
             };
-            (fr, twin)
+            (fr, twin, f, f)
         }
     } else {
         (
             node_friction(k, pinned[0], Motion::of(v[0]), f0, &mut at_rest),
             node_friction(k, pinned[last], Motion::of(v[last]), f_last, &mut at_rest),
+            f0,
+            f_last,
         )
     };
     let (m0, m_last) = (Motion::of(v[0]), Motion::of(v[last]));
-    let mean0 = advance_node::<L, EULER>(k, &old, &mut out, 0, m0, &fr0, d0, &mut probe);
+    let mean0 = advance_node::<L, EULER>(k, &old, &mut out, 0, m0, &fr0, f0, d0, &mut probe);
     let mean_last = advance_node::<L, EULER>(
-        k, &old, &mut out, last, m_last, &fr_last, d_last, &mut probe,
+        k, &old, &mut out, last, m_last, &fr_last, f_last, d_last, &mut probe,
     );
 
     // The segments that touch an end node: 0, N-2 (the same one when N = 2) and the link.
     if n >= 3 {
-        ledger.add::<MUSCLES>(k, 0, c0, u0, mean0, first_mean);
+        ledger.add::<MUSCLES>(0, c0, u0, mean0, first_mean);
     } else {
         mean_prev = mean0;
     }
-    ledger.add::<MUSCLES>(k, s_body, c_prev, u_prev, mean_prev, mean_last);
+    ledger.add::<MUSCLES>(s_body, c_prev, u_prev, mean_prev, mean_last);
     if shape.ring {
-        ledger.add::<MUSCLES>(k, s_link, c_link, u_link, mean_last, mean0);
+        ledger.add::<MUSCLES>(s_link, c_link, u_link, mean_last, mean0);
     }
     Outcome { at_rest, probe }
 }
