@@ -393,9 +393,14 @@ impl<'a> Chunk<'a> {
         let (zero, one) = (W::splat(0.0), W::splat(1.0));
         let end = W::splat(self.settings.steps() as f64);
         let stop_at_rest = W::flag(self.settings.stop_at_rest);
-        let h = self.k.h;
-        loop {
-            let t = self.origin + self.steps * h;
+        let (h, live, origin) = (self.k.h, self.live, self.origin);
+        let (mut steps, mut rest_since) = (self.steps, self.rest_since);
+        // The two row sets trade places by reference each step; `flipped` says whether they
+        // have to trade back at the end.
+        let (mut now, mut next) = (&mut self.now, &mut self.next);
+        let mut flipped = false;
+        let stop = loop {
+            let t = origin + steps * h;
             for (d, nodes) in self.drive_nodes.iter().enumerate() {
                 for &i in nodes {
                     self.drive[i] = zero;
@@ -413,46 +418,35 @@ impl<'a> Chunk<'a> {
                     self.drive[i] += f;
                 }
             }
-            let out = if n == 11 {
-                kernel::step::<W, EULER, MUSCLES>(
-                    &self.shape,
-                    11,
-                    &self.k,
-                    &[],
-                    &self.drive,
-                    &self.now,
-                    &mut self.next,
-                )
-            } else {
-                kernel::step::<W, EULER, MUSCLES>(
-                    &self.shape,
-                    n,
-                    &self.k,
-                    &[],
-                    &self.drive,
-                    &self.now,
-                    &mut self.next,
-                )
-            };
+            let (shape, k, drive) = (&self.shape, &self.k, &self.drive);
+            // No copy for a known node count here: unrolled, the eight-lane pass spills
+            // registers and runs slower (measured with `cargo bench -p larvamech`).
+            let out = kernel::step::<W, EULER, MUSCLES>(shape, n, k, &[], drive, now, next);
             // Each live lane notes whether its state is at rest (`Tally::note_rest`).
-            let since = self.rest_since;
-            let noted = out
-                .at_rest
-                .select(since.is_nan().select(t, since), W::splat(f64::NAN));
-            self.rest_since = self.live.select(noted, since);
-            let resting = self.live & out.at_rest & stop_at_rest;
-            let at_end = self.live & !resting & !self.steps.simd_lt(end);
-            let suspect = self.live & !resting & !at_end & !out.probe.is_finite();
+            let noted = out.at_rest.select(
+                rest_since.is_nan().select(t, rest_since),
+                W::splat(f64::NAN),
+            );
+            rest_since = live.select(noted, rest_since);
+            let resting = live & out.at_rest & stop_at_rest;
+            let at_end = live & !resting & !steps.simd_lt(end);
+            let suspect = live & !resting & !at_end & !out.probe.is_finite();
             if (resting | at_end | suspect).any() {
-                return Stop {
+                break Stop {
                     resting,
                     at_end,
                     suspect,
                 };
             }
+            std::mem::swap(&mut now, &mut next);
+            flipped = !flipped;
+            steps += live.select(one, zero);
+        };
+        if flipped {
             std::mem::swap(&mut self.now, &mut self.next);
-            self.steps += self.live.select(one, zero);
         }
+        (self.steps, self.rest_since) = (steps, rest_since);
+        stop
     }
 
     /// Deals with the lanes a block stopped for: ends the runs that are over (and frees their

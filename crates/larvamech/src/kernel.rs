@@ -203,6 +203,8 @@ pub(crate) struct Shape {
     pub pinned: Vec<bool>,
     /// Whether each node receives a drive force.
     pub driven: Vec<bool>,
+    /// No node is pinned or driven: the pass need not look.
+    pub plain: bool,
 }
 
 impl Shape {
@@ -214,11 +216,13 @@ impl Shape {
                 driven[i] = true;
             }
         }
+        let pinned = model.pinned_mask().to_vec();
         Shape {
             n: model.nodes(),
             ring: model.topology() == crate::Topology::Ring,
             rigid: model.topology() == crate::Topology::Rigid,
-            pinned: model.pinned_mask().to_vec(),
+            plain: !pinned.iter().chain(&driven).any(|&b| b),
+            pinned,
             driven,
         }
     }
@@ -529,14 +533,7 @@ impl<L: Lane> SegmentLedger<'_, L> {
     /// The step's ledger of segment `j` (damper force `c`, muscle tension `u`), whose ends
     /// moved with velocities summing to `tail` and `head` over the step (`ẋ + ẋ'`).
     #[inline(always)]
-    fn add<const MUSCLES: u8>(
-        &mut self,
-        j: usize,
-        c: L,
-        u: L,
-        tail: L,
-        head: L,
-    ) {
+    fn add<const MUSCLES: u8>(&mut self, j: usize, c: L, u: L, tail: L, head: L) {
         let rate = head - tail;
         self.viscous[j] = self.old_viscous[j] + c * rate;
         if MUSCLES != muscles::NONE {
@@ -561,10 +558,10 @@ pub(crate) fn step<L: Lane, const EULER: bool, const MUSCLES: u8>(
     new: &mut Rows<L>,
 ) -> Outcome<L> {
     // The common body (nothing pinned, nothing driven) gets a loop without those tests.
-    if shape.pinned.iter().any(|&p| p) || shape.driven.iter().any(|&d| d) {
-        step_with::<L, EULER, MUSCLES, false>(shape, n, k, tensions, drive, old, new)
-    } else {
+    if shape.plain {
         step_with::<L, EULER, MUSCLES, true>(shape, n, k, tensions, drive, old, new)
+    } else {
+        step_with::<L, EULER, MUSCLES, false>(shape, n, k, tensions, drive, old, new)
     }
 }
 
