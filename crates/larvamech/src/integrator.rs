@@ -6,6 +6,7 @@
 //! an event-driven integrator will advance from event to event and land on any target time, so
 //! the trait speaks of target times, not of steps.
 
+use crate::compact::{Compact, Ended};
 use crate::control::{ControlLaw, Controller};
 use crate::error::{Divergence, Field, ParamError, Quantity, check};
 use crate::exact::Exact;
@@ -176,6 +177,9 @@ pub struct FixedStep {
     u: Vec<f64>,
     /// Drive force on each node at the start of the step.
     drive: Vec<f64>,
+    /// The body with its nodes in vector lanes, where the shape and the CPU allow
+    /// (`src/compact.rs`); the generic kernel otherwise.
+    compact: Option<Compact>,
 }
 
 impl FixedStep {
@@ -206,6 +210,7 @@ impl FixedStep {
             next: Rows::zeros(&shape),
             u: vec![0.0; shape.segments()],
             drive: vec![0.0; shape.n],
+            compact: Compact::new(&shape),
             shape,
         })
     }
@@ -275,6 +280,65 @@ impl FixedStep {
         !sliding && self.pass(sys, t).at_rest
     }
 
+    /// Advances on the compact path, if this body and controller have one.
+    fn advance_compact(
+        &mut self,
+        origin: f64,
+        target: u64,
+        stop_at_rest: bool,
+        tally: &mut Tally,
+    ) -> Option<Advance> {
+        let compact = self.compact.as_ref()?;
+        let euler = self.scheme == Scheme::Euler;
+        let (k, rows, n) = (&self.coefficients, &mut self.now, &mut self.n);
+        let ended = match (euler, self.law) {
+            (true, ControlLaw::Passive) => compact.run::<true, { muscles::NONE }>(
+                k,
+                rows,
+                origin,
+                n,
+                target,
+                stop_at_rest,
+                tally,
+            ),
+            (false, ControlLaw::Passive) => compact.run::<false, { muscles::NONE }>(
+                k,
+                rows,
+                origin,
+                n,
+                target,
+                stop_at_rest,
+                tally,
+            ),
+            (true, ControlLaw::StrainRateFeedback { .. }) => compact
+                .run::<true, { muscles::FEEDBACK }>(
+                    k,
+                    rows,
+                    origin,
+                    n,
+                    target,
+                    stop_at_rest,
+                    tally,
+                ),
+            (false, ControlLaw::StrainRateFeedback { .. }) => compact
+                .run::<false, { muscles::FEEDBACK }>(
+                    k,
+                    rows,
+                    origin,
+                    n,
+                    target,
+                    stop_at_rest,
+                    tally,
+                ),
+            (_, ControlLaw::General) => return None,
+        };
+        Some(match ended {
+            Ended::Reached => Advance::Reached,
+            Ended::AtRest => Advance::AtRest,
+            Ended::Diverged(d) => Advance::Diverged(d),
+        })
+    }
+
     /// Brings `tally` up to date with the running counts.
     fn report(&self, tally: &mut Tally) {
         let (ledger, movements) = self.base.as_ref().expect("set by advance");
@@ -331,6 +395,13 @@ impl Integrator for FixedStep {
         // The state lends its vectors to the kernel's rows while the steps are taken.
         std::mem::swap(&mut state.x, &mut self.now.x);
         std::mem::swap(&mut state.v, &mut self.now.v);
+        if let Some(outcome) = self.advance_compact(origin, target, stop_at_rest, tally) {
+            state.t = origin + self.n as f64 * self.dt;
+            std::mem::swap(&mut state.x, &mut self.now.x);
+            std::mem::swap(&mut state.v, &mut self.now.v);
+            self.report(tally);
+            return outcome;
+        }
         let outcome = loop {
             if self.n >= target {
                 let at_rest = self.at_rest_now(system, state.t);
@@ -360,5 +431,97 @@ impl Integrator for FixedStep {
         std::mem::swap(&mut state.v, &mut self.now.v);
         self.report(tally);
         outcome
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        BodyParams, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback, RunResult,
+        Simulation, Topology,
+    };
+
+    /// Runs `model` from a compressed head, on the compact path if `compact`, else on the
+    /// generic kernel.
+    fn run_with(
+        model: &Model,
+        controller: &dyn Controller,
+        scheme: Scheme,
+        compact: bool,
+    ) -> (RunResult, bool) {
+        let n = model.nodes();
+        let mut x = vec![0.0; n];
+        x[n - 1] = -1.3;
+        x[n / 2] = 0.4;
+        let mut v = vec![0.0; n];
+        v[1] = 0.7;
+        let initial = State::new(model, x, v).unwrap();
+        let settings = RunSettings {
+            scheme,
+            dt: 1e-3,
+            t_end: 12.0,
+            record_every: 37,
+            stop_at_rest: true,
+            ..RunSettings::default()
+        };
+        let mut sim = Simulation::new(model, controller, initial, settings).unwrap();
+        let mut integrator = FixedStep::new(scheme, model, settings.dt).unwrap();
+        let had = integrator.compact.is_some();
+        if !compact {
+            integrator.compact = None;
+        }
+        sim.replace_integrator(Box::new(integrator));
+        (sim.run(&mut NoRecord), had)
+    }
+
+    #[test]
+    fn compact_path_gives_the_generic_kernels_bits() {
+        let feedback = PositiveFeedback::new(0.2).unwrap();
+        let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
+        let mut compared = 0;
+        for n in [2, 3, 8, 9, 11, 16] {
+            for topology in [Topology::Ring, Topology::Open] {
+                if n < topology.min_nodes() {
+                    continue;
+                }
+                for (gamma, zeta) in [(0.9, 0.0), (0.5, 0.3), (0.0, 0.1)] {
+                    let model = Model::new(ModelParams {
+                        body: BodyParams {
+                            nodes: n,
+                            topology,
+                            pinned: vec![],
+                        },
+                        friction: FrictionParams {
+                            gamma,
+                            gamma_fb: 0.4,
+                            gamma_ks: 0.1,
+                        },
+                        zeta,
+                        muscle_limit: 0.3,
+                        ..ModelParams::default()
+                    })
+                    .unwrap();
+                    for controller in controllers {
+                        for scheme in Scheme::FIXED_STEP {
+                            let (fast, had) = run_with(&model, controller, scheme, true);
+                            let (slow, _) = run_with(&model, controller, scheme, false);
+                            assert_eq!(
+                                format!("{fast:?}"),
+                                format!("{slow:?}"),
+                                "n = {n}, {topology}, γ = {gamma}, ζ = {zeta}, {scheme}"
+                            );
+                            compared += usize::from(had);
+                        }
+                    }
+                }
+            }
+        }
+        // On a CPU without AVX-512 there is no compact path and nothing was compared.
+        if crate::compact::Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap()))
+            .is_some()
+        {
+            assert_eq!(compared, 6 * 2 * 3 * 2 * 2 - 3 * 2 * 2);
+        }
     }
 }

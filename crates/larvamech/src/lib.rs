@@ -35,6 +35,8 @@
 //! ```
 
 pub mod batch;
+#[cfg_attr(not(target_arch = "x86_64"), path = "compact_none.rs")]
+mod compact;
 mod control;
 mod error;
 mod exact;

@@ -263,6 +263,12 @@ impl<'a> Simulation<'a> {
         })
     }
 
+    /// Swaps in another integrator (tests that pit two paths against each other).
+    #[cfg(test)]
+    pub(crate) fn replace_integrator(&mut self, integrator: Box<dyn Integrator>) {
+        self.integrator = integrator;
+    }
+
     /// The current state.
     pub fn state(&self) -> &State {
         &self.state

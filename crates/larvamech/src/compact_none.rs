@@ -1,0 +1,35 @@
+//! The compact one-body path needs AVX-512 (`src/compact.rs`); elsewhere there is none, and
+//! every body takes the generic kernel.
+
+use crate::kernel::{Coefficients, Rows, Shape};
+use crate::ledger::Tally;
+
+/// Never built on this architecture.
+#[derive(Debug, Clone)]
+pub(crate) enum Compact {}
+
+/// Why a compact run returned (never, here).
+pub(crate) enum Ended {
+    Reached,
+    AtRest,
+    Diverged(crate::Divergence),
+}
+
+impl Compact {
+    pub fn new(_: &Shape) -> Option<Compact> {
+        None
+    }
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<const EULER: bool, const MUSCLES: u8>(
+        &self,
+        _: &Coefficients<f64>,
+        _: &mut Rows<f64>,
+        _: f64,
+        _: &mut u64,
+        _: u64,
+        _: bool,
+        _: &mut Tally,
+    ) -> Ended {
+        match *self {}
+    }
+}
