@@ -20,7 +20,7 @@ use crate::kernel::{Coefficients, Rows, Shape, muscles};
 use crate::ledger::Tally;
 use pulp::x86::V4;
 use pulp::{Simd, b8, cast, f64x8};
-use std::arch::x86_64::__m512i;
+use std::arch::x86_64::{__m512i, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
 
 /// The largest body this path takes.
 pub(crate) const MAX_NODES: usize = 16;
@@ -41,24 +41,10 @@ struct Flags {
 
 impl Flags {
     #[inline(always)]
-    fn and(self, o: Flags) -> Flags {
-        Flags {
-            lo: b8(self.lo.0 & o.lo.0),
-            hi: b8(self.hi.0 & o.hi.0),
-        }
-    }
-    #[inline(always)]
     fn or(self, o: Flags) -> Flags {
         Flags {
             lo: b8(self.lo.0 | o.lo.0),
             hi: b8(self.hi.0 | o.hi.0),
-        }
-    }
-    #[inline(always)]
-    fn xor(self, o: Flags) -> Flags {
-        Flags {
-            lo: b8(self.lo.0 ^ o.lo.0),
-            hi: b8(self.hi.0 ^ o.hi.0),
         }
     }
     #[inline(always)]
@@ -69,17 +55,8 @@ impl Flags {
         }
     }
     #[inline(always)]
-    fn all(self) -> bool {
-        self.lo.0 == u8::MAX && self.hi.0 == u8::MAX
-    }
-    #[inline(always)]
     fn any(self) -> bool {
         self.lo.0 != 0 || self.hi.0 != 0
-    }
-    #[inline(always)]
-    fn splat(b: bool) -> Flags {
-        let m = b8(if b { u8::MAX } else { 0 });
-        Flags { lo: m, hi: m }
     }
 }
 
@@ -140,6 +117,16 @@ impl Ops {
     fn ne(self, a: Pair, b: Pair) -> Flags {
         self.eq(a, b).not()
     }
+    /// `m & (a op b)` in one instruction per register, `OP` one of `std::arch`'s `_CMP_*`
+    /// predicates (ordered `>`, `<`, `==` as Rust's; `_CMP_NEQ_UQ` as Rust's `!=`).
+    #[inline(always)]
+    fn masked<const OP: i32>(self, m: Flags, a: Pair, b: Pair) -> Flags {
+        let f = self.0.avx512f;
+        Flags {
+            lo: b8(f._mm512_mask_cmp_pd_mask::<OP>(m.lo.0, cast(a.lo), cast(b.lo))),
+            hi: b8(f._mm512_mask_cmp_pd_mask::<OP>(m.hi.0, cast(a.hi), cast(b.hi))),
+        }
+    }
     #[inline(always)]
     fn select(self, m: Flags, t: Pair, f: Pair) -> Pair {
         Pair {
@@ -191,7 +178,7 @@ struct Broadcast {
     neg_backward_static: Pair,
     neg_forward_kinetic: Pair,
     backward_kinetic: Pair,
-    stick: Flags,
+    stick: bool,
 }
 
 /// What one step gives.
@@ -310,7 +297,7 @@ impl Compact {
             neg_backward_static: ops.splat(k.neg_backward_static),
             neg_forward_kinetic: ops.splat(k.neg_forward_kinetic),
             backward_kinetic: ops.splat(k.backward_kinetic),
-            stick: Flags::splat(k.stick),
+            stick: k.stick,
         };
         let index = |idx: &[u64; MAX_NODES]| -> [__m512i; 2] {
             [
@@ -319,15 +306,27 @@ impl Compact {
             ]
         };
         let (next, prev) = (index(&self.next), index(&self.prev));
+        // The counters live in registers over the loop and go back to the tally at the end.
+        let start = *steps;
+        let mut step_count = start;
+        let mut rest_since = tally.rest_since;
+        let time = |steps: u64| origin + steps as f64 * k.h;
+        // `Tally::note_rest`, on the local copy (the time is only formed when it is kept).
+        let note = |rest_since: &mut Option<f64>, steps: u64, at_rest: bool| {
+            if !at_rest {
+                *rest_since = None;
+            } else if rest_since.is_none() {
+                *rest_since = Some(time(steps));
+            }
+        };
         let ended = loop {
-            let t = origin + *steps as f64 * k.h;
-            if *steps >= target {
+            if step_count >= target {
                 // The rest test of the state reached: a sliding node settles it; else a pass
                 // whose step is thrown away.
                 let zero = ops.splat(0.0);
                 let at_rest = !ops.ne(body.v, zero).any()
                     && step::<EULER, MUSCLES>(ops, &c, &next, &prev, &body).at_rest;
-                tally.note_rest(t, at_rest);
+                note(&mut rest_since, step_count, at_rest);
                 break if stop_at_rest && at_rest {
                     Ended::AtRest
                 } else {
@@ -335,7 +334,7 @@ impl Compact {
                 };
             }
             let s = step::<EULER, MUSCLES>(ops, &c, &next, &prev, &body);
-            tally.note_rest(t, s.at_rest);
+            note(&mut rest_since, step_count, s.at_rest);
             if stop_at_rest && s.at_rest {
                 break Ended::AtRest;
             }
@@ -344,14 +343,17 @@ impl Compact {
                     let (lo, hi): ([f64; 8], [f64; 8]) = (cast(p.lo), cast(p.hi));
                     lo.iter().chain(&hi).take(n).copied().collect()
                 };
+                let t = time(step_count);
                 if let Some(d) = first_non_finite(t, &lanes(s.body.x), &lanes(s.body.v)) {
                     break Ended::Diverged(d);
                 }
             }
             body = s.body;
-            *steps += 1;
-            tally.steps += 1;
+            step_count += 1;
         };
+        *steps = step_count;
+        tally.steps += step_count - start;
+        tally.rest_since = rest_since;
         let store = |p: Pair, xs: &mut [f64]| {
             let (lo, hi): ([f64; 8], [f64; 8]) = (cast(p.lo), cast(p.hi));
             for (x, &l) in xs.iter_mut().zip(lo.iter().chain(&hi)) {
@@ -397,25 +399,31 @@ fn step<const EULER: bool, const MUSCLES: u8>(
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let f = ops.sub(tension, ops.permute(tension, prev));
     // Motion, friction table, stick rule and update (`Lane::table`, `advance_node`).
+    // The state is finite, so `v` is 0 or of one sign: each case is its own compare, and the
+    // masks combine by masked compares, so that the logic stays in mask registers.
     let forward = ops.gt(v, zero);
-    let moving = ops.ne(v, zero);
-    let rest = moving.not();
-    let fwd = forward.or(rest.and(ops.gt(f, c.forward_static)));
-    let bwd = moving
-        .and(forward.not())
-        .or(rest.and(ops.lt(f, c.neg_backward_static)));
+    let backward = ops.lt(v, zero);
+    let rest = ops.eq(v, zero);
+    let fwd = forward.or(ops.masked::<_CMP_GT_OQ>(rest, f, c.forward_static));
+    let bwd = backward.or(ops.masked::<_CMP_LT_OQ>(rest, f, c.neg_backward_static));
     let a = ops.select(
         fwd,
         ops.add(f, c.neg_forward_kinetic),
         ops.select(bwd, ops.add(f, c.backward_kinetic), zero),
     );
-    let at_rest = fwd.or(bwd).not().all();
+    let at_rest = !fwd.or(bwd).any();
     let raw = ops.add(v, ops.mul(c.h, a));
-    let stops = c
-        .stick
-        .and(moving)
-        .and(ops.eq(raw, zero).or(ops.gt(raw, zero).xor(forward)));
-    let v_new = ops.select(stops, zero, raw);
+    // Without friction nothing stops a node (a loop-invariant branch).
+    let v_new = if c.stick {
+        // The kernel's `raw == 0 || (raw > 0) != forward`: sliding forward and
+        // `!(raw > 0)` (a NaN stops), or backward and `raw >= 0` (a NaN does not).
+        let stops = ops
+            .masked::<_CMP_NGT_UQ>(forward, raw, zero)
+            .or(ops.masked::<_CMP_GE_OQ>(backward, raw, zero));
+        ops.select(stops, zero, raw)
+    } else {
+        raw
+    };
     let x_new = ops.add(x, ops.mul(c.h, if EULER { v } else { v_new }));
     // As the kernel's probe: semi-implicit Euler's x' is finite only if ẋ' is.
     let suspect = if EULER {
@@ -423,12 +431,17 @@ fn step<const EULER: bool, const MUSCLES: u8>(
     } else {
         ops.non_finite(x_new).any()
     };
-    let started = rest.and(ops.ne(v_new, zero));
-    let movements = ops.select(
-        started,
-        ops.add(body.movements, ops.splat(1.0)),
-        body.movements,
-    );
+    // Starts are rare: the counts are touched only on a step that has one.
+    let started = ops.masked::<_CMP_NEQ_UQ>(rest, v_new, zero);
+    let movements = if started.any() {
+        ops.select(
+            started,
+            ops.add(body.movements, ops.splat(1.0)),
+            body.movements,
+        )
+    } else {
+        body.movements
+    };
     let sum = ops.add(v, v_new);
     let friction = ops.sub(
         body.friction,
