@@ -22,6 +22,8 @@ print("| measure | larvamech | baseline | ratio |")
 print("|---|---|---|---|")
 np_one = base["numpy_one_body_seconds_per_step"] * 1e9
 print(f"| one body, N = 11, ns per step | {one:.1f} | NumPy {np_one:.0f} | {np_one / one:.0f}x |")
+crawl = ns_per_iter("one_body", "crawling_steps", 11) / STEPS
+print(f"| one body, N = 11, crawling (Fig. 6: friction, feedback), ns per step | {crawl:.1f} | | |")
 ivp = base["scipy_solve_ivp_seconds_per_time_unit"] * 1e9
 ours_per_unit = one * 1000  # dt = 1e-3
 print(f"| one body, ns per simulated time unit | {ours_per_unit:.0f} | solve_ivp (events) {ivp:.0f} | {ivp / ours_per_unit:.0f}x |")
@@ -34,6 +36,8 @@ for n, b in [(11, 8), (11, 64), (11, 512), (5, 64), (21, 64), (51, 64), (101, 64
     rate = STEPS * n * b / t
     extra = f"NumPy (512 bodies) {nb:.3g} | {rate / nb:.1f}x" if (n, b) == (11, 512) else " | "
     print(f"| batched, one core, N = {n}, {b} bodies, node-steps/s | {rate:.3g} | {extra} |")
+t = ns_per_iter("batched", "crawling_one_core_n11", 512) * 1e-9
+print(f"| batched, one core, N = 11, 512 bodies crawling (Fig. 6), node-steps/s | {STEPS * 11 * 512 / t:.3g} | | |")
 t = ns_per_iter("batched", "node_steps_all_cores_n11", 512) * 1e-9
 rate = STEPS * 11 * 512 / t
 print(f"| batched, all cores, N = 11, 512 bodies, node-steps/s | {rate:.3g} | NumPy (512 bodies, one core) {nb:.3g} | {rate / nb:.1f}x |")

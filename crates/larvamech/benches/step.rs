@@ -29,6 +29,16 @@ fn model(n: usize, zeta: f64) -> Model {
     .unwrap()
 }
 
+/// Fig. 6's body: the paper's friction (γ_fb = 0.4) and saturating muscles (d = 0.1), driven by
+/// positive feedback (β = 0.105) — crawling that never comes to rest, with every stick–slip
+/// decision and the muscle clamp in play.
+fn crawling() -> Model {
+    let mut p = ModelParams::default();
+    p.friction.gamma_fb = 0.4;
+    p.muscle_limit = 0.1;
+    Model::new(p).unwrap()
+}
+
 fn start(m: &Model) -> State {
     let n = m.nodes();
     let mut x = vec![0.0; n];
@@ -63,6 +73,18 @@ fn one_body(c: &mut Criterion) {
             })
         });
     }
+    let m = crawling();
+    let s = start(&m);
+    let feedback = PositiveFeedback::new(0.105).unwrap();
+    g.bench_with_input(BenchmarkId::new("crawling_steps", 11), &11, |b, _| {
+        b.iter(|| {
+            black_box(
+                run(&m, &feedback, s.clone(), settings(), &mut NoRecord)
+                    .unwrap()
+                    .steps,
+            )
+        })
+    });
     g.finish();
 }
 
@@ -92,6 +114,26 @@ fn batched(c: &mut Criterion) {
                 b.iter(|| black_box(run_batch(&refs, &ctrls, &states, settings()).unwrap().len()))
             },
         );
+        if n == 11 && bodies == 512 {
+            // The same bodies crawling: Fig. 6's friction, muscles and feedback, each body
+            // with its own gain.
+            let models: Vec<Model> = (0..bodies).map(|_| crawling()).collect();
+            let gains: Vec<PositiveFeedback> = (0..bodies)
+                .map(|k| PositiveFeedback::new(0.1 + 1e-4 * k as f64).unwrap())
+                .collect();
+            let refs: Vec<&Model> = models.iter().collect();
+            let ctrls: Vec<&dyn Controller> = gains.iter().map(|g| g as &dyn Controller).collect();
+            let states: Vec<State> = models.iter().map(start).collect();
+            g.bench_with_input(
+                BenchmarkId::new("crawling_one_core_n11", bodies),
+                &bodies,
+                |b, _| {
+                    b.iter(|| {
+                        black_box(run_batch(&refs, &ctrls, &states, settings()).unwrap().len())
+                    })
+                },
+            );
+        }
         if n == 11 && bodies == 512 {
             g.bench_with_input(
                 BenchmarkId::new(format!("node_steps_all_cores_n{n}"), bodies),
