@@ -17,10 +17,10 @@
 //! tension gives one node its force, and that node is advanced at once, so no force or tension
 //! is stored. The two end nodes are done last, because the `rigid` topology treats them as one
 //! body that needs both their forces (MODEL.md §1); the ring's head–tail link tension is formed
-//! first. The ledger is kept per node and per segment, as running sums of `h × power`
-//! ([`Rows::friction`] etc.), and summed over the body only when it is read
-//! ([`Accumulators::ledger`]): no sum across nodes is needed in the step, which is what lets a
-//! vectorised step keep the nodes in lanes.
+//! first. The ledger is kept per node and per segment, as running sums of each one's power
+//! ([`Accumulators`]), and summed over the body only when it is read ([`Accumulators::ledger`]):
+//! no sum across nodes is needed in the step, which is what lets a vectorised step keep the nodes
+//! in lanes (`src/compact.rs`).
 
 use crate::lanes::{F8, M8};
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
