@@ -17,8 +17,8 @@
 
 use crate::control::{ControlLaw, Controller};
 use crate::integrator::Scheme;
-use crate::kernel::{self, Accumulators, Coefficients, Lane, Rows, Shape, muscles};
-use crate::lanes::{F8, M8};
+use crate::kernel::{self, Accumulators, Coefficients, Rows, Shape, muscles};
+use crate::lanes::{Eight, F8};
 use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
 use crate::run::{RunResult, RunSettings, Termination};
@@ -26,9 +26,6 @@ use crate::state::State;
 
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
 pub const LANES: usize = 8;
-
-/// Eight lanes: one AVX-512 register in the dispatched step (`src/lanes.rs`).
-type W = F8;
 
 /// Why a set of bodies cannot be run as one batch.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -132,9 +129,40 @@ pub fn run_batch(
     let Some(first) = models.first() else {
         return Ok(Vec::new());
     };
-    // One chunk, refilled: a lane whose body is done takes the next body at once, so bodies
-    // that come to rest (or diverge) early stop costing time.
-    let mut chunk = Chunk::empty(first, settings);
+    // AVX-512 registers with mask registers where the CPU has them (`src/zmm.rs`); portable
+    // eight-lane arrays under run-time dispatch otherwise. Both give the same bits.
+    #[cfg(target_arch = "x86_64")]
+    if let Some(ctx) = crate::zmm::Z8::available() {
+        return Ok(run_chunk::<crate::zmm::Z8>(
+            ctx,
+            first,
+            models,
+            controllers,
+            initial,
+            settings,
+        ));
+    }
+    Ok(run_chunk::<F8>(
+        (),
+        first,
+        models,
+        controllers,
+        initial,
+        settings,
+    ))
+}
+
+/// [`run_batch`] on lane type `L`: one chunk, refilled — a lane whose body is done takes the
+/// next body at once, so bodies that come to rest (or diverge) early stop costing time.
+fn run_chunk<L: Eight>(
+    ctx: L::Ctx,
+    first: &Model,
+    models: &[&Model],
+    controllers: &[&dyn Controller],
+    initial: &[State],
+    settings: RunSettings,
+) -> Vec<RunResult> {
+    let mut chunk = Chunk::<L>::empty(ctx, first, settings);
     let mut results: Vec<Option<RunResult>> = vec![None; models.len()];
     let mut next = 0;
     loop {
@@ -147,99 +175,129 @@ pub fn run_batch(
         if chunk.body.iter().all(Option::is_none) {
             break;
         }
-        let arch = chunk.arch;
-        let stop = arch.dispatch(Block(&mut chunk));
+        let euler = settings.scheme == Scheme::Euler;
+        let c = &mut chunk;
+        // `#[inline(always)]` on each closure: it must be compiled inside the vectorised
+        // function (with its instruction set), not beside it.
+        let stop = match (euler, c.feedback) {
+            (true, false) => L::vectorize(
+                ctx,
+                #[inline(always)]
+                || c.block::<true, { muscles::NONE }>(),
+            ),
+            (false, false) => L::vectorize(
+                ctx,
+                #[inline(always)]
+                || c.block::<false, { muscles::NONE }>(),
+            ),
+            (true, true) => L::vectorize(
+                ctx,
+                #[inline(always)]
+                || c.block::<true, { muscles::FEEDBACK }>(),
+            ),
+            (false, true) => L::vectorize(
+                ctx,
+                #[inline(always)]
+                || c.block::<false, { muscles::FEEDBACK }>(),
+            ),
+        };
         for (body, result) in chunk.settle(stop) {
             results[body] = Some(result);
         }
     }
-    Ok(results
+    results
         .into_iter()
         .map(|r| r.expect("every body ran"))
-        .collect())
+        .collect()
 }
 
 /// Why a block of steps ended: the lanes that need attention before the next step is kept.
-#[derive(Debug, Clone, Copy)]
-struct Stop {
+#[derive(Clone, Copy)]
+struct Stop<L: Eight> {
     /// At rest, with stopping at rest asked for.
-    resting: M8,
+    resting: L::Mask,
     /// At the end of the run.
-    at_end: M8,
+    at_end: L::Mask,
     /// The new state may not be finite.
-    suspect: M8,
+    suspect: L::Mask,
 }
 
-/// [`Chunk::block`] compiled for the instruction set found at run time.
-struct Block<'c, 'a>(&'c mut Chunk<'a>);
-
-impl pulp::WithSimd for Block<'_, '_> {
-    type Output = Stop;
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Stop {
-        let euler = self.0.settings.scheme == Scheme::Euler;
-        match (euler, self.0.feedback) {
-            (true, false) => self.0.block::<true, { muscles::NONE }>(),
-            (false, false) => self.0.block::<false, { muscles::NONE }>(),
-            (true, true) => self.0.block::<true, { muscles::FEEDBACK }>(),
-            (false, true) => self.0.block::<false, { muscles::FEEDBACK }>(),
-        }
-    }
-}
-
-/// One chunk of up to [`LANES`] bodies.
-struct Chunk<'a> {
+/// One chunk of up to [`LANES`] bodies, on lane type `L`.
+struct Chunk<'a, L: Eight> {
     /// The body in each lane, by its index in the input, and its model.
     body: [Option<usize>; LANES],
     models: [Option<&'a Model>; LANES],
     settings: RunSettings,
-    /// The SIMD instruction set found at run time (AVX-512 here): the step is compiled for it.
-    arch: pulp::Arch,
+    ctx: L::Ctx,
     shape: Shape,
     drive_nodes: Vec<Vec<usize>>,
     /// Each lane's coefficients, as `Coefficients::of` gives them for its body.
-    k: Coefficients<W>,
+    k: Coefficients<L>,
     /// Whether any lane has had strain-rate feedback (the others have `u = 0`).
     feedback: bool,
-    drive_amplitude: Vec<W>,
-    drive_omega: Vec<W>,
-    drive_phase: Vec<W>,
+    drive_amplitude: Vec<L>,
+    drive_omega: Vec<L>,
+    drive_phase: Vec<L>,
     /// The state and running counts now, and after the step being taken.
-    now: Rows<W>,
-    next: Rows<W>,
+    now: Rows<L>,
+    next: Rows<L>,
     /// Drive force on each node.
-    drive: Vec<W>,
+    drive: Vec<L>,
     // Per-lane bookkeeping.
     /// Lanes holding a body that is still running.
-    live: M8,
+    live: L::Mask,
     /// Each lane's ledger as opened (its `initial`).
     opened: [Ledger; LANES],
     /// Since when each lane has been at rest; NaN if it is not.
-    rest_since: W,
+    rest_since: L,
     /// Steps taken, and the start time: a lane's time is `origin + steps·dt`, as on the
     /// one-body path.
-    steps: W,
-    origin: W,
+    steps: L,
+    origin: L,
     done: [Option<Termination>; LANES],
     initial_com: [f64; LANES],
 }
 
+/// Lane `l` of `x`.
+#[inline(always)]
+fn get<L: Eight>(x: L, l: usize) -> f64 {
+    x.to_array()[l]
+}
+
+/// `x` with lane `l` set to `value`.
+#[inline(always)]
+fn put<L: Eight>(x: &mut L, ctx: L::Ctx, l: usize, value: f64) {
+    let mut lanes = x.to_array();
+    lanes[l] = value;
+    *x = L::from_array(ctx, lanes);
+}
+
 /// Lane `l` of every row in `rows` set from `values`.
-fn set_lane(rows: &mut [W], l: usize, values: impl IntoIterator<Item = f64>) {
+fn set_lane<L: Eight>(
+    rows: &mut [L],
+    ctx: L::Ctx,
+    l: usize,
+    values: impl IntoIterator<Item = f64>,
+) {
     for (row, value) in rows.iter_mut().zip(values) {
-        row.0[l] = value;
+        put(row, ctx, l, value);
     }
 }
 
+/// Lane `l` of every row.
+fn lane<L: Eight>(rows: &[L], l: usize) -> Vec<f64> {
+    rows.iter().map(|&r| get(r, l)).collect()
+}
+
 /// Every row of `rows`: `take` where `m` is set, else as it is.
-fn merge(rows: &mut [W], take: &[W], m: M8) {
+fn merge<L: Eight>(rows: &mut [L], take: &[L], m: L::Mask) {
     for (row, &t) in rows.iter_mut().zip(take) {
-        *row = m.select(t, *row);
+        *row = L::select(m, t, *row);
     }
 }
 
 /// Calls `f` on each row vector of `rows` with the matching one of `other`.
-fn each_row(rows: &mut Rows<W>, other: &Rows<W>, mut f: impl FnMut(&mut [W], &[W])) {
+fn each_row<L: Eight>(rows: &mut Rows<L>, other: &Rows<L>, mut f: impl FnMut(&mut [L], &[L])) {
     f(&mut rows.x, &other.x);
     f(&mut rows.v, &other.v);
     f(&mut rows.movements, &other.movements);
@@ -250,21 +308,22 @@ fn each_row(rows: &mut Rows<W>, other: &Rows<W>, mut f: impl FnMut(&mut [W], &[W
     f(&mut a.drive, &b.drive);
 }
 
-impl<'a> Chunk<'a> {
+impl<'a, L: Eight> Chunk<'a, L> {
     /// A chunk for bodies shaped like `first`, every lane empty.
-    fn empty(first: &'a Model, settings: RunSettings) -> Self {
+    fn empty(ctx: L::Ctx, first: &'a Model, settings: RunSettings) -> Self {
         let shape = Shape::of(first);
         let drives = first.drives().len();
-        let zero = W::splat(0.0);
-        let no = M8::from_flags([false; LANES]);
+        let zero = L::splat(ctx, 0.0);
+        let no = L::flag(ctx, false);
         Chunk {
             body: [None; LANES],
             models: [None; LANES],
             settings,
-            arch: pulp::Arch::new(),
+            ctx,
             drive_nodes: first.drives().iter().map(|d| d.nodes.clone()).collect(),
             k: Coefficients {
-                h: W::splat(settings.dt),
+                ctx,
+                h: L::splat(ctx, settings.dt),
                 two_zeta: zero,
                 neg_beta: zero,
                 limit: zero,
@@ -279,18 +338,36 @@ impl<'a> Chunk<'a> {
             drive_amplitude: vec![zero; drives],
             drive_omega: vec![zero; drives],
             drive_phase: vec![zero; drives],
-            now: Rows::zeros(&shape),
-            next: Rows::zeros(&shape),
+            now: Rows::zeros(&shape, ctx),
+            next: Rows::zeros(&shape, ctx),
             drive: vec![zero; shape.n],
             shape,
             live: no,
             opened: [Ledger::default(); LANES],
-            rest_since: W::splat(f64::NAN),
+            rest_since: L::splat(ctx, f64::NAN),
             steps: zero,
             origin: zero,
             done: std::array::from_fn(|_| Some(Termination::Completed)),
             initial_com: [0.0; LANES],
         }
+    }
+
+    /// Sets lane `l` of every per-lane coefficient from `c`.
+    fn set_coefficients(&mut self, l: usize, c: &Coefficients<f64>) {
+        let (ctx, k) = (self.ctx, &mut self.k);
+        for (lanes, value) in [
+            (&mut k.two_zeta, c.two_zeta),
+            (&mut k.neg_beta, c.neg_beta),
+            (&mut k.limit, c.limit),
+            (&mut k.forward_static, c.forward_static),
+            (&mut k.neg_backward_static, c.neg_backward_static),
+            (&mut k.neg_forward_kinetic, c.neg_forward_kinetic),
+            (&mut k.backward_kinetic, c.backward_kinetic),
+        ] {
+            put(lanes, ctx, l, value);
+        }
+        L::set(&mut k.feedback, l, c.feedback);
+        L::set(&mut k.stick, l, c.stick);
     }
 
     /// Puts body `index` into lane `l`, as the one-body path would start it.
@@ -302,36 +379,25 @@ impl<'a> Chunk<'a> {
         controller: &dyn Controller,
         initial: &State,
     ) {
+        let ctx = self.ctx;
         let (feedback, beta) = feedback_gain(controller).expect("checked by check_batchable");
         let c = Coefficients::of(model, self.settings.dt, feedback.then_some(beta));
-        let k = &mut self.k;
-        for (lanes, value) in [
-            (&mut k.two_zeta, c.two_zeta),
-            (&mut k.neg_beta, c.neg_beta),
-            (&mut k.limit, c.limit),
-            (&mut k.forward_static, c.forward_static),
-            (&mut k.neg_backward_static, c.neg_backward_static),
-            (&mut k.neg_forward_kinetic, c.neg_forward_kinetic),
-            (&mut k.backward_kinetic, c.backward_kinetic),
-        ] {
-            lanes.0[l] = value;
-        }
-        k.feedback.set(l, c.feedback);
-        k.stick.set(l, c.stick);
+        self.set_coefficients(l, &c);
         self.feedback |= c.feedback;
         for (d, drive) in model.drives().iter().enumerate() {
-            self.drive_amplitude[d].0[l] = drive.amplitude;
-            self.drive_omega[d].0[l] = drive.omega;
-            self.drive_phase[d].0[l] = drive.phase;
+            put(&mut self.drive_amplitude[d], ctx, l, drive.amplitude);
+            put(&mut self.drive_omega[d], ctx, l, drive.omega);
+            put(&mut self.drive_phase[d], ctx, l, drive.phase);
         }
         let tally = Tally::open(model, initial);
         self.opened[l] = tally.ledger;
         // Both row sets: a lane is wholly this body's, whichever set the next step reads.
         for rows in [&mut self.now, &mut self.next] {
-            set_lane(&mut rows.x, l, initial.x.iter().copied());
-            set_lane(&mut rows.v, l, initial.v.iter().copied());
+            set_lane(&mut rows.x, ctx, l, initial.x.iter().copied());
+            set_lane(&mut rows.v, ctx, l, initial.v.iter().copied());
             set_lane(
                 &mut rows.movements,
+                ctx,
                 l,
                 tally.movements.iter().map(|&m| m as f64),
             );
@@ -342,13 +408,13 @@ impl<'a> Chunk<'a> {
                 &mut acc.friction,
                 &mut acc.drive,
             ] {
-                set_lane(row, l, std::iter::repeat(0.0));
+                set_lane(row, ctx, l, std::iter::repeat(0.0));
             }
         }
-        self.rest_since.0[l] = f64::NAN;
-        self.steps.0[l] = 0.0;
-        self.origin.0[l] = initial.t;
-        self.live.set(l, true);
+        put(&mut self.rest_since, ctx, l, f64::NAN);
+        put(&mut self.steps, ctx, l, 0.0);
+        put(&mut self.origin, ctx, l, initial.t);
+        L::set(&mut self.live, l, true);
         self.done[l] = None;
         self.initial_com[l] = initial.centre_of_mass();
         self.body[l] = Some(index);
@@ -358,41 +424,31 @@ impl<'a> Chunk<'a> {
     /// Empties lane `l`: zero state and coefficients, so that it computes nothing that could
     /// slow the others (no NaN, no subnormal) until a body is loaded.
     fn unload(&mut self, l: usize) {
+        let ctx = self.ctx;
         for rows in [&mut self.now, &mut self.next] {
             let zeros = rows.clone();
-            each_row(rows, &zeros, |r, _| set_lane(r, l, std::iter::repeat(0.0)));
+            each_row(rows, &zeros, |r, _| {
+                set_lane(r, ctx, l, std::iter::repeat(0.0))
+            });
         }
-        let k = &mut self.k;
-        for lanes in [
-            &mut k.two_zeta,
-            &mut k.neg_beta,
-            &mut k.limit,
-            &mut k.forward_static,
-            &mut k.neg_backward_static,
-            &mut k.neg_forward_kinetic,
-            &mut k.backward_kinetic,
-        ] {
-            lanes.0[l] = 0.0;
-        }
-        k.feedback.set(l, false);
-        k.stick.set(l, false);
+        self.set_coefficients(l, &Coefficients::zero());
         for d in 0..self.drive_nodes.len() {
-            self.drive_amplitude[d].0[l] = 0.0;
-            self.drive_omega[d].0[l] = 0.0;
-            self.drive_phase[d].0[l] = 0.0;
+            put(&mut self.drive_amplitude[d], ctx, l, 0.0);
+            put(&mut self.drive_omega[d], ctx, l, 0.0);
+            put(&mut self.drive_phase[d], ctx, l, 0.0);
         }
-        self.live.set(l, false);
+        L::set(&mut self.live, l, false);
         self.models[l] = None;
     }
 
     /// Steps every live lane until one needs attention; the step that found it is left in
     /// `next`, not taken.
     #[inline(always)]
-    fn block<const EULER: bool, const MUSCLES: u8>(&mut self) -> Stop {
-        let n = self.shape.n;
-        let (zero, one) = (W::splat(0.0), W::splat(1.0));
-        let end = W::splat(self.settings.steps() as f64);
-        let stop_at_rest = W::flag(self.settings.stop_at_rest);
+    fn block<const EULER: bool, const MUSCLES: u8>(&mut self) -> Stop<L> {
+        let (n, ctx) = (self.shape.n, self.ctx);
+        let (zero, one) = (L::splat(ctx, 0.0), L::splat(ctx, 1.0));
+        let end = L::splat(ctx, self.settings.steps() as f64);
+        let stop_at_rest = L::flag(ctx, self.settings.stop_at_rest);
         let (h, live, origin) = (self.k.h, self.live, self.origin);
         let (mut steps, mut rest_since) = (self.steps, self.rest_since);
         // The two row sets trade places by reference each step; `flipped` says whether they
@@ -405,33 +461,36 @@ impl<'a> Chunk<'a> {
                 for &i in nodes {
                     self.drive[i] = zero;
                 }
-                let (amp, omega, phase) = (
-                    &self.drive_amplitude[d].0,
-                    &self.drive_omega[d].0,
-                    &self.drive_phase[d].0,
+                let (amp, omega, phase, time) = (
+                    self.drive_amplitude[d].to_array(),
+                    self.drive_omega[d].to_array(),
+                    self.drive_phase[d].to_array(),
+                    t.to_array(),
                 );
                 // std's cos, lane by lane, so that the force is `Drive::force`'s to the bit.
-                let f = W::new(std::array::from_fn(|l| {
-                    amp[l] * (omega[l] * t.0[l] + phase[l]).cos()
-                }));
+                let f = L::from_array(
+                    ctx,
+                    std::array::from_fn(|l| amp[l] * (omega[l] * time[l] + phase[l]).cos()),
+                );
                 for &i in nodes {
-                    self.drive[i] += f;
+                    self.drive[i] = self.drive[i] + f;
                 }
             }
             let (shape, k, drive) = (&self.shape, &self.k, &self.drive);
             // No copy for a known node count here: unrolled, the eight-lane pass spills
             // registers and runs slower (measured with `cargo bench -p larvamech`).
-            let out = kernel::step::<W, EULER, MUSCLES>(shape, n, k, &[], drive, now, next);
+            let out = kernel::step::<L, EULER, MUSCLES>(shape, n, k, &[], drive, now, next);
             // Each live lane notes whether its state is at rest (`Tally::note_rest`).
-            let noted = out.at_rest.select(
-                rest_since.is_nan().select(t, rest_since),
-                W::splat(f64::NAN),
+            let noted = L::select(
+                out.at_rest,
+                L::select(rest_since.is_nan(), t, rest_since),
+                L::splat(ctx, f64::NAN),
             );
-            rest_since = live.select(noted, rest_since);
+            rest_since = L::select(live, noted, rest_since);
             let resting = live & out.at_rest & stop_at_rest;
-            let at_end = live & !resting & !steps.simd_lt(end);
-            let suspect = live & !resting & !at_end & !out.probe.is_finite();
-            if (resting | at_end | suspect).any() {
+            let at_end = live & !resting & !steps.lt(end);
+            let suspect = live & !resting & !at_end & out.probe.non_finite();
+            if L::any(resting | at_end | suspect) {
                 break Stop {
                     resting,
                     at_end,
@@ -440,7 +499,7 @@ impl<'a> Chunk<'a> {
             }
             std::mem::swap(&mut now, &mut next);
             flipped = !flipped;
-            steps += live.select(one, zero);
+            steps = steps + L::select(live, one, zero);
         };
         if flipped {
             std::mem::swap(&mut self.now, &mut self.next);
@@ -451,40 +510,43 @@ impl<'a> Chunk<'a> {
 
     /// Deals with the lanes a block stopped for: ends the runs that are over (and frees their
     /// lanes), takes the pending step on every other lane, and returns the finished results.
-    fn settle(&mut self, stop: Stop) -> Vec<(usize, RunResult)> {
-        let h = self.settings.dt;
+    fn settle(&mut self, stop: Stop<L>) -> Vec<(usize, RunResult)> {
+        let (h, ctx) = (self.settings.dt, self.ctx);
         let mut continuing = self.live;
         for l in 0..LANES {
-            if !self.live.get(l) {
+            if !L::get(self.live, l) {
                 continue;
             }
-            let t = self.origin.0[l] + self.steps.0[l] * h;
-            let ended = if stop.resting.get(l) {
+            let t = get(self.origin, l) + get(self.steps, l) * h;
+            let ended = if L::get(stop.resting, l) {
                 Some(Termination::AtRest)
-            } else if stop.at_end.get(l) {
+            } else if L::get(stop.at_end, l) {
                 Some(Termination::Completed)
-            } else if stop.suspect.get(l) {
+            } else if L::get(stop.suspect, l) {
                 // Positions first, then velocities, as the one-body path looks.
-                let lane = |rows: &[W]| rows.iter().map(|r| r.0[l]).collect::<Vec<f64>>();
-                crate::integrator::first_non_finite(t, &lane(&self.next.x), &lane(&self.next.v))
-                    .map(Termination::Diverged)
+                crate::integrator::first_non_finite(
+                    t,
+                    &lane(&self.next.x, l),
+                    &lane(&self.next.v, l),
+                )
+                .map(Termination::Diverged)
             } else {
                 None
             };
             if ended.is_some() {
                 self.done[l] = ended;
-                continuing.set(l, false);
+                L::set(&mut continuing, l, false);
             }
         }
         // The pending step is kept where the run goes on.
         each_row(&mut self.now, &self.next, |rows, take| {
             merge(rows, take, continuing)
         });
-        self.steps += continuing.select(W::splat(1.0), W::splat(0.0));
+        self.steps = self.steps + L::select(continuing, L::splat(ctx, 1.0), L::splat(ctx, 0.0));
         let mut finished = Vec::new();
         for l in 0..LANES {
-            if self.live.get(l)
-                && !continuing.get(l)
+            if L::get(self.live, l)
+                && !L::get(continuing, l)
                 && let Some(body) = self.body[l].take()
             {
                 finished.push((body, self.result(l)));
@@ -497,36 +559,156 @@ impl<'a> Chunk<'a> {
     /// The result of the body in lane `l`.
     fn result(&self, l: usize) -> RunResult {
         let model = self.models[l].expect("lane holds a body");
-        let lane = |rows: &[W]| rows.iter().map(|r| r.0[l]).collect::<Vec<f64>>();
-        let steps = self.steps.0[l];
+        let steps = get(self.steps, l);
         let state = State {
-            t: self.origin.0[l] + steps * self.settings.dt,
-            x: lane(&self.now.x),
-            v: lane(&self.now.v),
+            t: get(self.origin, l) + steps * self.settings.dt,
+            x: lane(&self.now.x, l),
+            v: lane(&self.now.v, l),
         };
         let acc = &self.now.ledger;
         let accumulated = Accumulators {
-            viscous: lane(&acc.viscous),
-            muscle: lane(&acc.muscle),
-            friction: lane(&acc.friction),
-            drive: lane(&acc.drive),
+            viscous: lane(&acc.viscous, l),
+            muscle: lane(&acc.muscle, l),
+            friction: lane(&acc.friction, l),
+            drive: lane(&acc.drive, l),
         };
         let energy = accumulated
             .ledger(self.opened[l], self.settings.dt)
             .report(model, &state);
-        let rest = self.rest_since.0[l];
+        let rest = get(self.rest_since, l);
         RunResult {
             termination: self.done[l].clone().unwrap_or(Termination::Completed),
             centre_of_mass_displacement: state.centre_of_mass() - self.initial_com[l],
             steps: steps as u64,
             events: 0,
-            movements_per_node: lane(&self.now.movements)
+            movements_per_node: lane(&self.now.movements, l)
                 .into_iter()
                 .map(|m| m as u64)
                 .collect(),
             rest_time: (!rest.is_nan()).then_some(rest),
             energy,
             state,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        BodyParams, Drive, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback,
+        Topology, run,
+    };
+
+    /// Both lane types (the portable arrays, and AVX-512 registers where the CPU has them) give
+    /// the one-body results, whatever the shape; `tests/batch_equals_one_body.rs` covers the
+    /// public entry point, which takes only the best lane type of the CPU it runs on.
+    #[test]
+    fn every_lane_type_gives_the_one_body_bits() {
+        let feedback = PositiveFeedback::new(0.3).unwrap();
+        for topology in Topology::ALL {
+            for (pinned, drive) in [(vec![], false), (vec![3], false), (vec![], true)] {
+                let models: Vec<Model> = (0..11)
+                    .map(|k| {
+                        Model::new(ModelParams {
+                            body: BodyParams {
+                                nodes: 9,
+                                topology,
+                                pinned: pinned.clone(),
+                            },
+                            friction: FrictionParams {
+                                gamma: if k % 3 == 0 { 0.0 } else { 0.9 },
+                                gamma_fb: 0.3 + 0.05 * k as f64,
+                                gamma_ks: 0.1,
+                            },
+                            zeta: 0.02 * k as f64,
+                            muscle_limit: 0.2,
+                            drives: if drive {
+                                vec![Drive {
+                                    nodes: vec![0, 4],
+                                    amplitude: 0.4,
+                                    omega: 0.9 + 0.1 * k as f64,
+                                    phase: 0.0,
+                                }]
+                            } else {
+                                vec![]
+                            },
+                            ..ModelParams::default()
+                        })
+                        .unwrap()
+                    })
+                    .collect();
+                let controllers: Vec<&dyn Controller> = (0..models.len())
+                    .map(|k| {
+                        if k % 2 == 0 {
+                            &Passive as &dyn Controller
+                        } else {
+                            &feedback
+                        }
+                    })
+                    .collect();
+                let states: Vec<State> = models
+                    .iter()
+                    .enumerate()
+                    .map(|(k, m)| {
+                        let mut x = vec![0.0; 9];
+                        x[8] = -0.5 - 0.1 * k as f64;
+                        x[0] = if topology == Topology::Rigid {
+                            x[8]
+                        } else {
+                            0.0
+                        };
+                        for &i in &pinned {
+                            x[i] = 0.0;
+                        }
+                        State::new(m, x, vec![0.0; 9]).unwrap()
+                    })
+                    .collect();
+                let settings = RunSettings {
+                    t_end: 6.0,
+                    record_every: 50,
+                    stop_at_rest: !drive,
+                    ..RunSettings::default()
+                };
+                let refs: Vec<&Model> = models.iter().collect();
+                let one: Vec<String> = (0..models.len())
+                    .map(|k| {
+                        let r = run(
+                            &models[k],
+                            controllers[k],
+                            states[k].clone(),
+                            settings,
+                            &mut NoRecord,
+                        );
+                        format!("{:?}", r.unwrap())
+                    })
+                    .collect();
+                let show = |rs: Vec<RunResult>| -> Vec<String> {
+                    rs.iter().map(|r| format!("{r:?}")).collect()
+                };
+                let portable = run_chunk::<F8>((), refs[0], &refs, &controllers, &states, settings);
+                assert_eq!(
+                    show(portable),
+                    one,
+                    "{topology}, pinned {pinned:?}, drive {drive}"
+                );
+                #[cfg(target_arch = "x86_64")]
+                if let Some(ctx) = crate::zmm::Z8::available() {
+                    let zmm = run_chunk::<crate::zmm::Z8>(
+                        ctx,
+                        refs[0],
+                        &refs,
+                        &controllers,
+                        &states,
+                        settings,
+                    );
+                    assert_eq!(
+                        show(zmm),
+                        one,
+                        "{topology}, pinned {pinned:?}, drive {drive}"
+                    );
+                }
+            }
         }
     }
 }

@@ -25,10 +25,13 @@
 use crate::lanes::{F8, M8};
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
-/// A number type the step can run on: `f64` (one body) or [`F8`] (eight bodies, one per lane).
+/// A number type the step can run on: `f64` (one body), [`F8`] (eight bodies, one per lane, in
+/// portable arrays) or an AVX-512 register of eight bodies (`batch`).
 ///
 /// Every operation is the IEEE one, lane by lane; comparisons follow Rust's (with a NaN, `==`,
-/// `<`, `>` are false and `!=` is true).
+/// `<`, `>` are false and `!=` is true). The friction table, the stick rule and the movement
+/// test are methods, so that each lane type can give them its best instructions; every lane type
+/// must take the same decisions and do the same arithmetic.
 pub(crate) trait Lane:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
@@ -38,62 +41,81 @@ pub(crate) trait Lane:
         + BitOr<Output = Self::Mask>
         + BitXor<Output = Self::Mask>
         + Not<Output = Self::Mask>;
+    /// What it takes to make a value (a CPU-feature token for intrinsics; nothing otherwise).
+    type Ctx: Copy;
+    /// Which way a node moves at the start of a step, as the lane type keeps it.
+    type Motion: Copy;
     /// Every lane `v`.
-    fn splat(v: f64) -> Self;
+    fn splat(ctx: Self::Ctx, v: f64) -> Self;
     /// Every flag `b`.
-    fn flag(b: bool) -> Self::Mask;
+    fn flag(ctx: Self::Ctx, b: bool) -> Self::Mask;
     /// `self > o`.
     fn gt(self, o: Self) -> Self::Mask;
     /// `self < o`.
     fn lt(self, o: Self) -> Self::Mask;
     /// `self == o`.
     fn eq(self, o: Self) -> Self::Mask;
-    /// `self != o`.
-    fn ne(self, o: Self) -> Self::Mask;
     /// `t` where `m` is set, else `f`.
     fn select(m: Self::Mask, t: Self, f: Self) -> Self;
 
-    /// The friction table (MODEL.md §2) on a node whose velocity moves as `m` under
-    /// non-friction force `f`. Branch-free unless a lane type does better with branches: every
-    /// lane type must give the same decisions and the same arithmetic, `ẍ = f + G` with `G` a
-    /// kinetic force, or `ẍ = 0` where the node is held (`G = -f`).
-    #[inline(always)]
-    fn table(k: &Coefficients<Self>, m: Motion<Self>, f: Self) -> Friction<Self> {
-        let zero = Self::splat(0.0);
-        let rest = !m.moving;
-        let forward = m.forward | (rest & f.gt(k.forward_static));
-        // The two static limits bracket 0 (`-γ ≤ 0 ≤ γ_fb γ`), so a resting node cannot break
-        // away both ways.
-        let backward = (m.moving & !m.forward) | (rest & f.lt(k.neg_backward_static));
-        // ẍ = F + G with G the kinetic force of the way the node goes; 0 where it is held.
-        let a = Self::select(
-            forward,
-            f + k.neg_forward_kinetic,
-            Self::select(backward, f + k.backward_kinetic, zero),
-        );
-        Friction {
-            a,
-            stuck: !(forward | backward),
-        }
-    }
-
+    /// The motion of a node of velocity `v`. The state a step starts from is always finite (a
+    /// step whose result is not is never taken), so `v` is either `0` or of one sign.
+    fn motion(ctx: Self::Ctx, v: Self) -> Self::Motion;
+    /// The friction table (MODEL.md §2) on a node moving as `m` under non-friction force `f`:
+    /// `ẍ = f + G` with `G` the kinetic force of the way it goes, or `ẍ = 0` where it is held
+    /// (`G = -f`).
+    fn table(k: &Coefficients<Self>, m: Self::Motion, f: Self) -> Friction<Self>;
     /// The stick rule (MODEL.md §4): whether a node moving as `m` whose velocity would become
-    /// `raw` is stopped — it was sliding, `raw` is zero or reversed, and there is friction.
-    #[inline(always)]
-    fn stops(stick: Self::Mask, m: Motion<Self>, raw: Self) -> Self::Mask {
-        let zero = Self::splat(0.0);
-        stick & m.moving & (raw.eq(zero) | (raw.gt(zero) ^ m.forward))
+    /// `raw` is stopped — it was sliding, `raw` is zero or reversed (`raw == 0 || (raw > 0) !=
+    /// (ẋ > 0)`), and there is friction.
+    fn stops(k: &Coefficients<Self>, m: Self::Motion, raw: Self) -> Self::Mask;
+    /// Whether a node moving as `m` starts a movement: it was at rest and `v_new != 0`
+    /// (MODEL.md §5).
+    fn starts(k: &Coefficients<Self>, m: Self::Motion, v_new: Self) -> Self::Mask;
+}
+
+/// `v > 0` and `v != 0`: the motion of the portable lane types.
+#[derive(Clone, Copy)]
+pub(crate) struct Motion<L: Lane> {
+    forward: L::Mask,
+    moving: L::Mask,
+}
+
+/// The friction table branch-free, from compares and mask logic.
+#[inline(always)]
+fn portable_table<L: Lane<Motion = Motion<L>>>(
+    k: &Coefficients<L>,
+    m: Motion<L>,
+    f: L,
+) -> Friction<L> {
+    let zero = L::splat(k.ctx, 0.0);
+    let rest = !m.moving;
+    let forward = m.forward | (rest & f.gt(k.forward_static));
+    // The two static limits bracket 0 (`-γ ≤ 0 ≤ γ_fb γ`), so a resting node cannot break away
+    // both ways.
+    let backward = (m.moving & !m.forward) | (rest & f.lt(k.neg_backward_static));
+    // ẍ = F + G with G the kinetic force of the way the node goes; 0 where it is held.
+    let a = L::select(
+        forward,
+        f + k.neg_forward_kinetic,
+        L::select(backward, f + k.backward_kinetic, zero),
+    );
+    Friction {
+        a,
+        sliding: forward | backward,
     }
 }
 
 impl Lane for f64 {
     type Mask = bool;
+    type Ctx = ();
+    type Motion = Motion<f64>;
     #[inline(always)]
-    fn splat(v: f64) -> Self {
+    fn splat(_: (), v: f64) -> Self {
         v
     }
     #[inline(always)]
-    fn flag(b: bool) -> bool {
+    fn flag(_: (), b: bool) -> bool {
         b
     }
     #[inline(always)]
@@ -109,10 +131,6 @@ impl Lane for f64 {
         self == o
     }
     #[inline(always)]
-    fn ne(self, o: Self) -> bool {
-        self != o
-    }
-    #[inline(always)]
     fn select(m: bool, t: Self, f: Self) -> Self {
         if m { t } else { f }
     }
@@ -123,7 +141,7 @@ impl Lane for f64 {
     fn table(k: &Coefficients<f64>, m: Motion<f64>, f: f64) -> Friction<f64> {
         let slide = |g: f64| Friction {
             a: f + g,
-            stuck: false,
+            sliding: true,
         };
         if m.forward {
             slide(k.neg_forward_kinetic)
@@ -136,25 +154,59 @@ impl Lane for f64 {
         } else {
             Friction {
                 a: 0.0,
-                stuck: true,
+                sliding: false,
             }
         }
     }
     #[inline(always)]
-    fn stops(stick: bool, m: Motion<f64>, raw: f64) -> bool {
-        stick && m.moving && (raw == 0.0 || (raw > 0.0) != m.forward)
+    fn motion(_: (), v: f64) -> Motion<f64> {
+        Motion {
+            forward: v > 0.0,
+            moving: v != 0.0,
+        }
+    }
+    #[inline(always)]
+    fn stops(k: &Coefficients<f64>, m: Motion<f64>, raw: f64) -> bool {
+        k.stick && m.moving && (raw == 0.0 || (raw > 0.0) != m.forward)
+    }
+    #[inline(always)]
+    fn starts(_: &Coefficients<f64>, m: Motion<f64>, v_new: f64) -> bool {
+        !m.moving && v_new != 0.0
     }
 }
 
 impl Lane for F8 {
     type Mask = M8;
+    type Ctx = ();
+    type Motion = Motion<F8>;
     #[inline(always)]
-    fn splat(v: f64) -> Self {
+    fn splat(_: (), v: f64) -> Self {
         F8::splat(v)
     }
     #[inline(always)]
-    fn flag(b: bool) -> M8 {
+    fn flag(_: (), b: bool) -> M8 {
         M8::from_flags([b; crate::lanes::N])
+    }
+    #[inline(always)]
+    fn motion(_: (), v: F8) -> Motion<F8> {
+        let zero = F8::splat(0.0);
+        Motion {
+            forward: v.simd_gt(zero),
+            moving: v.simd_ne(zero),
+        }
+    }
+    #[inline(always)]
+    fn table(k: &Coefficients<F8>, m: Motion<F8>, f: F8) -> Friction<F8> {
+        portable_table(k, m, f)
+    }
+    #[inline(always)]
+    fn stops(k: &Coefficients<F8>, m: Motion<F8>, raw: F8) -> M8 {
+        let zero = F8::splat(0.0);
+        k.stick & m.moving & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ m.forward))
+    }
+    #[inline(always)]
+    fn starts(_: &Coefficients<F8>, m: Motion<F8>, v_new: F8) -> M8 {
+        !m.moving & v_new.simd_ne(F8::splat(0.0))
     }
     #[inline(always)]
     fn gt(self, o: Self) -> M8 {
@@ -167,10 +219,6 @@ impl Lane for F8 {
     #[inline(always)]
     fn eq(self, o: Self) -> M8 {
         self.simd_eq(o)
-    }
-    #[inline(always)]
-    fn ne(self, o: Self) -> M8 {
-        self.simd_ne(o)
     }
     #[inline(always)]
     fn select(m: M8, t: Self, f: Self) -> Self {
@@ -235,6 +283,8 @@ impl Shape {
 /// Per-lane coefficients of the step.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Coefficients<L: Lane> {
+    /// What it takes to make a lane value.
+    pub ctx: L::Ctx,
     /// Time step `h`.
     pub h: L,
     /// `2ζ`.
@@ -258,11 +308,29 @@ pub(crate) struct Coefficients<L: Lane> {
 }
 
 impl Coefficients<f64> {
+    /// Every coefficient zero, every flag off: an empty lane.
+    pub fn zero() -> Self {
+        Coefficients {
+            ctx: (),
+            h: 0.0,
+            two_zeta: 0.0,
+            neg_beta: 0.0,
+            limit: 0.0,
+            feedback: false,
+            forward_static: 0.0,
+            neg_backward_static: 0.0,
+            neg_forward_kinetic: 0.0,
+            backward_kinetic: 0.0,
+            stick: false,
+        }
+    }
+
     /// The coefficients of `model` with step `h` and feedback gain `beta` (if any).
     pub fn of(model: &crate::Model, h: f64, beta: Option<f64>) -> Self {
         let f = model.friction();
         let (neg_backward_static, forward_static) = f.static_band();
         Coefficients {
+            ctx: (),
             h,
             two_zeta: 2.0 * model.zeta(),
             neg_beta: -beta.unwrap_or(0.0),
@@ -308,8 +376,8 @@ pub(crate) struct Accumulators<L> {
 
 impl<L: Lane> Rows<L> {
     /// All zeros for `shape`.
-    pub fn zeros(shape: &Shape) -> Self {
-        let zero = L::splat(0.0);
+    pub fn zeros(shape: &Shape, ctx: L::Ctx) -> Self {
+        let zero = L::splat(ctx, 0.0);
         let (n, s) = (shape.n, shape.segments());
         Rows {
             x: vec![zero; n],
@@ -366,33 +434,13 @@ pub(crate) struct Outcome<L: Lane> {
     pub probe: L,
 }
 
-/// Which way a node moves at the start of the step. The state a step starts from is always
-/// finite (a step whose result is not is never taken), so `v` is either `0` or of one sign.
-#[derive(Clone, Copy)]
-pub(crate) struct Motion<L: Lane> {
-    /// `v > 0`.
-    forward: L::Mask,
-    /// `v != 0`.
-    moving: L::Mask,
-}
-
-impl<L: Lane> Motion<L> {
-    #[inline(always)]
-    fn of(v: L) -> Self {
-        let zero = L::splat(0.0);
-        Motion {
-            forward: v.gt(zero),
-            moving: v.ne(zero),
-        }
-    }
-}
-
 /// What the friction table says of one node.
 pub(crate) struct Friction<L: Lane> {
     /// Acceleration `ẍ_i = F_i + G_i` (0 where stuck).
     a: L,
     /// Held by static friction.
-    stuck: L::Mask,
+    /// Sliding or breaking away: not held by static friction.
+    sliding: L::Mask,
 }
 
 /// Views of the rows a step reads, cut to the node and segment counts once (so that the
@@ -424,16 +472,16 @@ fn advance_node<L: Lane, const EULER: bool>(
     old: &In<'_, L>,
     out: &mut Out<'_, L>,
     i: usize,
-    m: Motion<L>,
+    m: L::Motion,
     fr: &Friction<L>,
     f: L,
     drive: Option<L>,
     probe: &mut L,
 ) -> L {
-    let zero = L::splat(0.0);
+    let zero = L::splat(k.ctx, 0.0);
     let (x, v) = (old.x[i], old.v[i]);
     let raw = v + k.h * fr.a;
-    let v_new = L::select(L::stops(k.stick, m, raw), zero, raw);
+    let v_new = L::select(L::stops(k, m, raw), zero, raw);
     let x_new = x + k.h * if EULER { v } else { v_new };
     out.x[i] = x_new;
     out.v[i] = v_new;
@@ -441,9 +489,9 @@ fn advance_node<L: Lane, const EULER: bool>(
     // term tells for both. Forward Euler's x' does not see ẋ'.
     *probe = *probe + if EULER { x_new + v_new } else { x_new };
     // A movement starts when a node at rest begins to slide (MODEL.md §5).
-    let started = !m.moving & v_new.ne(zero);
+    let started = L::starts(k, m, v_new);
     let count = old.movements[i];
-    out.movements[i] = L::select(started, count + L::splat(1.0), count);
+    out.movements[i] = L::select(started, count + L::splat(k.ctx, 1.0), count);
     // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2, the trapezoid rule
     // (the 1/2 is applied when the ledger is read). Friction's impulse over the step is
     // h G = ẋ' - ẋ - h F: the velocity change that the other forces do not explain, the stick
@@ -457,30 +505,35 @@ fn advance_node<L: Lane, const EULER: bool>(
 }
 
 impl<L: Lane> Friction<L> {
+    /// The acceleration `a` of a node, and whether it slides (is not held).
+    #[inline(always)]
+    pub fn new(a: L, sliding: L::Mask) -> Self {
+        Friction { a, sliding }
+    }
     /// A pinned node: no friction, no acceleration, and not seen by the rest test.
     #[inline(always)]
-    fn still() -> Self {
+    fn still(k: &Coefficients<L>) -> Self {
         Friction {
-            a: L::splat(0.0),
-            stuck: L::flag(true),
+            a: L::splat(k.ctx, 0.0),
+            sliding: L::flag(k.ctx, false),
         }
     }
 }
 
-/// The friction of a node (none if it is pinned), and-ing its stuck flag into `at_rest`.
+/// The friction of a node (none if it is pinned), or-ing whether it slides into `sliding`.
 #[inline(always)]
 fn node_friction<L: Lane>(
     k: &Coefficients<L>,
     pinned: bool,
-    m: Motion<L>,
+    m: L::Motion,
     f: L,
-    at_rest: &mut L::Mask,
+    sliding: &mut L::Mask,
 ) -> Friction<L> {
     if pinned {
-        Friction::still()
+        Friction::still(k)
     } else {
         let fr = L::table(k, m, f);
-        *at_rest = *at_rest & fr.stuck;
+        *sliding = *sliding | fr.sliding;
         fr
     }
 }
@@ -498,7 +551,7 @@ fn segment<L: Lane, const MUSCLES: u8>(
     a: usize,
     b: usize,
 ) -> (L, L, L) {
-    let zero = L::splat(0.0);
+    let zero = L::splat(k.ctx, 0.0);
     let rate = v[b] - v[a];
     let c = k.two_zeta * rate;
     let t = (x[b] - x[a]) + c;
@@ -576,7 +629,7 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     old: &Rows<L>,
     new: &mut Rows<L>,
 ) -> Outcome<L> {
-    let zero = L::splat(0.0);
+    let zero = L::splat(k.ctx, 0.0);
     let last = n - 1;
     let segments = if shape.ring { n } else { n - 1 };
     let (x, v) = (&old.x[..n], &old.v[..n]);
@@ -620,7 +673,8 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         drive: &mut acc.drive[..n],
     };
     let mut probe = zero;
-    let mut at_rest = L::flag(true);
+    // Whether any node the friction table sees slides: the body is at rest if none does.
+    let mut sliding = L::flag(k.ctx, false);
     let mut ledger = SegmentLedger {
         old_viscous,
         old_muscle,
@@ -642,8 +696,8 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         if let Some(d) = d {
             f = f + d;
         }
-        let m = Motion::of(v[i]);
-        let fr = node_friction(k, !PLAIN && pinned[i], m, f, &mut at_rest);
+        let m = L::motion(k.ctx, v[i]);
+        let fr = node_friction(k, !PLAIN && pinned[i], m, f, &mut sliding);
         let mean = advance_node::<L, EULER>(k, &old, &mut out, i, m, &fr, f, d, &mut probe);
         if i == 1 {
             first_mean = mean;
@@ -673,27 +727,33 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and apply
         // the friction table once; each node contributes its own band, so the pair holds twice
         // the force of one node.
-        let f = L::splat(0.5) * (f0 + f_last);
+        let f = L::splat(k.ctx, 0.5) * (f0 + f_last);
         if pinned[0] {
-            (Friction::still(), Friction::still(), f, f)
+            (Friction::still(k), Friction::still(k), f, f)
         } else {
-            let fr = L::table(k, Motion::of(v[0]), f);
-            at_rest = at_rest & fr.stuck;
+            let fr = L::table(k, L::motion(k.ctx, v[0]), f);
+            sliding = sliding | fr.sliding;
             let twin = Friction {
                 a: fr.a,
-                stuck: fr.stuck,
+                sliding: fr.sliding,
             };
             (fr, twin, f, f)
         }
     } else {
         (
-            node_friction(k, pinned[0], Motion::of(v[0]), f0, &mut at_rest),
-            node_friction(k, pinned[last], Motion::of(v[last]), f_last, &mut at_rest),
+            node_friction(k, pinned[0], L::motion(k.ctx, v[0]), f0, &mut sliding),
+            node_friction(
+                k,
+                pinned[last],
+                L::motion(k.ctx, v[last]),
+                f_last,
+                &mut sliding,
+            ),
             f0,
             f_last,
         )
     };
-    let (m0, m_last) = (Motion::of(v[0]), Motion::of(v[last]));
+    let (m0, m_last) = (L::motion(k.ctx, v[0]), L::motion(k.ctx, v[last]));
     let mean0 = advance_node::<L, EULER>(k, &old, &mut out, 0, m0, &fr0, f0, d0, &mut probe);
     let mean_last = advance_node::<L, EULER>(
         k, &old, &mut out, last, m_last, &fr_last, f_last, d_last, &mut probe,
@@ -709,5 +769,8 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     if shape.ring {
         ledger.add::<MUSCLES>(s_link, c_link, u_link, mean_last, mean0);
     }
-    Outcome { at_rest, probe }
+    Outcome {
+        at_rest: !sliding,
+        probe,
+    }
 }

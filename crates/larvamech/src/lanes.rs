@@ -15,6 +15,66 @@ use std::ops::{
 /// Number of lanes.
 pub(crate) const N: usize = 8;
 
+/// What the batched engine needs of an eight-lane type beyond the step's arithmetic: lane
+/// access, a few tests, and a way to run code compiled for the instructions it uses.
+pub(crate) trait Eight: crate::kernel::Lane {
+    /// The context, if this CPU can run this lane type.
+    fn available() -> Option<Self::Ctx>;
+    /// The lanes as an array, and back.
+    fn from_array(ctx: Self::Ctx, lanes: [f64; N]) -> Self;
+    fn to_array(self) -> [f64; N];
+    /// Lanes that are NaN.
+    fn is_nan(self) -> Self::Mask;
+    /// Lanes that are infinite or NaN.
+    fn non_finite(self) -> Self::Mask;
+    /// Whether any flag is set; flag `l`; set flag `l`.
+    fn any(m: Self::Mask) -> bool;
+    fn get(m: Self::Mask, l: usize) -> bool;
+    fn set(m: &mut Self::Mask, l: usize, flag: bool);
+    /// Runs `f` compiled for this lane type's instructions (everything `f` calls must be
+    /// `#[inline(always)]` to be compiled so).
+    fn vectorize<R>(ctx: Self::Ctx, f: impl FnOnce() -> R) -> R;
+}
+
+impl Eight for F8 {
+    fn available() -> Option<()> {
+        Some(())
+    }
+    #[inline(always)]
+    fn from_array(_: (), lanes: [f64; N]) -> F8 {
+        F8(lanes)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; N] {
+        self.0
+    }
+    #[inline(always)]
+    fn is_nan(self) -> M8 {
+        F8::is_nan(self)
+    }
+    #[inline(always)]
+    fn non_finite(self) -> M8 {
+        !self.is_finite()
+    }
+    #[inline(always)]
+    fn any(m: M8) -> bool {
+        m.any()
+    }
+    #[inline(always)]
+    fn get(m: M8, l: usize) -> bool {
+        m.get(l)
+    }
+    #[inline(always)]
+    fn set(m: &mut M8, l: usize, flag: bool) {
+        M8::set(m, l, flag);
+    }
+    /// Under `pulp`'s run-time dispatch: AVX-512, AVX2 or SSE2, whichever the CPU has.
+    #[inline(always)]
+    fn vectorize<R>(_: (), f: impl FnOnce() -> R) -> R {
+        pulp::Arch::new().dispatch(f)
+    }
+}
+
 /// Eight `f64` lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
@@ -30,10 +90,6 @@ impl F8 {
     #[inline(always)]
     pub fn splat(v: f64) -> Self {
         F8([v; N])
-    }
-    #[inline(always)]
-    pub fn new(lanes: [f64; N]) -> Self {
-        F8(lanes)
     }
     #[inline(always)]
     fn compare(self, other: F8, op: impl Fn(f64, f64) -> bool) -> M8 {

@@ -50,6 +50,8 @@ mod modes;
 mod params;
 mod run;
 mod state;
+#[cfg(target_arch = "x86_64")]
+mod zmm;
 
 pub use control::{ControlLaw, Controller, Passive, PositiveFeedback, Prescribed};
 pub use error::{Divergence, Field, ParamError, Quantity};

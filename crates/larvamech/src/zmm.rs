@@ -1,0 +1,219 @@
+//! Eight `f64` lanes in an AVX-512 register, through `pulp`'s safe intrinsics: the batched
+//! engine's lane type on a CPU that has AVX-512.
+//!
+//! Unlike the portable [`F8`](crate::lanes::F8), whose masks are vector bit patterns that the
+//! compiler converts to and from mask registers, [`Z8`]'s masks are the `k` registers the
+//! compares write, and the friction table, the stick rule and the movement test are written as
+//! masked compares (one instruction for `m & (a op b)`), as in the one-body lanes path
+//! (`src/compact.rs`). Every lane does the IEEE operation of the portable types, so results stay
+//! bit-identical.
+
+use crate::kernel::{Coefficients, Friction, Lane};
+use crate::lanes::Eight;
+use pulp::x86::V4;
+use pulp::{Simd, b8, cast, f64x8};
+use std::arch::x86_64::{
+    _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ, _CMP_UNORD_Q,
+};
+use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
+
+/// Eight lanes in one `zmm` register, with the token that proves AVX-512 is there. Aligned to
+/// its size, so that rows in memory never straddle a cache line.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+pub(crate) struct Z8 {
+    s: V4,
+    v: f64x8,
+}
+
+/// Eight flags in one `k` register.
+#[derive(Clone, Copy)]
+pub(crate) struct K8(b8);
+
+/// A node's motion: `v > 0`, `v < 0`, `v == 0` (the state is finite, so exactly one holds).
+#[derive(Clone, Copy)]
+pub(crate) struct Motion {
+    forward: K8,
+    backward: K8,
+    rest: K8,
+}
+
+impl Z8 {
+    #[inline(always)]
+    fn with(self, v: f64x8) -> Z8 {
+        Z8 { s: self.s, v }
+    }
+    #[inline(always)]
+    fn cmp<const OP: i32>(self, o: Z8) -> K8 {
+        K8(b8(self
+            .s
+            .avx512f
+            ._mm512_cmp_pd_mask::<OP>(cast(self.v), cast(o.v))))
+    }
+    /// `m & (self OP o)`.
+    #[inline(always)]
+    fn masked<const OP: i32>(self, m: K8, o: Z8) -> K8 {
+        K8(b8(self.s.avx512f._mm512_mask_cmp_pd_mask::<OP>(
+            m.0.0,
+            cast(self.v),
+            cast(o.v),
+        )))
+    }
+}
+
+macro_rules! arithmetic {
+    ($trait:ident, $method:ident, $op:ident) => {
+        impl $trait for Z8 {
+            type Output = Z8;
+            #[inline(always)]
+            fn $method(self, o: Z8) -> Z8 {
+                self.with(self.s.$op(self.v, o.v))
+            }
+        }
+    };
+}
+arithmetic!(Add, add, add_f64s);
+arithmetic!(Sub, sub, sub_f64s);
+arithmetic!(Mul, mul, mul_f64s);
+
+impl Neg for Z8 {
+    type Output = Z8;
+    #[inline(always)]
+    fn neg(self) -> Z8 {
+        self.with(self.s.neg_f64s(self.v))
+    }
+}
+
+macro_rules! logic {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for K8 {
+            type Output = K8;
+            #[inline(always)]
+            fn $method(self, o: K8) -> K8 {
+                K8(b8(self.0.0 $op o.0.0))
+            }
+        }
+    };
+}
+logic!(BitAnd, bitand, &);
+logic!(BitOr, bitor, |);
+logic!(BitXor, bitxor, ^);
+
+impl Not for K8 {
+    type Output = K8;
+    #[inline(always)]
+    fn not(self) -> K8 {
+        K8(b8(!self.0.0))
+    }
+}
+
+impl Lane for Z8 {
+    type Mask = K8;
+    type Ctx = V4;
+    type Motion = Motion;
+    #[inline(always)]
+    fn splat(s: V4, v: f64) -> Z8 {
+        Z8 {
+            s,
+            v: s.splat_f64s(v),
+        }
+    }
+    #[inline(always)]
+    fn flag(_: V4, b: bool) -> K8 {
+        K8(b8(if b { u8::MAX } else { 0 }))
+    }
+    #[inline(always)]
+    fn gt(self, o: Z8) -> K8 {
+        self.cmp::<_CMP_GT_OQ>(o)
+    }
+    #[inline(always)]
+    fn lt(self, o: Z8) -> K8 {
+        self.cmp::<_CMP_LT_OQ>(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Z8) -> K8 {
+        self.cmp::<_CMP_EQ_OQ>(o)
+    }
+    #[inline(always)]
+    fn select(m: K8, t: Z8, f: Z8) -> Z8 {
+        t.with(t.s.select_f64x8(m.0, t.v, f.v))
+    }
+    #[inline(always)]
+    fn motion(s: V4, v: Z8) -> Motion {
+        let zero = Z8::splat(s, 0.0);
+        Motion {
+            forward: v.gt(zero),
+            backward: v.lt(zero),
+            rest: v.eq(zero),
+        }
+    }
+    #[inline(always)]
+    fn table(k: &Coefficients<Z8>, m: Motion, f: Z8) -> Friction<Z8> {
+        let zero = Z8::splat(k.ctx, 0.0);
+        // As `portable_table`: a resting node breaks away forward past `γ_fb γ`, backward past
+        // `-γ`; a sliding one keeps its direction.
+        let forward = m.forward | f.masked::<_CMP_GT_OQ>(m.rest, k.forward_static);
+        let backward = m.backward | f.masked::<_CMP_LT_OQ>(m.rest, k.neg_backward_static);
+        let a = Z8::select(
+            forward,
+            f + k.neg_forward_kinetic,
+            Z8::select(backward, f + k.backward_kinetic, zero),
+        );
+        Friction::new(a, forward | backward)
+    }
+    #[inline(always)]
+    fn stops(k: &Coefficients<Z8>, m: Motion, raw: Z8) -> K8 {
+        let zero = Z8::splat(k.ctx, 0.0);
+        // `raw == 0 || (raw > 0) != forward` for a sliding node: forward and `!(raw > 0)` (a
+        // NaN stops), or backward and `raw >= 0` (a NaN does not).
+        k.stick
+            & (raw.masked::<_CMP_NGT_UQ>(m.forward, zero)
+                | raw.masked::<_CMP_GE_OQ>(m.backward, zero))
+    }
+    #[inline(always)]
+    fn starts(k: &Coefficients<Z8>, m: Motion, v_new: Z8) -> K8 {
+        v_new.masked::<_CMP_NEQ_UQ>(m.rest, Z8::splat(k.ctx, 0.0))
+    }
+}
+
+impl Eight for Z8 {
+    fn available() -> Option<V4> {
+        V4::try_new()
+    }
+    #[inline(always)]
+    fn from_array(s: V4, lanes: [f64; 8]) -> Z8 {
+        Z8 { s, v: cast(lanes) }
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; 8] {
+        cast(self.v)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> K8 {
+        self.cmp::<_CMP_UNORD_Q>(self)
+    }
+    #[inline(always)]
+    fn non_finite(self) -> K8 {
+        // fpclass 0x99: quiet NaN, signalling NaN, +inf, -inf.
+        K8(b8(self
+            .s
+            .avx512dq
+            ._mm512_fpclass_pd_mask::<0x99>(cast(self.v))))
+    }
+    #[inline(always)]
+    fn any(m: K8) -> bool {
+        m.0.0 != 0
+    }
+    #[inline(always)]
+    fn get(m: K8, l: usize) -> bool {
+        m.0.0 & (1 << l) != 0
+    }
+    #[inline(always)]
+    fn set(m: &mut K8, l: usize, flag: bool) {
+        m.0.0 = (m.0.0 & !(1 << l)) | (u8::from(flag) << l);
+    }
+    #[inline(always)]
+    fn vectorize<R>(s: V4, f: impl FnOnce() -> R) -> R {
+        s.vectorize(f)
+    }
+}
