@@ -633,7 +633,6 @@ mod tests {
                             } else {
                                 vec![]
                             },
-                            ..ModelParams::default()
                         })
                         .unwrap()
                     })
