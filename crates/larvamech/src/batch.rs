@@ -333,6 +333,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
                 neg_forward_kinetic: zero,
                 backward_kinetic: zero,
                 stick: no,
+                any_stick: false,
             },
             feedback: false,
             drive_amplitude: vec![zero; drives],
@@ -368,6 +369,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
         }
         L::set(&mut k.feedback, l, c.feedback);
         L::set(&mut k.stick, l, c.stick);
+        k.any_stick = L::any(k.stick);
     }
 
     /// Puts body `index` into lane `l`, as the one-body path would start it.

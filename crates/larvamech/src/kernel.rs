@@ -305,6 +305,8 @@ pub(crate) struct Coefficients<L: Lane> {
     pub backward_kinetic: L,
     /// Lanes with friction (`γ > 0`): only there does the stick rule stop a node.
     pub stick: L::Mask,
+    /// Whether any lane has friction: if none has, the stick rule is skipped.
+    pub any_stick: bool,
 }
 
 impl Coefficients<f64> {
@@ -322,6 +324,7 @@ impl Coefficients<f64> {
             neg_forward_kinetic: 0.0,
             backward_kinetic: 0.0,
             stick: false,
+            any_stick: false,
         }
     }
 
@@ -341,6 +344,7 @@ impl Coefficients<f64> {
             neg_forward_kinetic: f.kinetic(true),
             backward_kinetic: f.kinetic(false),
             stick: f.is_active(),
+            any_stick: f.is_active(),
         }
     }
 }
@@ -481,7 +485,12 @@ fn advance_node<L: Lane, const EULER: bool>(
     let zero = L::splat(k.ctx, 0.0);
     let (x, v) = (old.x[i], old.v[i]);
     let raw = v + k.h * fr.a;
-    let v_new = L::select(L::stops(k, m, raw), zero, raw);
+    // Without friction anywhere nothing is ever stopped (a loop-invariant branch).
+    let v_new = if k.any_stick {
+        L::select(L::stops(k, m, raw), zero, raw)
+    } else {
+        raw
+    };
     let x_new = x + k.h * if EULER { v } else { v_new };
     out.x[i] = x_new;
     out.v[i] = v_new;
