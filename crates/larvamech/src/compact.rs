@@ -12,15 +12,17 @@
 //!
 //! Every lane does exactly the operations of [`kernel::step`](crate::kernel) on its node and
 //! segment, in the same order, and the ledger is kept per node and segment as there: the results
-//! are the kernel's to the bit (the batched engine's property test, which runs the generic
-//! kernel on eight-lane arrays, compares against this path whenever it applies).
+//! are the kernel's to the bit (`integrator::tests` compares the two paths). The registers are
+//! the batch's AVX-512 lane type ([`Z8`], `src/zmm.rs`), two at a time.
 
 use crate::integrator::first_non_finite;
-use crate::kernel::{Coefficients, Rows, Shape, muscles};
+use crate::kernel::{Coefficients, Lane, Rows, Shape, muscles};
+use crate::lanes::Eight;
 use crate::ledger::Tally;
+use crate::zmm::{K8, Z8};
 use pulp::x86::V4;
-use pulp::{Simd, b8, cast, f64x8};
-use std::arch::x86_64::{__m512i, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
+use std::arch::x86_64::{_CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
+use std::ops::{Add, BitAnd, BitOr, Mul, Not, Sub};
 
 /// The largest body this path takes.
 pub(crate) const MAX_NODES: usize = 16;
@@ -28,132 +30,151 @@ pub(crate) const MAX_NODES: usize = 16;
 /// Sixteen lanes in two registers.
 #[derive(Clone, Copy)]
 struct Pair {
-    lo: f64x8,
-    hi: f64x8,
+    lo: Z8,
+    hi: Z8,
 }
 
-/// Sixteen lane flags.
+/// Sixteen lane flags in two mask registers.
 #[derive(Clone, Copy)]
 struct Flags {
-    lo: b8,
-    hi: b8,
+    lo: K8,
+    hi: K8,
+}
+
+macro_rules! pairwise {
+    ($ty:ident, $trait:ident, $method:ident) => {
+        impl $trait for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, o: $ty) -> $ty {
+                $ty {
+                    lo: self.lo.$method(o.lo),
+                    hi: self.hi.$method(o.hi),
+                }
+            }
+        }
+    };
+}
+pairwise!(Pair, Add, add);
+pairwise!(Pair, Sub, sub);
+pairwise!(Pair, Mul, mul);
+pairwise!(Flags, BitAnd, bitand);
+pairwise!(Flags, BitOr, bitor);
+
+impl Not for Flags {
+    type Output = Flags;
+    #[inline(always)]
+    fn not(self) -> Flags {
+        Flags {
+            lo: !self.lo,
+            hi: !self.hi,
+        }
+    }
 }
 
 impl Flags {
     #[inline(always)]
-    fn or(self, o: Flags) -> Flags {
-        Flags {
-            lo: b8(self.lo.0 | o.lo.0),
-            hi: b8(self.hi.0 | o.hi.0),
-        }
-    }
-    #[inline(always)]
-    fn not(self) -> Flags {
-        Flags {
-            lo: b8(!self.lo.0),
-            hi: b8(!self.hi.0),
-        }
-    }
-    #[inline(always)]
     fn any(self) -> bool {
-        self.lo.0 != 0 || self.hi.0 != 0
+        Z8::any(self.lo) || Z8::any(self.hi)
     }
 }
 
-/// The lane-wise operations, on a [`V4`] token.
-#[derive(Clone, Copy)]
-struct Ops(V4);
+/// Each register of a pair through `f` (compares: a pair of values to a pair of flags).
+macro_rules! both {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = ($a, $b);
+        Flags {
+            lo: {
+                let ($x, $y) = (a.lo, b.lo);
+                $e
+            },
+            hi: {
+                let ($x, $y) = (a.hi, b.hi);
+                $e
+            },
+        }
+    }};
+}
 
-impl Ops {
+impl Pair {
     #[inline(always)]
-    fn splat(self, v: f64) -> Pair {
-        let r = self.0.splat_f64s(v);
+    fn splat(s: V4, v: f64) -> Pair {
+        let r = Z8::splat(s, v);
         Pair { lo: r, hi: r }
     }
     #[inline(always)]
-    fn add(self, a: Pair, b: Pair) -> Pair {
-        Pair {
-            lo: self.0.add_f64s(a.lo, b.lo),
-            hi: self.0.add_f64s(a.hi, b.hi),
-        }
+    fn gt(self, o: Pair) -> Flags {
+        both!(self, o, |a, b| a.gt(b))
     }
     #[inline(always)]
-    fn sub(self, a: Pair, b: Pair) -> Pair {
-        Pair {
-            lo: self.0.sub_f64s(a.lo, b.lo),
-            hi: self.0.sub_f64s(a.hi, b.hi),
-        }
+    fn lt(self, o: Pair) -> Flags {
+        both!(self, o, |a, b| a.lt(b))
     }
     #[inline(always)]
-    fn mul(self, a: Pair, b: Pair) -> Pair {
-        Pair {
-            lo: self.0.mul_f64s(a.lo, b.lo),
-            hi: self.0.mul_f64s(a.hi, b.hi),
-        }
+    fn eq(self, o: Pair) -> Flags {
+        both!(self, o, |a, b| a.eq(b))
     }
+    /// `m & (self OP o)` (`Z8::masked`).
     #[inline(always)]
-    fn gt(self, a: Pair, b: Pair) -> Flags {
+    fn masked<const OP: i32>(self, m: Flags, o: Pair) -> Flags {
         Flags {
-            lo: self.0.cmp_gt_f64x8(a.lo, b.lo),
-            hi: self.0.cmp_gt_f64x8(a.hi, b.hi),
+            lo: self.lo.masked::<OP>(m.lo, o.lo),
+            hi: self.hi.masked::<OP>(m.hi, o.hi),
         }
     }
     #[inline(always)]
-    fn lt(self, a: Pair, b: Pair) -> Flags {
-        Flags {
-            lo: self.0.cmp_lt_f64x8(a.lo, b.lo),
-            hi: self.0.cmp_lt_f64x8(a.hi, b.hi),
-        }
-    }
-    #[inline(always)]
-    fn eq(self, a: Pair, b: Pair) -> Flags {
-        Flags {
-            lo: self.0.cmp_eq_f64x8(a.lo, b.lo),
-            hi: self.0.cmp_eq_f64x8(a.hi, b.hi),
-        }
-    }
-    /// `a != b` as Rust has it (true with a NaN).
-    #[inline(always)]
-    fn ne(self, a: Pair, b: Pair) -> Flags {
-        self.eq(a, b).not()
-    }
-    /// `m & (a op b)` in one instruction per register, `OP` one of `std::arch`'s `_CMP_*`
-    /// predicates (ordered `>`, `<`, `==` as Rust's; `_CMP_NEQ_UQ` as Rust's `!=`).
-    #[inline(always)]
-    fn masked<const OP: i32>(self, m: Flags, a: Pair, b: Pair) -> Flags {
-        let f = self.0.avx512f;
-        Flags {
-            lo: b8(f._mm512_mask_cmp_pd_mask::<OP>(m.lo.0, cast(a.lo), cast(b.lo))),
-            hi: b8(f._mm512_mask_cmp_pd_mask::<OP>(m.hi.0, cast(a.hi), cast(b.hi))),
-        }
-    }
-    #[inline(always)]
-    fn select(self, m: Flags, t: Pair, f: Pair) -> Pair {
+    fn select(m: Flags, t: Pair, f: Pair) -> Pair {
         Pair {
-            lo: self.0.select_f64x8(m.lo, t.lo, f.lo),
-            hi: self.0.select_f64x8(m.hi, t.hi, f.hi),
+            lo: Z8::select(m.lo, t.lo, f.lo),
+            hi: Z8::select(m.hi, t.hi, f.hi),
         }
     }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
-    fn non_finite(self, a: Pair) -> Flags {
-        // fpclass 0x99: quiet NaN, signalling NaN, +inf, -inf.
-        let dq = self.0.avx512dq;
+    fn non_finite(self) -> Flags {
         Flags {
-            lo: b8(dq._mm512_fpclass_pd_mask::<0x99>(cast(a.lo))),
-            hi: b8(dq._mm512_fpclass_pd_mask::<0x99>(cast(a.hi))),
+            lo: self.lo.non_finite(),
+            hi: self.hi.non_finite(),
         }
     }
-    /// Lane `i` of the result is lane `idx[i]` of `a` (0–15 across both registers).
+    /// Lane `i` of the result is lane `idx[i]` of `self` (0–15 across both registers).
     #[inline(always)]
-    fn permute(self, a: Pair, idx: &[__m512i; 2]) -> Pair {
-        let f = self.0.avx512f;
-        let (lo, hi) = (cast(a.lo), cast(a.hi));
+    fn permute(self, idx: &Permutation) -> Pair {
         Pair {
-            lo: cast(f._mm512_permutex2var_pd(lo, idx[0], hi)),
-            hi: cast(f._mm512_permutex2var_pd(lo, idx[1], hi)),
+            lo: Z8::permute2(self.lo, self.hi, idx.lo),
+            hi: Z8::permute2(self.lo, self.hi, idx.hi),
         }
     }
+    /// The first `xs.len()` lanes from `xs`, zeros after.
+    #[inline(always)]
+    fn load(s: V4, xs: &[f64]) -> Pair {
+        let mut lanes = [0.0; MAX_NODES];
+        lanes[..xs.len()].copy_from_slice(xs);
+        let (lo, hi) = lanes.split_at(8);
+        Pair {
+            lo: Z8::from_array(s, lo.try_into().expect("8 lanes")),
+            hi: Z8::from_array(s, hi.try_into().expect("8 lanes")),
+        }
+    }
+    /// The lanes, in order.
+    #[inline(always)]
+    fn lanes(self) -> [f64; MAX_NODES] {
+        let (lo, hi) = (self.lo.to_array(), self.hi.to_array());
+        std::array::from_fn(|i| if i < 8 { lo[i] } else { hi[i - 8] })
+    }
+    /// The first `xs.len()` lanes into `xs`.
+    #[inline(always)]
+    fn store(self, xs: &mut [f64]) {
+        let n = xs.len();
+        xs.copy_from_slice(&self.lanes()[..n]);
+    }
+}
+
+/// A lane permutation of a pair: the index vector of each register.
+#[derive(Clone, Copy)]
+struct Permutation {
+    lo: std::arch::x86_64::__m512i,
+    hi: std::arch::x86_64::__m512i,
 }
 
 /// A body's rows in lanes.
@@ -170,6 +191,7 @@ struct Body {
 /// The per-lane coefficients, broadcast.
 #[derive(Clone, Copy)]
 struct Broadcast {
+    s: V4,
     h: Pair,
     two_zeta: Pair,
     neg_beta: Pair,
@@ -270,16 +292,9 @@ impl Compact {
         stop_at_rest: bool,
         tally: &mut Tally,
     ) -> Ended {
-        let ops = Ops(self.v4);
+        let s = self.v4;
         let n = self.n;
-        let load = |xs: &[f64]| -> Pair {
-            let mut lanes = [0.0; MAX_NODES];
-            lanes[..xs.len()].copy_from_slice(xs);
-            Pair {
-                lo: cast::<[f64; 8], f64x8>(lanes[..8].try_into().expect("8 lanes")),
-                hi: cast::<[f64; 8], f64x8>(lanes[8..].try_into().expect("8 lanes")),
-            }
-        };
+        let load = |xs: &[f64]| Pair::load(s, xs);
         let mut body = Body {
             x: load(&rows.x),
             v: load(&rows.v),
@@ -289,21 +304,25 @@ impl Compact {
             muscle: load(&rows.ledger.muscle),
         };
         let c = Broadcast {
-            h: ops.splat(k.h),
-            two_zeta: ops.splat(k.two_zeta),
-            neg_beta: ops.splat(k.neg_beta),
-            limit: ops.splat(k.limit),
-            forward_static: ops.splat(k.forward_static),
-            neg_backward_static: ops.splat(k.neg_backward_static),
-            neg_forward_kinetic: ops.splat(k.neg_forward_kinetic),
-            backward_kinetic: ops.splat(k.backward_kinetic),
+            s,
+            h: Pair::splat(s, k.h),
+            two_zeta: Pair::splat(s, k.two_zeta),
+            neg_beta: Pair::splat(s, k.neg_beta),
+            limit: Pair::splat(s, k.limit),
+            forward_static: Pair::splat(s, k.forward_static),
+            neg_backward_static: Pair::splat(s, k.neg_backward_static),
+            neg_forward_kinetic: Pair::splat(s, k.neg_forward_kinetic),
+            backward_kinetic: Pair::splat(s, k.backward_kinetic),
             stick: k.stick,
         };
-        let index = |idx: &[u64; MAX_NODES]| -> [__m512i; 2] {
-            [
-                cast::<[u64; 8], __m512i>(idx[..8].try_into().expect("8 lanes")),
-                cast::<[u64; 8], __m512i>(idx[8..].try_into().expect("8 lanes")),
-            ]
+        let index = |idx: &[u64; MAX_NODES]| -> Permutation {
+            let (lo, hi) = idx.split_at(8);
+            let lo: [u64; 8] = lo.try_into().expect("8 lanes");
+            let hi: [u64; 8] = hi.try_into().expect("8 lanes");
+            Permutation {
+                lo: pulp::cast(lo),
+                hi: pulp::cast(hi),
+            }
         };
         let (next, prev) = (index(&self.next), index(&self.prev));
         // The counters live in registers over the loop and go back to the tally at the end.
@@ -323,9 +342,9 @@ impl Compact {
             if step_count >= target {
                 // The rest test of the state reached: a sliding node settles it; else a pass
                 // whose step is thrown away.
-                let zero = ops.splat(0.0);
-                let at_rest = !ops.ne(body.v, zero).any()
-                    && step::<EULER, MUSCLES>(ops, &c, &next, &prev, &body).at_rest;
+                let zero = Pair::splat(s, 0.0);
+                let sliding = (!body.v.eq(zero)).any();
+                let at_rest = !sliding && step::<EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
                 note(&mut rest_since, step_count, at_rest);
                 break if stop_at_rest && at_rest {
                     Ended::AtRest
@@ -333,39 +352,30 @@ impl Compact {
                     Ended::Reached
                 };
             }
-            let s = step::<EULER, MUSCLES>(ops, &c, &next, &prev, &body);
-            note(&mut rest_since, step_count, s.at_rest);
-            if stop_at_rest && s.at_rest {
+            let stepped = step::<EULER, MUSCLES>(&c, &next, &prev, &body);
+            note(&mut rest_since, step_count, stepped.at_rest);
+            if stop_at_rest && stepped.at_rest {
                 break Ended::AtRest;
             }
-            if s.suspect {
-                let lanes = |p: Pair| -> Vec<f64> {
-                    let (lo, hi): ([f64; 8], [f64; 8]) = (cast(p.lo), cast(p.hi));
-                    lo.iter().chain(&hi).take(n).copied().collect()
-                };
+            if stepped.suspect {
+                let (x, v) = (stepped.body.x.lanes(), stepped.body.v.lanes());
                 let t = time(step_count);
-                if let Some(d) = first_non_finite(t, &lanes(s.body.x), &lanes(s.body.v)) {
+                if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
                     break Ended::Diverged(d);
                 }
             }
-            body = s.body;
+            body = stepped.body;
             step_count += 1;
         };
         *steps = step_count;
         tally.steps += step_count - start;
         tally.rest_since = rest_since;
-        let store = |p: Pair, xs: &mut [f64]| {
-            let (lo, hi): ([f64; 8], [f64; 8]) = (cast(p.lo), cast(p.hi));
-            for (x, &l) in xs.iter_mut().zip(lo.iter().chain(&hi)) {
-                *x = l;
-            }
-        };
-        store(body.x, &mut rows.x);
-        store(body.v, &mut rows.v);
-        store(body.movements, &mut rows.movements);
-        store(body.friction, &mut rows.ledger.friction);
-        store(body.viscous, &mut rows.ledger.viscous);
-        store(body.muscle, &mut rows.ledger.muscle);
+        body.x.store(&mut rows.x);
+        body.v.store(&mut rows.v);
+        body.movements.store(&mut rows.movements);
+        body.friction.store(&mut rows.ledger.friction);
+        body.viscous.store(&mut rows.ledger.viscous);
+        body.muscle.store(&mut rows.ledger.muscle);
         ended
     }
 }
@@ -373,85 +383,79 @@ impl Compact {
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane.
 #[inline(always)]
 fn step<const EULER: bool, const MUSCLES: u8>(
-    ops: Ops,
     c: &Broadcast,
-    next: &[__m512i; 2],
-    prev: &[__m512i; 2],
+    next: &Permutation,
+    prev: &Permutation,
     body: &Body,
 ) -> Stepped {
-    let zero = ops.splat(0.0);
+    let zero = Pair::splat(c.s, 0.0);
     let (x, v) = (body.x, body.v);
     // Segment j in lane j: tension, damper force and muscle tension (`kernel::segment`).
-    let rate = ops.sub(ops.permute(v, next), v);
-    let damper = ops.mul(c.two_zeta, rate);
-    let mut tension = ops.add(ops.sub(ops.permute(x, next), x), damper);
+    let rate = v.permute(next) - v;
+    let damper = c.two_zeta * rate;
+    let mut tension = (x.permute(next) - x) + damper;
     let mut u = zero;
     if MUSCLES == muscles::FEEDBACK {
-        let raw = ops.mul(c.neg_beta, rate);
-        let clamped = ops.select(
-            ops.lt(raw, zero),
+        let raw = c.neg_beta * rate;
+        u = Pair::select(
+            raw.lt(zero),
             zero,
-            ops.select(ops.gt(raw, c.limit), c.limit, raw),
+            Pair::select(raw.gt(c.limit), c.limit, raw),
         );
-        u = clamped;
-        tension = ops.add(tension, u);
+        tension = tension + u;
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
-    let f = ops.sub(tension, ops.permute(tension, prev));
-    // Motion, friction table, stick rule and update (`Lane::table`, `advance_node`).
-    // The state is finite, so `v` is 0 or of one sign: each case is its own compare, and the
-    // masks combine by masked compares, so that the logic stays in mask registers.
-    let forward = ops.gt(v, zero);
-    let backward = ops.lt(v, zero);
-    let rest = ops.eq(v, zero);
-    let fwd = forward.or(ops.masked::<_CMP_GT_OQ>(rest, f, c.forward_static));
-    let bwd = backward.or(ops.masked::<_CMP_LT_OQ>(rest, f, c.neg_backward_static));
-    let a = ops.select(
+    let f = tension - tension.permute(prev);
+    // Motion and friction table as `Z8`'s (`zmm.rs`): the state is finite, so `v` is 0 or of
+    // one sign, and the masks combine by masked compares.
+    let forward = v.gt(zero);
+    let backward = v.lt(zero);
+    let rest = v.eq(zero);
+    let fwd = forward | f.masked::<_CMP_GT_OQ>(rest, c.forward_static);
+    let bwd = backward | f.masked::<_CMP_LT_OQ>(rest, c.neg_backward_static);
+    let a = Pair::select(
         fwd,
-        ops.add(f, c.neg_forward_kinetic),
-        ops.select(bwd, ops.add(f, c.backward_kinetic), zero),
+        f + c.neg_forward_kinetic,
+        Pair::select(bwd, f + c.backward_kinetic, zero),
     );
-    let at_rest = !fwd.or(bwd).any();
-    let raw = ops.add(v, ops.mul(c.h, a));
+    let at_rest = !(fwd | bwd).any();
+    let raw = v + c.h * a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
         // The kernel's `raw == 0 || (raw > 0) != forward`: sliding forward and
         // `!(raw > 0)` (a NaN stops), or backward and `raw >= 0` (a NaN does not).
-        let stops = ops
-            .masked::<_CMP_NGT_UQ>(forward, raw, zero)
-            .or(ops.masked::<_CMP_GE_OQ>(backward, raw, zero));
-        ops.select(stops, zero, raw)
+        let stops =
+            raw.masked::<_CMP_NGT_UQ>(forward, zero) | raw.masked::<_CMP_GE_OQ>(backward, zero);
+        Pair::select(stops, zero, raw)
     } else {
         raw
     };
-    let x_new = ops.add(x, ops.mul(c.h, if EULER { v } else { v_new }));
+    let x_new = x + c.h * if EULER { v } else { v_new };
     // As the kernel's probe: semi-implicit Euler's x' is finite only if ẋ' is.
     let suspect = if EULER {
-        ops.non_finite(x_new).or(ops.non_finite(v_new)).any()
+        (x_new.non_finite() | v_new.non_finite()).any()
     } else {
-        ops.non_finite(x_new).any()
+        x_new.non_finite().any()
     };
     // Starts are rare: the counts are touched only on a step that has one.
-    let started = ops.masked::<_CMP_NEQ_UQ>(rest, v_new, zero);
+    let started = v_new.masked::<_CMP_NEQ_UQ>(rest, zero);
     let movements = if started.any() {
-        ops.select(
+        Pair::select(
             started,
-            ops.add(body.movements, ops.splat(1.0)),
+            body.movements + Pair::splat(c.s, 1.0),
             body.movements,
         )
     } else {
         body.movements
     };
-    let sum = ops.add(v, v_new);
-    let friction = ops.sub(
-        body.friction,
-        ops.mul(ops.sub(ops.sub(v_new, v), ops.mul(c.h, f)), sum),
-    );
+    // Every power with the step's `ẋ + ẋ'`; friction's impulse `ẋ' - ẋ - hF` (`advance_node`).
+    let sum = v + v_new;
+    let friction = body.friction - ((v_new - v) - c.h * f) * sum;
     // Segment ledgers (`SegmentLedger::add`): rate = head's sum - tail's sum.
-    let rate = ops.sub(ops.permute(sum, next), sum);
-    let viscous = ops.add(body.viscous, ops.mul(damper, rate));
+    let rate = sum.permute(next) - sum;
+    let viscous = body.viscous + damper * rate;
     let muscle = if MUSCLES == muscles::FEEDBACK {
-        ops.sub(body.muscle, ops.mul(u, rate))
+        body.muscle - u * rate
     } else {
         body.muscle
     };

@@ -13,7 +13,7 @@ use crate::lanes::Eight;
 use pulp::x86::V4;
 use pulp::{Simd, b8, cast, f64x8};
 use std::arch::x86_64::{
-    _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ, _CMP_UNORD_Q,
+    __m512i, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ, _CMP_UNORD_Q,
 };
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
@@ -39,6 +39,15 @@ pub(crate) struct Motion {
 }
 
 impl Z8 {
+    /// Lane `i` of the result is lane `idx[i]` of `lo` followed by `hi` (indices 0–15).
+    #[inline(always)]
+    pub(crate) fn permute2(lo: Z8, hi: Z8, idx: __m512i) -> Z8 {
+        lo.with(cast(lo.s.avx512f._mm512_permutex2var_pd(
+            cast(lo.v),
+            idx,
+            cast(hi.v),
+        )))
+    }
     #[inline(always)]
     fn with(self, v: f64x8) -> Z8 {
         Z8 { s: self.s, v }
@@ -50,9 +59,9 @@ impl Z8 {
             .avx512f
             ._mm512_cmp_pd_mask::<OP>(cast(self.v), cast(o.v))))
     }
-    /// `m & (self OP o)`.
+    /// `m & (self OP o)`, one instruction.
     #[inline(always)]
-    fn masked<const OP: i32>(self, m: K8, o: Z8) -> K8 {
+    pub(crate) fn masked<const OP: i32>(self, m: K8, o: Z8) -> K8 {
         K8(b8(self.s.avx512f._mm512_mask_cmp_pd_mask::<OP>(
             m.0.0,
             cast(self.v),
