@@ -1,9 +1,10 @@
-//! One body with its nodes in the lanes of two AVX-512 registers: the fixed step of
-//! `src/kernel.rs` for the common body (`ring` or `open`, 2–16 nodes, nothing pinned or driven,
-//! passive or strain-rate feedback), where a step is a few dozen vector instructions and the
-//! whole run between two samples stays in registers.
+//! One body with its nodes in the lanes of AVX-512 registers: the fixed step of `src/kernel.rs`
+//! for the common body (`ring` or `open`, 2–32 nodes, nothing pinned or driven, passive or
+//! strain-rate feedback), where a step is a few dozen vector instructions and the whole run
+//! between two samples stays in registers.
 //!
-//! Node `i` is lane `i` of the pair of registers (lanes `N..16` are padding that stays zero).
+//! Node `i` is lane `i % 8` of register `i / 8` of `R = ⌈N / 8⌉` registers (lanes `N..8R` are
+//! padding that stays zero).
 //! The ring's stencil is two lane permutations: `next` (lane `i` gets lane `i + 1`, the head
 //! gets the tail for a `ring`, itself for `open`) and `prev` (lane `i` gets lane `i - 1`, the
 //! tail gets the head). With them, segment `j` lives in lane `j`: an `open` body's missing link
@@ -13,7 +14,9 @@
 //! Every lane does exactly the operations of [`kernel::step`](crate::kernel) on its node and
 //! segment, in the same order, and the ledger is kept per node and segment as there: the results
 //! are the kernel's to the bit (`integrator::tests` compares the two paths). The registers are
-//! the batch's AVX-512 lane type ([`Z8`], `src/zmm.rs`), two at a time.
+//! the batch's AVX-512 lane type ([`Z8`], `src/zmm.rs`), `R` at a time. A lane's neighbour is
+//! always in its own register or the next one (the last register's next is the first, since the
+//! head is in it), so each permutation is one two-register instruction per register.
 
 use crate::integrator::first_non_finite;
 use crate::kernel::{Coefficients, Lane, Rows, Shape, muscles};
@@ -21,146 +24,127 @@ use crate::lanes::Eight;
 use crate::ledger::Tally;
 use crate::zmm::{K8, Z8};
 use pulp::x86::V4;
-use std::arch::x86_64::{_CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
+use std::arch::x86_64::{__m512i, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
 use std::ops::{Add, BitAnd, BitOr, Mul, Not, Sub};
 
-/// The largest body this path takes.
-pub(crate) const MAX_NODES: usize = 16;
+/// The largest body this path takes (four registers).
+pub(crate) const MAX_NODES: usize = 32;
 
-/// Sixteen lanes in two registers.
+/// `8R` lanes in `R` registers.
 #[derive(Clone, Copy)]
-struct Pair {
-    lo: Z8,
-    hi: Z8,
+struct Pair<const R: usize>([Z8; R]);
+
+/// `8R` lane flags in `R` mask registers.
+#[derive(Clone, Copy)]
+struct Flags<const R: usize>([K8; R]);
+
+// Every register-wise operation is a plain loop, not `array::from_fn` or `map`: closures are
+// compiled apart from the vectorised function that runs them, without its instruction set, and
+// each intrinsic then becomes a call (40x slower, measured).
+macro_rules! each {
+    ($out:expr, |$r:ident| $e:expr) => {{
+        let mut out = $out;
+        for $r in 0..R {
+            out[$r] = $e;
+        }
+        out
+    }};
 }
 
-/// Sixteen lane flags in two mask registers.
-#[derive(Clone, Copy)]
-struct Flags {
-    lo: K8,
-    hi: K8,
-}
-
-macro_rules! pairwise {
+macro_rules! registerwise {
     ($ty:ident, $trait:ident, $method:ident) => {
-        impl $trait for $ty {
-            type Output = $ty;
+        impl<const R: usize> $trait for $ty<R> {
+            type Output = $ty<R>;
             #[inline(always)]
-            fn $method(self, o: $ty) -> $ty {
-                $ty {
-                    lo: self.lo.$method(o.lo),
-                    hi: self.hi.$method(o.hi),
-                }
+            fn $method(self, o: $ty<R>) -> $ty<R> {
+                $ty(each!(self.0, |r| self.0[r].$method(o.0[r])))
             }
         }
     };
 }
-pairwise!(Pair, Add, add);
-pairwise!(Pair, Sub, sub);
-pairwise!(Pair, Mul, mul);
-pairwise!(Flags, BitAnd, bitand);
-pairwise!(Flags, BitOr, bitor);
+registerwise!(Pair, Add, add);
+registerwise!(Pair, Sub, sub);
+registerwise!(Pair, Mul, mul);
+registerwise!(Flags, BitAnd, bitand);
+registerwise!(Flags, BitOr, bitor);
 
-impl Not for Flags {
-    type Output = Flags;
+impl<const R: usize> Not for Flags<R> {
+    type Output = Flags<R>;
     #[inline(always)]
-    fn not(self) -> Flags {
-        Flags {
-            lo: !self.lo,
-            hi: !self.hi,
-        }
+    fn not(self) -> Flags<R> {
+        Flags(each!(self.0, |r| !self.0[r]))
     }
 }
 
-impl Flags {
+impl<const R: usize> Flags<R> {
     #[inline(always)]
     fn any(self) -> bool {
-        Z8::any(self.lo) || Z8::any(self.hi)
-    }
-}
-
-/// Each register of a pair through `f` (compares: a pair of values to a pair of flags).
-macro_rules! both {
-    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
-        let (a, b) = ($a, $b);
-        Flags {
-            lo: {
-                let ($x, $y) = (a.lo, b.lo);
-                $e
-            },
-            hi: {
-                let ($x, $y) = (a.hi, b.hi);
-                $e
-            },
+        let mut any = false;
+        for r in 0..R {
+            any |= Z8::any(self.0[r]);
         }
-    }};
+        any
+    }
 }
 
-impl Pair {
+impl<const R: usize> Pair<R> {
     #[inline(always)]
-    fn splat(s: V4, v: f64) -> Pair {
-        let r = Z8::splat(s, v);
-        Pair { lo: r, hi: r }
+    fn splat(s: V4, v: f64) -> Self {
+        Pair([Z8::splat(s, v); R])
     }
     #[inline(always)]
-    fn gt(self, o: Pair) -> Flags {
-        both!(self, o, |a, b| a.gt(b))
+    fn gt(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].gt(o.0[r])))
     }
     #[inline(always)]
-    fn lt(self, o: Pair) -> Flags {
-        both!(self, o, |a, b| a.lt(b))
+    fn lt(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].lt(o.0[r])))
     }
     #[inline(always)]
-    fn eq(self, o: Pair) -> Flags {
-        both!(self, o, |a, b| a.eq(b))
+    fn eq(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].eq(o.0[r])))
     }
     /// `m & (self OP o)` (`Z8::masked`).
     #[inline(always)]
-    fn masked<const OP: i32>(self, m: Flags, o: Pair) -> Flags {
-        Flags {
-            lo: self.lo.masked::<OP>(m.lo, o.lo),
-            hi: self.hi.masked::<OP>(m.hi, o.hi),
-        }
+    fn masked<const OP: i32>(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].masked::<OP>(m.0[r], o.0[r])))
     }
     #[inline(always)]
-    fn select(m: Flags, t: Pair, f: Pair) -> Pair {
-        Pair {
-            lo: Z8::select(m.lo, t.lo, f.lo),
-            hi: Z8::select(m.hi, t.hi, f.hi),
-        }
+    fn select(m: Flags<R>, t: Self, f: Self) -> Self {
+        Pair(each!(t.0, |r| Z8::select(m.0[r], t.0[r], f.0[r])))
     }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
-    fn non_finite(self) -> Flags {
-        Flags {
-            lo: self.lo.non_finite(),
-            hi: self.hi.non_finite(),
-        }
+    fn non_finite(self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].non_finite()))
     }
-    /// Lane `i` of the result is lane `idx[i]` of `self` (0–15 across both registers).
+    /// Lane `i` of the result is lane `p[i]` of `self`.
     #[inline(always)]
-    fn permute(self, idx: &Permutation) -> Pair {
-        Pair {
-            lo: Z8::permute2(self.lo, self.hi, idx.lo),
-            hi: Z8::permute2(self.lo, self.hi, idx.hi),
-        }
+    fn permute(self, p: &Permutation<R>) -> Self {
+        Pair(each!(self.0, |r| {
+            let (a, b) = p.sources[r];
+            Z8::permute2(self.0[a], self.0[b], p.index[r])
+        }))
     }
     /// The first `xs.len()` lanes from `xs`, zeros after.
     #[inline(always)]
-    fn load(s: V4, xs: &[f64]) -> Pair {
+    fn load(s: V4, xs: &[f64]) -> Self {
         let mut lanes = [0.0; MAX_NODES];
         lanes[..xs.len()].copy_from_slice(xs);
-        let (lo, hi) = lanes.split_at(8);
-        Pair {
-            lo: Z8::from_array(s, lo.try_into().expect("8 lanes")),
-            hi: Z8::from_array(s, hi.try_into().expect("8 lanes")),
+        let mut out = [Z8::splat(s, 0.0); R];
+        for (r, z) in out.iter_mut().enumerate() {
+            *z = Z8::from_array(s, lanes[8 * r..8 * r + 8].try_into().expect("8 lanes"));
         }
+        Pair(out)
     }
-    /// The lanes, in order.
+    /// The lanes, in order (the first `8R` of the array).
     #[inline(always)]
     fn lanes(self) -> [f64; MAX_NODES] {
-        let (lo, hi) = (self.lo.to_array(), self.hi.to_array());
-        std::array::from_fn(|i| if i < 8 { lo[i] } else { hi[i - 8] })
+        let mut lanes = [0.0; MAX_NODES];
+        for (r, z) in self.0.iter().enumerate() {
+            lanes[8 * r..8 * r + 8].copy_from_slice(&z.to_array());
+        }
+        lanes
     }
     /// The first `xs.len()` lanes into `xs`.
     #[inline(always)]
@@ -170,42 +154,70 @@ impl Pair {
     }
 }
 
-/// A lane permutation of a pair: the index vector of each register.
+/// A lane permutation of `R` registers: register `r` of the result is drawn from registers
+/// `sources[r]` (a pair, possibly the same one twice) by the index vector `index[r]` (0–7 the
+/// first, 8–15 the second).
 #[derive(Clone, Copy)]
-struct Permutation {
-    lo: std::arch::x86_64::__m512i,
-    hi: std::arch::x86_64::__m512i,
+struct Permutation<const R: usize> {
+    sources: [(usize, usize); R],
+    index: [__m512i; R],
+}
+
+impl<const R: usize> Permutation<R> {
+    /// The permutation that gives lane `g` the lane `to[g]`; each lane's source must lie in
+    /// register `(g / 8 + shift) mod R` or the register after it (`shift` is 0 for `next`,
+    /// `R - 1` for `prev`).
+    fn new(to: &[u64; MAX_NODES], shift: usize) -> Self {
+        let sources: [(usize, usize); R] =
+            std::array::from_fn(|r| ((r + shift) % R, (r + shift + 1) % R));
+        let index = std::array::from_fn(|r| {
+            let (a, b) = sources[r];
+            let lanes: [u64; 8] = std::array::from_fn(|j| {
+                let source = to[8 * r + j] as usize;
+                let register = source / 8;
+                let offset = (source % 8) as u64;
+                if register == a {
+                    offset
+                } else {
+                    debug_assert_eq!(register, b, "a neighbour two registers away");
+                    8 + offset
+                }
+            });
+            pulp::cast(lanes)
+        });
+        Permutation { sources, index }
+    }
 }
 
 /// A body's rows in lanes.
 #[derive(Clone, Copy)]
-struct Body {
-    x: Pair,
-    v: Pair,
-    movements: Pair,
-    friction: Pair,
-    viscous: Pair,
-    muscle: Pair,
+struct Body<const R: usize> {
+    x: Pair<R>,
+    v: Pair<R>,
+    movements: Pair<R>,
+    friction: Pair<R>,
+    viscous: Pair<R>,
+    muscle: Pair<R>,
 }
 
 /// The per-lane coefficients, broadcast.
 #[derive(Clone, Copy)]
-struct Broadcast {
+struct Broadcast<const R: usize> {
     s: V4,
-    h: Pair,
-    two_zeta: Pair,
-    neg_beta: Pair,
-    limit: Pair,
-    forward_static: Pair,
-    neg_backward_static: Pair,
-    neg_forward_kinetic: Pair,
-    backward_kinetic: Pair,
+    h: Pair<R>,
+    two_zeta: Pair<R>,
+    neg_beta: Pair<R>,
+    limit: Pair<R>,
+    forward_static: Pair<R>,
+    neg_backward_static: Pair<R>,
+    neg_forward_kinetic: Pair<R>,
+    backward_kinetic: Pair<R>,
     stick: bool,
 }
 
 /// What one step gives.
-struct Stepped {
-    body: Body,
+struct Stepped<const R: usize> {
+    body: Body<R>,
     at_rest: bool,
     /// The new state has a non-finite entry.
     suspect: bool,
@@ -216,7 +228,7 @@ struct Stepped {
 pub(crate) struct Compact {
     v4: V4,
     n: usize,
-    /// Lane permutations, as 16 indices into the register pair.
+    /// Lane permutations: the lane each lane takes.
     next: [u64; MAX_NODES],
     prev: [u64; MAX_NODES],
 }
@@ -231,8 +243,43 @@ pub(crate) enum Ended {
     Diverged(crate::Divergence),
 }
 
+/// The arguments of [`Compact::run`].
+struct Job<'a> {
+    compact: &'a Compact,
+    k: &'a Coefficients<f64>,
+    rows: &'a mut Rows<f64>,
+    origin: f64,
+    steps: &'a mut u64,
+    target: u64,
+    stop_at_rest: bool,
+    tally: &'a mut Tally,
+}
+
+/// [`Compact::run_in`] on `R` registers, as a function object whose call is inlined into
+/// `vectorize`'s AVX-512 function (a closure's body was not, and every intrinsic became a call).
+struct Run<'a, const R: usize, const EULER: bool, const MUSCLES: u8>(Job<'a>);
+
+impl<const R: usize, const EULER: bool, const MUSCLES: u8> pulp::NullaryFnOnce
+    for Run<'_, R, EULER, MUSCLES>
+{
+    type Output = Ended;
+    #[inline(always)]
+    fn call(self) -> Ended {
+        let j = self.0;
+        j.compact.run_in::<R, EULER, MUSCLES>(
+            j.k,
+            j.rows,
+            j.origin,
+            j.steps,
+            j.target,
+            j.stop_at_rest,
+            j.tally,
+        )
+    }
+}
+
 impl Compact {
-    /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–16 nodes,
+    /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–32 nodes,
     /// nothing pinned or driven) and the CPU has AVX-512.
     pub fn new(shape: &Shape) -> Option<Compact> {
         if !shape.plain || shape.rigid || shape.n > MAX_NODES {
@@ -274,15 +321,27 @@ impl Compact {
         stop_at_rest: bool,
         tally: &mut Tally,
     ) -> Ended {
-        self.v4.vectorize(
-            #[inline(always)]
-            || self.run_in::<EULER, MUSCLES>(k, rows, origin, steps, target, stop_at_rest, tally),
-        )
+        let job = Job {
+            compact: self,
+            k,
+            rows,
+            origin,
+            steps,
+            target,
+            stop_at_rest,
+            tally,
+        };
+        match self.n.div_ceil(8) {
+            1 => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES>(job)),
+            2 => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES>(job)),
+            3 => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES>(job)),
+            _ => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES>(job)),
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn run_in<const EULER: bool, const MUSCLES: u8>(
+    fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(
         &self,
         k: &Coefficients<f64>,
         rows: &mut Rows<f64>,
@@ -294,7 +353,7 @@ impl Compact {
     ) -> Ended {
         let s = self.v4;
         let n = self.n;
-        let load = |xs: &[f64]| Pair::load(s, xs);
+        let load = |xs: &[f64]| Pair::<R>::load(s, xs);
         let mut body = Body {
             x: load(&rows.x),
             v: load(&rows.v),
@@ -305,26 +364,20 @@ impl Compact {
         };
         let c = Broadcast {
             s,
-            h: Pair::splat(s, k.h),
-            two_zeta: Pair::splat(s, k.two_zeta),
-            neg_beta: Pair::splat(s, k.neg_beta),
-            limit: Pair::splat(s, k.limit),
-            forward_static: Pair::splat(s, k.forward_static),
-            neg_backward_static: Pair::splat(s, k.neg_backward_static),
-            neg_forward_kinetic: Pair::splat(s, k.neg_forward_kinetic),
-            backward_kinetic: Pair::splat(s, k.backward_kinetic),
+            h: Pair::<R>::splat(s, k.h),
+            two_zeta: Pair::<R>::splat(s, k.two_zeta),
+            neg_beta: Pair::<R>::splat(s, k.neg_beta),
+            limit: Pair::<R>::splat(s, k.limit),
+            forward_static: Pair::<R>::splat(s, k.forward_static),
+            neg_backward_static: Pair::<R>::splat(s, k.neg_backward_static),
+            neg_forward_kinetic: Pair::<R>::splat(s, k.neg_forward_kinetic),
+            backward_kinetic: Pair::<R>::splat(s, k.backward_kinetic),
             stick: k.stick,
         };
-        let index = |idx: &[u64; MAX_NODES]| -> Permutation {
-            let (lo, hi) = idx.split_at(8);
-            let lo: [u64; 8] = lo.try_into().expect("8 lanes");
-            let hi: [u64; 8] = hi.try_into().expect("8 lanes");
-            Permutation {
-                lo: pulp::cast(lo),
-                hi: pulp::cast(hi),
-            }
-        };
-        let (next, prev) = (index(&self.next), index(&self.prev));
+        let (next, prev) = (
+            Permutation::<R>::new(&self.next, 0),
+            Permutation::<R>::new(&self.prev, R - 1),
+        );
         // The counters live in registers over the loop and go back to the tally at the end.
         let start = *steps;
         let mut step_count = start;
@@ -342,9 +395,10 @@ impl Compact {
             if step_count >= target {
                 // The rest test of the state reached: a sliding node settles it; else a pass
                 // whose step is thrown away.
-                let zero = Pair::splat(s, 0.0);
+                let zero = Pair::<R>::splat(s, 0.0);
                 let sliding = (!body.v.eq(zero)).any();
-                let at_rest = !sliding && step::<EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
+                let at_rest =
+                    !sliding && step::<R, EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
                 note(&mut rest_since, step_count, at_rest);
                 break if stop_at_rest && at_rest {
                     Ended::AtRest
@@ -352,7 +406,7 @@ impl Compact {
                     Ended::Reached
                 };
             }
-            let stepped = step::<EULER, MUSCLES>(&c, &next, &prev, &body);
+            let stepped = step::<R, EULER, MUSCLES>(&c, &next, &prev, &body);
             note(&mut rest_since, step_count, stepped.at_rest);
             if stop_at_rest && stepped.at_rest {
                 break Ended::AtRest;
@@ -382,13 +436,13 @@ impl Compact {
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane.
 #[inline(always)]
-fn step<const EULER: bool, const MUSCLES: u8>(
-    c: &Broadcast,
-    next: &Permutation,
-    prev: &Permutation,
-    body: &Body,
-) -> Stepped {
-    let zero = Pair::splat(c.s, 0.0);
+fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
+    c: &Broadcast<R>,
+    next: &Permutation<R>,
+    prev: &Permutation<R>,
+    body: &Body<R>,
+) -> Stepped<R> {
+    let zero = Pair::<R>::splat(c.s, 0.0);
     let (x, v) = (body.x, body.v);
     // Segment j in lane j: tension, damper force and muscle tension (`kernel::segment`).
     let rate = v.permute(next) - v;

@@ -480,7 +480,8 @@ mod tests {
         let feedback = PositiveFeedback::new(0.2).unwrap();
         let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
         let mut compared = 0;
-        for n in [2, 3, 8, 9, 11, 16] {
+        let sizes = [2, 3, 5, 8, 9, 11, 16, 17, 21, 24, 25, 32];
+        for n in sizes {
             for topology in [Topology::Ring, Topology::Open] {
                 if n < topology.min_nodes() {
                     continue;
@@ -521,7 +522,9 @@ mod tests {
         if crate::compact::Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap()))
             .is_some()
         {
-            assert_eq!(compared, 6 * 2 * 3 * 2 * 2 - 3 * 2 * 2);
+            // Every size with both topologies but the 2-node ring, 3 frictions, 2 controllers,
+            // 2 schemes.
+            assert_eq!(compared, (sizes.len() * 2 - 1) * 3 * 2 * 2);
         }
     }
 }

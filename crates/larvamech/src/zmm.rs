@@ -30,6 +30,11 @@ pub(crate) struct Z8 {
 #[derive(Clone, Copy)]
 pub(crate) struct K8(b8);
 
+impl K8 {
+    /// No flag set.
+    pub(crate) const NONE: K8 = K8(b8(0));
+}
+
 /// A node's motion: `v > 0`, `v < 0`, `v == 0` (the state is finite, so exactly one holds).
 #[derive(Clone, Copy)]
 pub(crate) struct Motion {
