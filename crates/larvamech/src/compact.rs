@@ -255,7 +255,7 @@ struct Job<'a> {
     tally: &'a mut Tally,
 }
 
-/// [`Compact::run_in`] on `R` registers, as a function object whose call is inlined into
+/// [`run_in`] on `R` registers, as a function object whose call is inlined into
 /// `vectorize`'s AVX-512 function (a closure's body was not, and every intrinsic became a call).
 struct Run<'a, const R: usize, const EULER: bool, const MUSCLES: u8>(Job<'a>);
 
@@ -265,16 +265,7 @@ impl<const R: usize, const EULER: bool, const MUSCLES: u8> pulp::NullaryFnOnce
     type Output = Ended;
     #[inline(always)]
     fn call(self) -> Ended {
-        let j = self.0;
-        j.compact.run_in::<R, EULER, MUSCLES>(
-            j.k,
-            j.rows,
-            j.origin,
-            j.steps,
-            j.target,
-            j.stop_at_rest,
-            j.tally,
-        )
+        run_in::<R, EULER, MUSCLES>(self.0)
     }
 }
 
@@ -338,100 +329,100 @@ impl Compact {
             _ => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES>(job)),
         }
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(
-        &self,
-        k: &Coefficients<f64>,
-        rows: &mut Rows<f64>,
-        origin: f64,
-        steps: &mut u64,
-        target: u64,
-        stop_at_rest: bool,
-        tally: &mut Tally,
-    ) -> Ended {
-        let s = self.v4;
-        let n = self.n;
-        let load = |xs: &[f64]| Pair::<R>::load(s, xs);
-        let mut body = Body {
-            x: load(&rows.x),
-            v: load(&rows.v),
-            movements: load(&rows.movements),
-            friction: load(&rows.ledger.friction),
-            viscous: load(&rows.ledger.viscous),
-            muscle: load(&rows.ledger.muscle),
-        };
-        let c = Broadcast {
-            s,
-            h: Pair::<R>::splat(s, k.h),
-            two_zeta: Pair::<R>::splat(s, k.two_zeta),
-            neg_beta: Pair::<R>::splat(s, k.neg_beta),
-            limit: Pair::<R>::splat(s, k.limit),
-            forward_static: Pair::<R>::splat(s, k.forward_static),
-            neg_backward_static: Pair::<R>::splat(s, k.neg_backward_static),
-            neg_forward_kinetic: Pair::<R>::splat(s, k.neg_forward_kinetic),
-            backward_kinetic: Pair::<R>::splat(s, k.backward_kinetic),
-            stick: k.stick,
-        };
-        let (next, prev) = (
-            Permutation::<R>::new(&self.next, 0),
-            Permutation::<R>::new(&self.prev, R - 1),
-        );
-        // The counters live in registers over the loop and go back to the tally at the end.
-        let start = *steps;
-        let mut step_count = start;
-        let mut rest_since = tally.rest_since;
-        let time = |steps: u64| origin + steps as f64 * k.h;
-        // `Tally::note_rest`, on the local copy (the time is only formed when it is kept).
-        let note = |rest_since: &mut Option<f64>, steps: u64, at_rest: bool| {
-            if !at_rest {
-                *rest_since = None;
-            } else if rest_since.is_none() {
-                *rest_since = Some(time(steps));
+/// [`Compact::run`] on `R` registers.
+#[inline(always)]
+fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) -> Ended {
+    let Job {
+        compact,
+        k,
+        rows,
+        origin,
+        steps,
+        target,
+        stop_at_rest,
+        tally,
+    } = job;
+    let s = compact.v4;
+    let n = compact.n;
+    let load = |xs: &[f64]| Pair::<R>::load(s, xs);
+    let mut body = Body {
+        x: load(&rows.x),
+        v: load(&rows.v),
+        movements: load(&rows.movements),
+        friction: load(&rows.ledger.friction),
+        viscous: load(&rows.ledger.viscous),
+        muscle: load(&rows.ledger.muscle),
+    };
+    let c = Broadcast {
+        s,
+        h: Pair::<R>::splat(s, k.h),
+        two_zeta: Pair::<R>::splat(s, k.two_zeta),
+        neg_beta: Pair::<R>::splat(s, k.neg_beta),
+        limit: Pair::<R>::splat(s, k.limit),
+        forward_static: Pair::<R>::splat(s, k.forward_static),
+        neg_backward_static: Pair::<R>::splat(s, k.neg_backward_static),
+        neg_forward_kinetic: Pair::<R>::splat(s, k.neg_forward_kinetic),
+        backward_kinetic: Pair::<R>::splat(s, k.backward_kinetic),
+        stick: k.stick,
+    };
+    let (next, prev) = (
+        Permutation::<R>::new(&compact.next, 0),
+        Permutation::<R>::new(&compact.prev, R - 1),
+    );
+    // The counters live in registers over the loop and go back to the tally at the end.
+    let start = *steps;
+    let mut step_count = start;
+    let mut rest_since = tally.rest_since;
+    let time = |steps: u64| origin + steps as f64 * k.h;
+    // `Tally::note_rest`, on the local copy (the time is only formed when it is kept).
+    let note = |rest_since: &mut Option<f64>, steps: u64, at_rest: bool| {
+        if !at_rest {
+            *rest_since = None;
+        } else if rest_since.is_none() {
+            *rest_since = Some(time(steps));
+        }
+    };
+    let ended = loop {
+        if step_count >= target {
+            // The rest test of the state reached: a sliding node settles it; else a pass
+            // whose step is thrown away.
+            let zero = Pair::<R>::splat(s, 0.0);
+            let sliding = (!body.v.eq(zero)).any();
+            let at_rest = !sliding && step::<R, EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
+            note(&mut rest_since, step_count, at_rest);
+            break if stop_at_rest && at_rest {
+                Ended::AtRest
+            } else {
+                Ended::Reached
+            };
+        }
+        let stepped = step::<R, EULER, MUSCLES>(&c, &next, &prev, &body);
+        note(&mut rest_since, step_count, stepped.at_rest);
+        if stop_at_rest && stepped.at_rest {
+            break Ended::AtRest;
+        }
+        if stepped.suspect {
+            let (x, v) = (stepped.body.x.lanes(), stepped.body.v.lanes());
+            let t = time(step_count);
+            if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
+                break Ended::Diverged(d);
             }
-        };
-        let ended = loop {
-            if step_count >= target {
-                // The rest test of the state reached: a sliding node settles it; else a pass
-                // whose step is thrown away.
-                let zero = Pair::<R>::splat(s, 0.0);
-                let sliding = (!body.v.eq(zero)).any();
-                let at_rest =
-                    !sliding && step::<R, EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
-                note(&mut rest_since, step_count, at_rest);
-                break if stop_at_rest && at_rest {
-                    Ended::AtRest
-                } else {
-                    Ended::Reached
-                };
-            }
-            let stepped = step::<R, EULER, MUSCLES>(&c, &next, &prev, &body);
-            note(&mut rest_since, step_count, stepped.at_rest);
-            if stop_at_rest && stepped.at_rest {
-                break Ended::AtRest;
-            }
-            if stepped.suspect {
-                let (x, v) = (stepped.body.x.lanes(), stepped.body.v.lanes());
-                let t = time(step_count);
-                if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
-                    break Ended::Diverged(d);
-                }
-            }
-            body = stepped.body;
-            step_count += 1;
-        };
-        *steps = step_count;
-        tally.steps += step_count - start;
-        tally.rest_since = rest_since;
-        body.x.store(&mut rows.x);
-        body.v.store(&mut rows.v);
-        body.movements.store(&mut rows.movements);
-        body.friction.store(&mut rows.ledger.friction);
-        body.viscous.store(&mut rows.ledger.viscous);
-        body.muscle.store(&mut rows.ledger.muscle);
-        ended
-    }
+        }
+        body = stepped.body;
+        step_count += 1;
+    };
+    *steps = step_count;
+    tally.steps += step_count - start;
+    tally.rest_since = rest_since;
+    body.x.store(&mut rows.x);
+    body.v.store(&mut rows.v);
+    body.movements.store(&mut rows.movements);
+    body.friction.store(&mut rows.ledger.friction);
+    body.viscous.store(&mut rows.ledger.viscous);
+    body.muscle.store(&mut rows.ledger.muscle);
+    ended
 }
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane.
