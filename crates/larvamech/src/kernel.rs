@@ -3,10 +3,12 @@
 //! [`step`] is the whole of one `euler` or `symplectic` step — spring, damper and muscle
 //! tensions, the friction table, the stick rule, the update, the movement count and the energy
 //! ledger — in one pass over the nodes. It is generic over [`Lane`]: with `f64` it is the
-//! one-body path ([`FixedStep`](crate::FixedStep)), with [`F8`] it advances eight bodies at once
-//! ([`batch`](crate::batch)). Both run the same operations in the same order on every lane, so
+//! one-body path ([`FixedStep`](crate::FixedStep)), with an eight-lane type (AVX-512 registers,
+//! `src/zmm.rs`, or the portable [`F8`]) it advances eight bodies at once
+//! ([`batch`](crate::batch)). All run the same operations in the same order on every lane, so
 //! the batched engine gives the one-body results bit for bit by construction, not by keeping two
-//! copies in step.
+//! copies in step. (The one-body lanes path, `src/compact.rs`, writes the same operations out for
+//! a body whose nodes are the lanes; a test pits it against this kernel.)
 //!
 //! The pass reads one [`Rows`] (the state and the running counts at the start of the step) and
 //! writes another (at its end); the caller keeps the old one when a step must not be taken (the
@@ -432,9 +434,10 @@ pub(crate) struct Outcome<L: Lane> {
     /// Whether the state at the start of the step is at rest: every node that the friction
     /// table sees is stuck (MODEL.md §5).
     pub at_rest: L::Mask,
-    /// A sum over the new state, `Σ (x' + ẋ')`: finite whenever the new state is (a non-finite
-    /// term can never cancel); it may overflow for a finite state, so a non-finite probe is a
-    /// reason to look, not a verdict.
+    /// A sum over the new state that is not finite whenever the state is not: `Σ x'` for
+    /// semi-implicit Euler (its `x' = x + h ẋ'` is finite only if `ẋ'` is), `Σ (x' + ẋ')` for
+    /// forward Euler. A non-finite term can never cancel, but a finite state may overflow the
+    /// sum, so a non-finite probe is a reason to look, not a verdict.
     pub probe: L,
 }
 
