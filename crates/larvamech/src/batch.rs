@@ -296,18 +296,6 @@ fn merge<L: Eight>(rows: &mut [L], take: &[L], m: L::Mask) {
     }
 }
 
-/// Calls `f` on each row vector of `rows` with the matching one of `other`.
-fn each_row<L: Eight>(rows: &mut Rows<L>, other: &Rows<L>, mut f: impl FnMut(&mut [L], &[L])) {
-    f(&mut rows.x, &other.x);
-    f(&mut rows.v, &other.v);
-    f(&mut rows.movements, &other.movements);
-    let (a, b) = (&mut rows.ledger, &other.ledger);
-    f(&mut a.viscous, &b.viscous);
-    f(&mut a.muscle, &b.muscle);
-    f(&mut a.friction, &b.friction);
-    f(&mut a.drive, &b.drive);
-}
-
 impl<'a, L: Eight> Chunk<'a, L> {
     /// A chunk for bodies shaped like `first`, every lane empty.
     fn empty(ctx: L::Ctx, first: &'a Model, settings: RunSettings) -> Self {
@@ -394,6 +382,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
         let tally = Tally::open(model, initial);
         self.opened[l] = tally.ledger;
         // Both row sets: a lane is wholly this body's, whichever set the next step reads.
+        // The lane was emptied (all zeros) when its last body left, or never held one.
         for rows in [&mut self.now, &mut self.next] {
             set_lane(&mut rows.x, ctx, l, initial.x.iter().copied());
             set_lane(&mut rows.v, ctx, l, initial.v.iter().copied());
@@ -403,15 +392,6 @@ impl<'a, L: Eight> Chunk<'a, L> {
                 l,
                 tally.movements.iter().map(|&m| m as f64),
             );
-            let acc = &mut rows.ledger;
-            for row in [
-                &mut acc.viscous,
-                &mut acc.muscle,
-                &mut acc.friction,
-                &mut acc.drive,
-            ] {
-                set_lane(row, ctx, l, std::iter::repeat(0.0));
-            }
         }
         put(&mut self.rest_since, ctx, l, f64::NAN);
         put(&mut self.steps, ctx, l, 0.0);
@@ -428,10 +408,9 @@ impl<'a, L: Eight> Chunk<'a, L> {
     fn unload(&mut self, l: usize) {
         let ctx = self.ctx;
         for rows in [&mut self.now, &mut self.next] {
-            let zeros = rows.clone();
-            each_row(rows, &zeros, |r, _| {
-                set_lane(r, ctx, l, std::iter::repeat(0.0))
-            });
+            for row in rows.vectors_mut() {
+                set_lane(row, ctx, l, std::iter::repeat(0.0));
+            }
         }
         self.set_coefficients(l, &Coefficients::zero());
         for d in 0..self.drive_nodes.len() {
@@ -541,9 +520,14 @@ impl<'a, L: Eight> Chunk<'a, L> {
             }
         }
         // The pending step is kept where the run goes on.
-        each_row(&mut self.now, &self.next, |rows, take| {
-            merge(rows, take, continuing)
-        });
+        for (rows, take) in self
+            .now
+            .vectors_mut()
+            .into_iter()
+            .zip(self.next.vectors_mut())
+        {
+            merge(rows, take, continuing);
+        }
         self.steps = self.steps + L::select(continuing, L::splat(ctx, 1.0), L::splat(ctx, 0.0));
         let mut finished = Vec::new();
         for l in 0..LANES {

@@ -380,6 +380,22 @@ pub(crate) struct Accumulators<L> {
     pub drive: Vec<L>,
 }
 
+impl<L> Rows<L> {
+    /// Every row vector: state, movements, then the ledger's.
+    pub fn vectors_mut(&mut self) -> [&mut Vec<L>; 7] {
+        let a = &mut self.ledger;
+        [
+            &mut self.x,
+            &mut self.v,
+            &mut self.movements,
+            &mut a.viscous,
+            &mut a.muscle,
+            &mut a.friction,
+            &mut a.drive,
+        ]
+    }
+}
+
 impl<L: Lane> Rows<L> {
     /// All zeros for `shape`.
     pub fn zeros(shape: &Shape, ctx: L::Ctx) -> Self {
