@@ -1,0 +1,564 @@
+//! Readings: the choices the paper leaves open (docs/model.md §6, "Known ambiguities"), and the
+//! machinery the sensitivity figures (`fig5c`, `fig6b`, `fig7c`) share.
+//!
+//! A *reading* is one assignment of the open choices (the head–tail link, the start compression,
+//! the drive amplitude, the window, `γ_fb`, …). The sensitivity figures evaluate whole grids of
+//! readings at once; every run goes through the batched engine ([`run_jobs`]): bodies are
+//! grouped by layout, cut into chunks of a fixed size and the chunks spread over rayon, each
+//! body's result bit for bit what the one-body path gives, collected in input order — so every
+//! table is byte-identical whatever the thread count.
+
+use larvamech::batch::{LANES, run_batch};
+use larvamech::{
+    Controller, Model, ModelParams, NoRecord, Observer, Passive, PositiveFeedback, RunResult,
+    RunSettings, Scheme, State, Termination, Topology, run,
+};
+use rayon::prelude::*;
+use std::fmt;
+use std::str::FromStr;
+
+/// The head–tail links a whole-body figure can be read under (docs/model.md §1), in the order
+/// the tables list them: the text's rigid link first.
+pub const LINKS: [Topology; 3] = [
+    Topology::Rigid,
+    Topology::Ring,
+    // TEMP Topology::RingPassiveLink,
+    Topology::Open,
+];
+
+/// Whether the link of `topology` carries a muscle (only the spring ring's does).
+pub(crate) fn link_muscle(topology: Topology) -> bool {
+    topology == Topology::Ring
+}
+
+/// How a ledger error is normalised (the convergence study's acceptance test, docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LedgerNorm {
+    /// By all the energy ever available, `K0 + U0 + |muscle work| + |drive work|` (`e0+work`).
+    E0PlusWork,
+    /// By the initial energy `K0 + U0` alone, the natural reading of "1 % of the energy" (`e0`).
+    E0,
+}
+
+impl LedgerNorm {
+    /// The name used with `--set ledger_norm=…`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LedgerNorm::E0PlusWork => "e0+work",
+            LedgerNorm::E0 => "e0",
+        }
+    }
+
+    /// The ledger error of `e` under this normalisation.
+    pub fn error(self, e: &larvamech::EnergyReport) -> f64 {
+        let scale = match self {
+            LedgerNorm::E0PlusWork => e.initial + e.muscle_work.abs() + e.drive_work.abs(),
+            LedgerNorm::E0 => e.initial,
+        };
+        if scale > 0.0 {
+            e.residual.abs() / scale
+        } else {
+            e.residual.abs()
+        }
+    }
+}
+
+impl fmt::Display for LedgerNorm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for LedgerNorm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [LedgerNorm::E0PlusWork, LedgerNorm::E0]
+            .into_iter()
+            .find(|n| n.name() == s)
+            .ok_or_else(|| format!("unknown normalisation `{s}`: expected e0+work or e0"))
+    }
+}
+
+/// Checks the parameters of the readings and of the sensitivity figures.
+pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::ParamError> {
+    use larvamech::{Field, ParamError};
+    let positive = [
+        ("gamma_fb", p.gamma_fb),
+        ("fig7_root_step", p.fig7_root_step),
+        ("fig7_root_max", p.fig7_root_max),
+        ("fig7_root_tol", p.fig7_root_tol),
+        ("fig6b_beta_step", p.fig6b_beta_step),
+        ("fig6b_beta_max", p.fig6b_beta_max),
+        ("fig6b_t_end", p.fig6b_t_end),
+        ("fig6b_sample", p.fig6b_sample),
+    ];
+    for (name, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(ParamError::new(Field::Other(name), v, "must be finite and > 0"));
+        }
+    }
+    if !(p.fig6b_min_advance.is_finite() && p.fig6b_min_advance >= 0.0) {
+        return Err(ParamError::new(
+            Field::Other("fig6b_min_advance"),
+            p.fig6b_min_advance,
+            "must be finite and >= 0",
+        ));
+    }
+    for (name, step, max) in [
+        ("fig7_root_step", p.fig7_root_step, p.fig7_root_max),
+        ("fig6b_beta_step", p.fig6b_beta_step, p.fig6b_beta_max),
+    ] {
+        if step > max || max / step > 10_000.0 {
+            return Err(ParamError::new(
+                Field::Other(name),
+                step,
+                format!("must be at most the grid's largest gain ({max}) and give at most 10000 points"),
+            ));
+        }
+    }
+    let lists: [(&'static str, &NumList, f64, f64); 6] = [
+        ("fig7c_d", &p.fig7c_d, 0.0, f64::INFINITY),
+        ("fig7c_gamma_fb", &p.fig7c_gamma_fb, f64::MIN_POSITIVE, 10.0),
+        ("fig7c_compressions", &p.fig7c_compressions, f64::MIN_POSITIVE, 10.0),
+        ("fig7c_windows", &p.fig7c_windows, f64::MIN_POSITIVE, 1e4),
+        ("fig6b_compressions", &p.fig6b_compressions, f64::MIN_POSITIVE, 10.0),
+        ("fig5c_amplitudes", &p.fig5c_amplitudes, f64::MIN_POSITIVE, 1e3),
+    ];
+    for (name, list, lo, hi) in lists {
+        if let Some(v) = list.0.iter().find(|v| !(**v >= lo && **v <= hi) || (v.is_infinite() && name != "fig7c_d")) {
+            return Err(ParamError::new(
+                Field::Other(name),
+                v,
+                format!("every value must lie in [{lo}, {hi}]"),
+            ));
+        }
+    }
+    if p.fig5c_points < 5 {
+        return Err(ParamError::new(Field::Other("fig5c_points"), p.fig5c_points, "must be >= 5"));
+    }
+    if p.fig6b_sample < p.dt {
+        return Err(ParamError::new(
+            Field::Other("fig6b_sample"),
+            p.fig6b_sample,
+            format!("must be at least dt = {}", p.dt),
+        ));
+    }
+    Ok(())
+}
+
+/// A list of numbers as a reproduce parameter, written `1, 2, 5` (commas, optional spaces).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NumList(pub Vec<f64>);
+
+impl fmt::Display for NumList {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self.0.iter().map(|v| v.to_string()).collect();
+        f.write_str(&parts.join(", "))
+    }
+}
+
+impl FromStr for NumList {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let values = s
+            .split(',')
+            .map(|part| {
+                part.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("`{}` is not a number", part.trim()))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        if values.is_empty() {
+            return Err("the list is empty".into());
+        }
+        Ok(NumList(values))
+    }
+}
+
+/// The fixed-step scheme the sensitivity grids run with: the figures' own if it is fixed-step,
+/// else semi-implicit Euler (an exact-scheme grid of thousands of runs would take hours; the
+/// convergence study says how far `dt = 1e-3` is from it).
+pub(crate) fn grid_scheme(scheme: Scheme) -> Scheme {
+    if scheme.is_fixed_step() {
+        scheme
+    } else {
+        Scheme::Symplectic
+    }
+}
+
+/// One body to run: its model, its feedback gain (`None`: passive) and its start.
+#[derive(Debug, Clone)]
+pub(crate) struct Job {
+    pub model: Model,
+    pub beta: Option<f64>,
+    pub start: State,
+}
+
+impl Job {
+    /// A body of `params` at `start` (velocities zero), valid by construction.
+    pub fn new(params: ModelParams, beta: Option<f64>, x: Vec<f64>, v: Vec<f64>) -> Job {
+        let model = Model::new(params).expect("reading parameters are valid");
+        let start = State::new(&model, x, v).expect("reading start is valid");
+        Job { model, beta, start }
+    }
+}
+
+/// Bodies per chunk of the batched engine: a fixed number (not one derived from the thread
+/// count), so that the work each chunk does is the same on any machine.
+const CHUNK: usize = 2 * LANES;
+
+/// Runs every job with `settings`, in parallel, and returns the results in input order.
+///
+/// Fixed-step runs go through the batched engine (a chunk per [`CHUNK`] bodies of one layout);
+/// exact runs one body at a time.
+pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
+    let feedback: Vec<Option<PositiveFeedback>> = jobs
+        .iter()
+        .map(|j| j.beta.map(|b| PositiveFeedback::new(b).expect("gain is valid")))
+        .collect();
+    let controller = |k: usize| -> &dyn Controller {
+        match &feedback[k] {
+            Some(f) => f,
+            None => &Passive,
+        }
+    };
+    if !settings.scheme.is_fixed_step() {
+        return (0..jobs.len())
+            .into_par_iter()
+            .map(|k| {
+                run(
+                    &jobs[k].model,
+                    controller(k),
+                    jobs[k].start.clone(),
+                    settings,
+                    &mut NoRecord,
+                )
+                .expect("valid settings")
+            })
+            .collect();
+    }
+    // Group by layout (the batched engine runs one layout per chunk), keeping input order
+    // within each group.
+    let mut groups: Vec<(Topology, usize, Vec<usize>)> = Vec::new();
+    for (k, j) in jobs.iter().enumerate() {
+        let key = (j.model.topology(), j.model.nodes());
+        match groups.iter_mut().find(|g| (g.0, g.1) == key) {
+            Some(g) => g.2.push(k),
+            None => groups.push((key.0, key.1, vec![k])),
+        }
+    }
+    let chunks: Vec<&[usize]> = groups
+        .iter()
+        .flat_map(|g| g.2.chunks(CHUNK))
+        .collect();
+    let done: Vec<Vec<(usize, RunResult)>> = chunks
+        .par_iter()
+        .map(|idx| {
+            let models: Vec<&Model> = idx.iter().map(|&k| &jobs[k].model).collect();
+            let controllers: Vec<&dyn Controller> = idx.iter().map(|&k| controller(k)).collect();
+            let states: Vec<State> = idx.iter().map(|&k| jobs[k].start.clone()).collect();
+            let results =
+                run_batch(&models, &controllers, &states, settings).expect("one body layout");
+            idx.iter().copied().zip(results).collect()
+        })
+        .collect();
+    let mut out: Vec<Option<RunResult>> = vec![None; jobs.len()];
+    for (k, r) in done.into_iter().flatten() {
+        out[k] = Some(r);
+    }
+    out.into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect()
+}
+
+/// `E(T) − E(0)` of a run (`E = K + U`), or NaN if it diverged.
+pub(crate) fn delta_e(r: &RunResult) -> f64 {
+    if r.divergence().is_some() {
+        return f64::NAN;
+    }
+    r.energy.kinetic + r.energy.elastic - r.energy.initial
+}
+
+/// The first upward sign change of `values` on `grid` (`values[k] < 0 ≤ values[k+1]`, both
+/// finite), as the bracketing pair of grid points.
+pub(crate) fn first_upward_bracket(grid: &[f64], values: &[f64]) -> Option<(f64, f64)> {
+    let k = values
+        .windows(2)
+        .position(|w| w[0].is_finite() && w[1].is_finite() && w[0] < 0.0 && w[1] >= 0.0)?;
+    Some((grid[k], grid[k + 1]))
+}
+
+/// Bisects every bracket `(a, b)` of `brackets` (`g(a) < 0 ≤ g(b)`) until it is at most `tol`
+/// wide and returns its midpoint. `evaluate` takes the midpoints of every open bracket at once
+/// (so that one call can run them all as one batch) and returns `g` at each.
+pub(crate) fn bisect_all(
+    brackets: &[Option<(f64, f64)>],
+    tol: f64,
+    evaluate: &dyn Fn(&[(usize, f64)]) -> Vec<f64>,
+) -> Vec<Option<f64>> {
+    let mut open: Vec<Option<(f64, f64)>> = brackets.to_vec();
+    loop {
+        let mids: Vec<(usize, f64)> = open
+            .iter()
+            .enumerate()
+            .filter_map(|(k, b)| b.filter(|(a, b)| b - a > tol).map(|(a, b)| (k, 0.5 * (a + b))))
+            .collect();
+        if mids.is_empty() {
+            break;
+        }
+        let values = evaluate(&mids);
+        for (&(k, m), g) in mids.iter().zip(values) {
+            let (a, b) = open[k].expect("an open bracket");
+            // A diverged midpoint (NaN) counts as ΔE ≥ 0: divergence means energy grew.
+            open[k] = Some(if g < 0.0 { (m, b) } else { (a, m) });
+        }
+    }
+    open.into_iter()
+        .map(|b| b.map(|(a, b)| 0.5 * (a + b)))
+        .collect()
+}
+
+/// Grid `0, step, 2·step, …` up to `max` (within rounding), each point `k · step`.
+pub(crate) fn step_grid(step: f64, max: f64) -> Vec<f64> {
+    let n = (max / step + 1e-9).floor() as usize;
+    (0..=n).map(|k| k as f64 * step).collect()
+}
+
+/// Full width at half maximum of the highest peak of `y(x)`, its two edges interpolated
+/// linearly between the grid points that straddle half the maximum. NaN if the curve does not
+/// fall below half its maximum on both sides within the grid.
+pub fn half_maximum_width(x: &[f64], y: &[f64]) -> f64 {
+    let Some((k, &top)) = y
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .fold(None, |best: Option<(usize, &f64)>, (i, v)| match best {
+            Some((_, b)) if *b >= *v => best,
+            _ => Some((i, v)),
+        })
+    else {
+        return f64::NAN;
+    };
+    let half = top / 2.0;
+    let crossing = |i: usize, j: usize| -> f64 {
+        // y[i] > half ≥ y[j]: the point between x[i] and x[j] where the line is at half.
+        x[i] + (x[j] - x[i]) * (y[i] - half) / (y[i] - y[j])
+    };
+    let mut lo = k;
+    while lo > 0 && y[lo - 1] > half {
+        lo -= 1;
+    }
+    let mut hi = k;
+    while hi + 1 < y.len() && y[hi + 1] > half {
+        hi += 1;
+    }
+    if lo == 0 || hi + 1 == y.len() {
+        return f64::NAN;
+    }
+    crossing(hi, hi + 1) - crossing(lo, lo - 1)
+}
+
+/// A table cell for a value that may be missing: empty for `None`, else the number as the CSV
+/// writer spells numbers (shortest round-trip text, exponent form outside `[1e-5, 1e16)`).
+pub(crate) fn cell(v: Option<f64>) -> String {
+    match v {
+        None => String::new(),
+        Some(v) if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) => format!("{v:e}"),
+        Some(v) => v.to_string(),
+    }
+}
+
+/// Runs jobs that each have their own duration (`t_end`): those of one duration share
+/// batches ([`run_jobs`]); results in input order.
+pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunResult> {
+    let mut spans: Vec<u64> = jobs.iter().map(|(_, t)| t.to_bits()).collect();
+    spans.sort_unstable();
+    spans.dedup();
+    let mut out: Vec<Option<RunResult>> = vec![None; jobs.len()];
+    // Durations in increasing order; each group's runs are independent of the others'.
+    let groups: Vec<(u64, Vec<usize>)> = spans
+        .into_iter()
+        .map(|s| (s, (0..jobs.len()).filter(|&k| jobs[k].1.to_bits() == s).collect()))
+        .collect();
+    let done: Vec<Vec<RunResult>> = groups
+        .par_iter()
+        .map(|(s, idx)| {
+            let js: Vec<Job> = idx.iter().map(|&k| jobs[k].0.clone()).collect();
+            run_jobs(
+                &js,
+                RunSettings {
+                    t_end: f64::from_bits(*s),
+                    ..base
+                },
+            )
+        })
+        .collect();
+    for ((_, idx), rs) in groups.iter().zip(done) {
+        for (&k, r) in idx.iter().zip(rs) {
+            out[k] = Some(r);
+        }
+    }
+    out.into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect()
+}
+
+/// Whether a run sustains locomotion over its last part (`fig6b`): every node slides at some
+/// sample, and the centre of mass advances more than a set distance.
+#[derive(Debug, Clone)]
+pub(crate) struct SustainWatch {
+    slid: Vec<bool>,
+    com_first: Option<f64>,
+    com_last: f64,
+}
+
+impl SustainWatch {
+    /// A watch over a body of `nodes` nodes; it sees every sample it is handed.
+    pub fn new(nodes: usize) -> Self {
+        SustainWatch {
+            slid: vec![false; nodes],
+            com_first: None,
+            com_last: f64::NAN,
+        }
+    }
+
+    /// Every node slid at some sample and the centre of mass advanced more than `advance`.
+    pub fn sustained(&self, advance: f64) -> bool {
+        self.slid.iter().all(|&s| s)
+            && self
+                .com_first
+                .is_some_and(|first| self.com_last - first > advance)
+    }
+
+    /// How far the centre of mass advanced between the first and last samples.
+    pub fn advance(&self) -> f64 {
+        self.com_first.map_or(f64::NAN, |first| self.com_last - first)
+    }
+}
+
+impl Observer for SustainWatch {
+    fn record(&mut self, _: f64, x: &[f64], v: &[f64], _: &[f64]) {
+        for (s, &vi) in self.slid.iter_mut().zip(v) {
+            *s |= vi != 0.0;
+        }
+        let com = x.iter().sum::<f64>() / x.len() as f64;
+        self.com_first.get_or_insert(com);
+        self.com_last = com;
+    }
+}
+
+/// Runs each job for `t_end` and reports whether it sustains locomotion over its last
+/// `fraction` (every node sliding at some sample `sample` apart, the centre of mass advancing
+/// more than `advance`), with the advance.
+///
+/// The first `1 − fraction` of each run, which needs no samples, goes through the batched
+/// engine ([`run_jobs`]); a body that comes to rest there stays at rest (under feedback,
+/// `u = 0` when no segment moves) and is not sustained. The last part runs on the one-body path
+/// from the state the batch reached, with [`SustainWatch`] looking at every sample: the model
+/// is autonomous (no drive), so the trajectory is bit for bit that of one uninterrupted run.
+pub(crate) fn sustained_runs(
+    jobs: &[Job],
+    scheme: Scheme,
+    dt: f64,
+    t_end: f64,
+    fraction: f64,
+    sample: f64,
+    advance: f64,
+) -> Vec<(bool, f64)> {
+    let record_every = ((sample / dt).round() as u64).max(1);
+    let lead = t_end * (1.0 - fraction);
+    let first: Vec<Option<State>> = if lead > 0.0 {
+        let s = RunSettings {
+            scheme,
+            dt,
+            t_end: lead,
+            record_every: u64::MAX / 4,
+            stop_at_rest: true,
+            ..RunSettings::default()
+        };
+        run_jobs(jobs, s)
+            .into_iter()
+            .map(|r| (r.termination == Termination::Completed).then_some(r.state))
+            .collect()
+    } else {
+        jobs.iter().map(|j| Some(j.start.clone())).collect()
+    };
+    let tail = RunSettings {
+        scheme,
+        dt,
+        t_end: t_end - lead,
+        record_every,
+        stop_at_rest: true,
+        ..RunSettings::default()
+    };
+    (0..jobs.len())
+        .into_par_iter()
+        .map(|k| {
+            let Some(state) = &first[k] else {
+                return (false, f64::NAN);
+            };
+            let job = &jobs[k];
+            let start = State::new(&job.model, state.x.clone(), state.v.clone())
+                .expect("a state the engine reached");
+            let feedback = job
+                .beta
+                .map(|b| PositiveFeedback::new(b).expect("gain is valid"));
+            let controller: &dyn Controller = match &feedback {
+                Some(f) => f,
+                None => &Passive,
+            };
+            let mut watch = SustainWatch::new(job.model.nodes());
+            let r = run(&job.model, controller, start, tail, &mut watch).expect("valid settings");
+            let ok = r.termination == Termination::Completed && watch.sustained(advance);
+            (ok, watch.advance())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_maximum_width_of_a_triangle_is_interpolated_exactly() {
+        // A triangle of height 2 on [−1, 1], its apex on the grid: width at half maximum
+        // exactly 1, though the edges ±0.5 fall between grid points.
+        let x: Vec<f64> = (0..=12).map(|k| -1.2 + 0.2 * k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|&v| (2.0 - 2.0 * v.abs()).max(0.0)).collect();
+        assert!((half_maximum_width(&x, &y) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn half_maximum_width_is_nan_when_the_peak_is_cut_off() {
+        let x = [0.0, 1.0, 2.0];
+        assert!(half_maximum_width(&x, &[3.0, 2.0, 1.0]).is_nan());
+    }
+
+    #[test]
+    fn bisection_brackets_the_root_to_the_tolerance() {
+        let g = |b: f64| b * b - 0.02;
+        let grid = step_grid(0.01, 0.3);
+        let values: Vec<f64> = grid.iter().map(|&b| g(b)).collect();
+        let bracket = first_upward_bracket(&grid, &values);
+        let roots = bisect_all(&[bracket, None], 1e-4, &|mids| {
+            mids.iter().map(|&(_, m)| g(m)).collect()
+        });
+        assert!((roots[0].unwrap() - 0.02_f64.sqrt()).abs() <= 0.5e-4);
+        assert_eq!(roots[1], None);
+    }
+
+    #[test]
+    fn step_grid_is_whole_multiples_of_the_step() {
+        let g = step_grid(0.005, 0.3);
+        assert_eq!(g.len(), 61);
+        assert_eq!(g[60], 60.0 * 0.005);
+    }
+
+    #[test]
+    fn number_lists_round_trip() {
+        let l: NumList = "0.9, 1.2,2".parse().unwrap();
+        assert_eq!(l.0, vec![0.9, 1.2, 2.0]);
+        assert_eq!(l.to_string().parse::<NumList>().unwrap(), l);
+        assert!("1,,2".parse::<NumList>().is_err());
+    }
+}
