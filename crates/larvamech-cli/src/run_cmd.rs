@@ -135,6 +135,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
             }),
         ),
         Termination::TooManyEvents { .. } => ("too_many_events", serde_json::Value::Null),
+        Termination::Cancelled => ("cancelled", serde_json::Value::Null),
     };
     let event_limit = match &r.termination {
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),

@@ -74,10 +74,13 @@ fn simulate(case: &Case, p: &ReproduceParams, scheme: Scheme, dt: f64) -> RunRes
         scheme,
         dt,
         t_end: p.convergence_t_end,
-        // Only the final state is compared: one sample at the start and one at the end.
-        record_every: 1 << 40,
         stop_at_rest: false,
         ..RunSettings::default()
+    };
+    // Only the final state is compared: one sample at the start and one at the end.
+    let settings = RunSettings {
+        record_every: settings.steps().max(1),
+        ..settings
     };
     run(&model, controller, initial, settings, &mut NoRecord).expect("study settings are valid")
 }

@@ -86,13 +86,18 @@ pub(crate) fn settings(
     record_every: u64,
     stop_at_rest: bool,
 ) -> RunSettings {
-    RunSettings {
+    let s = RunSettings {
         scheme,
         dt,
         t_end,
         record_every,
         stop_at_rest,
         ..RunSettings::default()
+    };
+    // A stride past the end of the run means "the ends only" (the library refuses longer ones).
+    RunSettings {
+        record_every: record_every.min(s.steps().max(1)),
+        ..s
     }
 }
 

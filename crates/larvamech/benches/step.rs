@@ -187,11 +187,13 @@ fn exact_vs_fixed_step(c: &mut Criterion) {
             (Scheme::Exact, "exact"),
             (Scheme::Symplectic, "symplectic_dt1e-3"),
         ] {
+            let t_end: f64 = if *to_rest { 100.0 } else { 40.0 };
             let settings = RunSettings {
                 scheme,
                 dt: 1e-3,
-                t_end: if *to_rest { 100.0 } else { 40.0 },
-                record_every: 1 << 40,
+                t_end,
+                // The ends only.
+                record_every: (t_end / 1e-3).round() as u64,
                 stop_at_rest: *to_rest,
                 ..RunSettings::default()
             };

@@ -15,13 +15,15 @@
 //! A lane whose body is done takes the next body at once, so bodies that come to rest early stop
 //! costing time. Chunks are independent: callers spread them over threads.
 
+use crate::cancel::{Cancel, poll_interval};
 use crate::control::{ControlLaw, Controller};
+use crate::error::ParamError;
 use crate::integrator::Scheme;
 use crate::kernel::{self, Accumulators, Coefficients, Rows, Shape, muscles};
 use crate::lanes::{Eight, F8};
 use crate::ledger::{Ledger, Tally};
 use crate::model::Model;
-use crate::run::{RunResult, RunSettings, Termination};
+use crate::run::{NoRecord, RunResult, RunSettings, Simulation, Termination, check_state};
 use crate::state::State;
 
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
@@ -38,13 +40,16 @@ pub enum BatchError {
         /// What differs.
         what: &'static str,
     },
-    /// A controller that is neither passive nor strain-rate feedback.
-    #[error(
-        "body {index} has a controller the batched engine does not know (only passive and positive feedback batch)"
-    )]
-    UnsupportedController {
+    /// The run settings are not valid (as [`RunSettings::validate`] says).
+    #[error("{0}")]
+    Settings(#[from] ParamError),
+    /// An initial state does not fit its model.
+    #[error("initial state of body {index}: {source}")]
+    InitialState {
         /// The body.
         index: usize,
+        /// What is wrong with it.
+        source: ParamError,
     },
     /// The exact scheme is event-driven: each body has its own events, so it runs on the
     /// one-body path ([`run`](crate::run)).
@@ -64,7 +69,8 @@ pub enum BatchError {
     },
 }
 
-/// Whether `controller` can run in a batch, and its gain (0 for passive).
+/// Whether `controller` can run in a lane, and its gain (0 for passive). Other controllers (a
+/// prescribed command, a controller with memory) run on the one-body path.
 fn feedback_gain(controller: &dyn Controller) -> Option<(bool, f64)> {
     match controller.law() {
         ControlLaw::Passive => Some((false, 0.0)),
@@ -73,15 +79,13 @@ fn feedback_gain(controller: &dyn Controller) -> Option<(bool, f64)> {
     }
 }
 
-/// Checks that `models` and `controllers` can share batches.
-pub fn check_batchable(
-    models: &[&Model],
-    controllers: &[&dyn Controller],
-) -> Result<(), BatchError> {
+/// Checks that `models` can share batches: one node count, topology, pinned set and drive
+/// layout.
+pub fn check_batchable(models: &[&Model]) -> Result<(), BatchError> {
     let Some(first) = models.first() else {
         return Ok(());
     };
-    for (index, (m, c)) in models.iter().zip(controllers).enumerate() {
+    for (index, m) in models.iter().enumerate() {
         let differs = |what| Err(BatchError::Incompatible { index, what });
         if m.nodes() != first.nodes() {
             return differs("the node count");
@@ -100,20 +104,45 @@ pub fn check_batchable(
         {
             return differs("the drives' nodes");
         }
-        if feedback_gain(*c).is_none() {
-            return Err(BatchError::UnsupportedController { index });
-        }
     }
     Ok(())
 }
 
 /// Runs every body with `settings` (shared: scheme, step, duration, stopping), as
 /// [`run`](crate::run) with [`NoRecord`](crate::NoRecord) would, and returns the results in order.
+///
+/// The settings are validated as [`run`](crate::run) validates them, and every initial state
+/// must have one position and one velocity per node. Bodies under passive or strain-rate
+/// feedback control share vector lanes; any other controller (prescribed, or with memory) runs
+/// its body on the one-body path, with the same results.
 pub fn run_batch(
     models: &[&Model],
     controllers: &[&dyn Controller],
     initial: &[State],
     settings: RunSettings,
+) -> Result<Vec<RunResult>, BatchError> {
+    run_batch_inner(models, controllers, initial, settings, None)
+}
+
+/// [`run_batch`], stopping once `cancel` is set (from another thread): bodies that finished
+/// before are reported as they ended, every other one with
+/// [`Termination::Cancelled`] and the state it reached (its initial state if it never started).
+pub fn run_batch_cancellable(
+    models: &[&Model],
+    controllers: &[&dyn Controller],
+    initial: &[State],
+    settings: RunSettings,
+    cancel: &Cancel,
+) -> Result<Vec<RunResult>, BatchError> {
+    run_batch_inner(models, controllers, initial, settings, Some(cancel))
+}
+
+fn run_batch_inner(
+    models: &[&Model],
+    controllers: &[&dyn Controller],
+    initial: &[State],
+    settings: RunSettings,
+    cancel: Option<&Cancel>,
 ) -> Result<Vec<RunResult>, BatchError> {
     if models.len() != controllers.len() || models.len() != initial.len() {
         return Err(BatchError::Lengths {
@@ -122,34 +151,59 @@ pub fn run_batch(
             states: initial.len(),
         });
     }
+    settings.validate()?;
     if !settings.scheme.is_fixed_step() {
         return Err(BatchError::UnsupportedScheme(settings.scheme));
     }
-    check_batchable(models, controllers)?;
-    let Some(first) = models.first() else {
-        return Ok(Vec::new());
-    };
-    // AVX-512 registers with mask registers where the CPU has them (`src/zmm.rs`); portable
-    // eight-lane arrays under run-time dispatch otherwise. Both give the same bits.
-    #[cfg(target_arch = "x86_64")]
-    if let Some(ctx) = crate::zmm::Z8::available() {
-        return Ok(run_chunk::<crate::zmm::Z8>(
-            ctx,
-            first,
-            models,
-            controllers,
-            initial,
-            settings,
-        ));
+    for (index, (model, state)) in models.iter().zip(initial).enumerate() {
+        check_state(model, state).map_err(|source| BatchError::InitialState { index, source })?;
     }
-    Ok(run_chunk::<F8>(
-        (),
-        first,
-        models,
-        controllers,
-        initial,
-        settings,
-    ))
+    check_batchable(models)?;
+    // Bodies whose controller has no lane form run one by one; the rest share chunks.
+    let (laned, alone): (Vec<usize>, Vec<usize>) =
+        (0..models.len()).partition(|&k| feedback_gain(controllers[k]).is_some());
+    let mut results: Vec<Option<RunResult>> = vec![None; models.len()];
+    if let Some(&first) = laned.first() {
+        let pick = |k: &usize| (models[*k], controllers[*k], initial[*k].clone());
+        let (m, c, s): (Vec<&Model>, Vec<&dyn Controller>, Vec<State>) = {
+            let mut m = Vec::with_capacity(laned.len());
+            let mut c = Vec::with_capacity(laned.len());
+            let mut s = Vec::with_capacity(laned.len());
+            for k in &laned {
+                let (a, b, d) = pick(k);
+                m.push(a);
+                c.push(b);
+                s.push(d);
+            }
+            (m, c, s)
+        };
+        let first = models[first];
+        // AVX-512 registers with mask registers where the CPU has them (`src/zmm.rs`);
+        // portable eight-lane arrays under run-time dispatch otherwise. Both give the same
+        // bits.
+        #[cfg(target_arch = "x86_64")]
+        let done = match crate::zmm::Z8::available() {
+            Some(ctx) => run_chunk::<crate::zmm::Z8>(ctx, first, &m, &c, &s, settings, cancel),
+            None => run_chunk::<F8>((), first, &m, &c, &s, settings, cancel),
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = run_chunk::<F8>((), first, &m, &c, &s, settings, cancel);
+        for (k, r) in laned.into_iter().zip(done) {
+            results[k] = Some(r);
+        }
+    }
+    for &k in &alone {
+        let sim = Simulation::new(models[k], controllers[k], initial[k].clone(), settings)?;
+        let sim = match cancel {
+            Some(c) => sim.with_cancel(c.clone()),
+            None => sim,
+        };
+        results[k] = Some(sim.run(&mut NoRecord));
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every body ran"))
+        .collect())
 }
 
 /// [`run_batch`] on lane type `L`: one chunk, refilled — a lane whose body is done takes the
@@ -161,11 +215,26 @@ fn run_chunk<L: Eight>(
     controllers: &[&dyn Controller],
     initial: &[State],
     settings: RunSettings,
+    cancel: Option<&Cancel>,
 ) -> Vec<RunResult> {
     let mut chunk = Chunk::<L>::empty(ctx, first, settings);
     let mut results: Vec<Option<RunResult>> = vec![None; models.len()];
     let mut next = 0;
     loop {
+        if cancel.is_some_and(Cancel::is_cancelled) {
+            // Every body still in a lane ends where it is; those never loaded where they began.
+            for (body, result) in chunk.settle(Stop::cancelled(ctx)) {
+                results[body] = Some(result);
+            }
+            for k in next..models.len() {
+                results[k] = Some(RunResult::unstarted(
+                    models[k],
+                    &initial[k],
+                    Termination::Cancelled,
+                ));
+            }
+            break;
+        }
         for l in 0..LANES {
             if chunk.body[l].is_none() && next < models.len() {
                 chunk.load(l, next, models[next], controllers[next], &initial[next]);
@@ -183,22 +252,22 @@ fn run_chunk<L: Eight>(
             (true, false) => L::vectorize(
                 ctx,
                 #[inline(always)]
-                || c.block::<true, { muscles::NONE }>(),
+                || c.block::<true, { muscles::NONE }>(cancel),
             ),
             (false, false) => L::vectorize(
                 ctx,
                 #[inline(always)]
-                || c.block::<false, { muscles::NONE }>(),
+                || c.block::<false, { muscles::NONE }>(cancel),
             ),
             (true, true) => L::vectorize(
                 ctx,
                 #[inline(always)]
-                || c.block::<true, { muscles::FEEDBACK }>(),
+                || c.block::<true, { muscles::FEEDBACK }>(cancel),
             ),
             (false, true) => L::vectorize(
                 ctx,
                 #[inline(always)]
-                || c.block::<false, { muscles::FEEDBACK }>(),
+                || c.block::<false, { muscles::FEEDBACK }>(cancel),
             ),
         };
         for (body, result) in chunk.settle(stop) {
@@ -220,6 +289,21 @@ struct Stop<L: Eight> {
     at_end: L::Mask,
     /// The new state may not be finite.
     suspect: L::Mask,
+    /// The cancel token was set: every lane not otherwise stopped ends where it is.
+    cancelled: bool,
+}
+
+impl<L: Eight> Stop<L> {
+    /// A stop for the cancel token alone.
+    fn cancelled(ctx: L::Ctx) -> Self {
+        let no = L::flag(ctx, false);
+        Stop {
+            resting: no,
+            at_end: no,
+            suspect: no,
+            cancelled: true,
+        }
+    }
 }
 
 /// One chunk of up to [`LANES`] bodies, on lane type `L`.
@@ -422,10 +506,10 @@ impl<'a, L: Eight> Chunk<'a, L> {
         self.models[l] = None;
     }
 
-    /// Steps every live lane until one needs attention; the step that found it is left in
-    /// `next`, not taken.
+    /// Steps every live lane until one needs attention (or `cancel` is set: it is looked at
+    /// every few thousand steps); the step that found it is left in `next`, not taken.
     #[inline(always)]
-    fn block<const EULER: bool, const MUSCLES: u8>(&mut self) -> Stop<L> {
+    fn block<const EULER: bool, const MUSCLES: u8>(&mut self, cancel: Option<&Cancel>) -> Stop<L> {
         let (n, ctx) = (self.shape.n, self.ctx);
         let (zero, one) = (L::splat(ctx, 0.0), L::splat(ctx, 1.0));
         let end = L::splat(ctx, self.settings.steps() as f64);
@@ -436,6 +520,8 @@ impl<'a, L: Eight> Chunk<'a, L> {
         // have to trade back at the end.
         let (mut now, mut next) = (&mut self.now, &mut self.next);
         let mut flipped = false;
+        let every = cancel.map_or(u64::MAX, |_| poll_interval(n));
+        let mut until_poll = every;
         let stop = loop {
             let t = origin + steps * h;
             for (d, nodes) in self.drive_nodes.iter().enumerate() {
@@ -476,7 +562,15 @@ impl<'a, L: Eight> Chunk<'a, L> {
                     resting,
                     at_end,
                     suspect,
+                    cancelled: false,
                 };
+            }
+            until_poll -= 1;
+            if until_poll == 0 {
+                until_poll = every;
+                if cancel.is_some_and(Cancel::is_cancelled) {
+                    break Stop::cancelled(ctx);
+                }
             }
             std::mem::swap(&mut now, &mut next);
             flipped = !flipped;
@@ -498,15 +592,17 @@ impl<'a, L: Eight> Chunk<'a, L> {
             if !L::get(self.live, l) {
                 continue;
             }
-            let t = get(self.origin, l) + get(self.steps, l) * h;
             let ended = if L::get(stop.resting, l) {
                 Some(Termination::AtRest)
             } else if L::get(stop.at_end, l) {
                 Some(Termination::Completed)
+            } else if stop.cancelled {
+                Some(Termination::Cancelled)
             } else if L::get(stop.suspect, l) {
-                // Positions first, then velocities, as the one-body path looks.
+                // Positions first, then velocities, as the one-body path looks; dated by the
+                // state that is not finite, one step on.
                 crate::integrator::first_non_finite(
-                    t,
+                    get(self.origin, l) + (get(self.steps, l) + 1.0) * h,
                     &lane(&self.next.x, l),
                     &lane(&self.next.v, l),
                 )
@@ -671,7 +767,8 @@ mod tests {
                 let show = |rs: Vec<RunResult>| -> Vec<String> {
                     rs.iter().map(|r| format!("{r:?}")).collect()
                 };
-                let portable = run_chunk::<F8>((), refs[0], &refs, &controllers, &states, settings);
+                let portable =
+                    run_chunk::<F8>((), refs[0], &refs, &controllers, &states, settings, None);
                 assert_eq!(
                     show(portable),
                     one,
@@ -686,6 +783,7 @@ mod tests {
                         &controllers,
                         &states,
                         settings,
+                        None,
                     );
                     assert_eq!(
                         show(zmm),

@@ -273,7 +273,8 @@ impl Compact {
     /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–32 nodes,
     /// nothing pinned or driven) and the CPU has AVX-512.
     pub fn new(shape: &Shape) -> Option<Compact> {
-        if !shape.plain || shape.rigid || shape.n > MAX_NODES {
+        // The link without a muscle (`ring-passive-link`) takes the generic kernel.
+        if !shape.plain || shape.rigid || shape.passive_link || shape.n > MAX_NODES {
             return None;
         }
         let v4 = V4::try_new()?;
@@ -405,7 +406,8 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         }
         if stepped.suspect {
             let (x, v) = (stepped.body.x.lanes(), stepped.body.v.lanes());
-            let t = time(step_count);
+            // Dated by the state that is not finite, one step on.
+            let t = time(step_count + 1);
             if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
                 break Ended::Diverged(d);
             }

@@ -119,6 +119,8 @@ impl ParamError {
 
 /// Which part of the state became non-finite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Quantity {
     /// A displacement `x_i`.
     Position,
@@ -129,20 +131,24 @@ pub enum Quantity {
 /// The state of a run stopped being finite (for example positive feedback with `d = ∞` and a
 /// gain high enough for the amplitude to grow without bound until it overflows).
 ///
-/// The state kept by the run is the last finite one, at time `t`.
+/// The state kept by the run is the last finite one; `t` is the time of the first state that is
+/// not finite (one step later on the fixed-step schemes).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[error(
     "the run diverged at t = {t}: {quantity} of node {node} became {value} \
      (the last finite state is kept; a smaller time step, a lower gain or a finite muscle limit may help)"
 )]
 pub struct Divergence {
-    /// Time of the last finite state.
+    /// Time of the first state that is not finite.
     pub t: f64,
     /// The first node whose state became non-finite.
     pub node: usize,
     /// Position or velocity.
     pub quantity: Quantity,
     /// The non-finite value.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub value: f64,
 }
 

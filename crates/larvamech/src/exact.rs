@@ -150,6 +150,9 @@ pub struct Exact {
     band_high: f64,
     friction: bool,
     pair: Option<(usize, usize)>,
+    /// Whether each segment has a muscle (not the `ring-passive-link` link): a segment without
+    /// one stays [`MuscleMode::Off`] and has no muscle events.
+    has_muscle: Vec<bool>,
     pinned: Vec<bool>,
     /// The model's drives (each rides on two oscillator states of the augmented state).
     drives: Vec<Drive>,
@@ -248,6 +251,9 @@ impl Exact {
             band_high,
             friction: fr.is_active(),
             pair: model.rigid_pair(),
+            has_muscle: (0..segments)
+                .map(|j| model.topology().has_muscle(j, n))
+                .collect(),
             pinned: model.pinned_mask().to_vec(),
             drives,
             norm,
@@ -530,7 +536,7 @@ impl Exact {
             }
         }
         if self.muscles {
-            for j in 0..self.segments {
+            for j in (0..self.segments).filter(|&j| self.has_muscle[j]) {
                 match self.muscle[j] {
                     MuscleMode::Off => visit(EventFn::MuscleOn(j)),
                     MuscleMode::Linear => {
@@ -556,7 +562,7 @@ impl Exact {
             for j in 0..self.segments {
                 let h = (j + 1) % n;
                 let c = -self.beta * (state.v[h] - state.v[j]);
-                self.muscle[j] = if c <= 0.0 {
+                self.muscle[j] = if c <= 0.0 || !self.has_muscle[j] {
                     MuscleMode::Off
                 } else if c < self.limit {
                     MuscleMode::Linear
@@ -1031,6 +1037,10 @@ impl Integrator for Exact {
             if remaining <= 0.0 {
                 return Advance::Reached;
             }
+            // One look per span: a span costs far more than the look.
+            if system.cancelled() {
+                return Advance::Cancelled;
+            }
             if at_rest && frozen_at_rest {
                 // Nothing can change: every force is static and inside its band.
                 state.t = t_target;
@@ -1050,7 +1060,7 @@ impl Integrator for Exact {
             let event = self.first_event();
             let s = event.unwrap_or(1.0);
             self.evaluate_at(s);
-            if let Some(d) = first_non_finite(state.t, &self.z[..n], &self.z[n..2 * n]) {
+            if let Some(d) = first_non_finite(state.t + s * h, &self.z[..n], &self.z[n..2 * n]) {
                 return Advance::Diverged(d);
             }
             self.integrate_ledger(s, h, tally);

@@ -6,6 +6,7 @@
 //! an event-driven integrator will advance from event to event and land on any target time, so
 //! the trait speaks of target times, not of steps.
 
+use crate::cancel::{Cancel, poll_interval};
 use crate::compact::{Compact, Ended};
 use crate::control::{ControlLaw, Controller};
 use crate::error::{Divergence, Field, ParamError, Quantity, check};
@@ -94,13 +95,24 @@ impl FromStr for Scheme {
     }
 }
 
-/// The problem an integrator solves: a model and the controller acting on it.
+/// The problem an integrator solves: a model and the controller acting on it, and the token
+/// that may ask it to stop.
 #[derive(Clone, Copy)]
 pub struct System<'a> {
     /// The body.
     pub model: &'a Model,
     /// Its muscles' controller.
     pub controller: &'a dyn Controller,
+    /// Polled while advancing, if given ([`Cancel`]).
+    pub cancel: Option<&'a Cancel>,
+}
+
+impl System<'_> {
+    /// Whether the run has been asked to stop.
+    #[inline]
+    pub fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(Cancel::is_cancelled)
+    }
 }
 
 /// Why [`Integrator::advance`] returned.
@@ -120,6 +132,8 @@ pub enum Advance {
         /// Events located so far.
         events: u64,
     },
+    /// The [`System`]'s cancel token was set; the state is the last one reached.
+    Cancelled,
 }
 
 /// Advances a state in time.
@@ -339,6 +353,34 @@ impl FixedStep {
         })
     }
 
+    /// [`advance_compact`](Self::advance_compact) in pieces of a few thousand steps when a
+    /// cancel token is given, looking at it between them. Each piece ends with the rest test of
+    /// the state it reached, which the next piece's first step repeats: the same results.
+    fn advance_compact_polling(
+        &mut self,
+        system: System<'_>,
+        origin: f64,
+        target: u64,
+        stop_at_rest: bool,
+        tally: &mut Tally,
+    ) -> Option<Advance> {
+        if system.cancel.is_none() {
+            return self.advance_compact(origin, target, stop_at_rest, tally);
+        }
+        self.compact.as_ref()?;
+        let every = poll_interval(self.shape.n);
+        loop {
+            if system.cancelled() {
+                return Some(Advance::Cancelled);
+            }
+            let piece = target.min(self.n.saturating_add(every));
+            let outcome = self.advance_compact(origin, piece, stop_at_rest, tally)?;
+            if piece == target || outcome != Advance::Reached {
+                return Some(outcome);
+            }
+        }
+    }
+
     /// Brings `tally` up to date with the running counts.
     fn report(&self, tally: &mut Tally) {
         let (ledger, movements) = self.base.as_ref().expect("set by advance");
@@ -354,7 +396,8 @@ impl FixedStep {
     }
 }
 
-/// The first non-finite position, else the first non-finite velocity.
+/// The first non-finite position, else the first non-finite velocity, of the state at time `t`
+/// (the first state that is not finite: a divergence is dated by it).
 pub(crate) fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
     let bad = |xs: &[f64], quantity| {
         xs.iter()
@@ -395,14 +438,27 @@ impl Integrator for FixedStep {
         // The state lends its vectors to the kernel's rows while the steps are taken.
         std::mem::swap(&mut state.x, &mut self.now.x);
         std::mem::swap(&mut state.v, &mut self.now.v);
-        if let Some(outcome) = self.advance_compact(origin, target, stop_at_rest, tally) {
+        if let Some(outcome) =
+            self.advance_compact_polling(system, origin, target, stop_at_rest, tally)
+        {
             state.t = origin + self.n as f64 * self.dt;
             std::mem::swap(&mut state.x, &mut self.now.x);
             std::mem::swap(&mut state.v, &mut self.now.v);
             self.report(tally);
             return outcome;
         }
+        let every = poll_interval(self.shape.n);
+        let mut until_poll = every;
         let outcome = loop {
+            if system.cancel.is_some() {
+                until_poll -= 1;
+                if until_poll == 0 {
+                    until_poll = every;
+                    if system.cancelled() {
+                        break Advance::Cancelled;
+                    }
+                }
+            }
             if self.n >= target {
                 let at_rest = self.at_rest_now(system, state.t);
                 tally.note_rest(state.t, at_rest);
@@ -418,7 +474,11 @@ impl Integrator for FixedStep {
                 break Advance::AtRest;
             }
             if !out.probe.is_finite()
-                && let Some(d) = first_non_finite(state.t, &self.next.x, &self.next.v)
+                && let Some(d) = first_non_finite(
+                    origin + (self.n + 1) as f64 * self.dt,
+                    &self.next.x,
+                    &self.next.v,
+                )
             {
                 break Advance::Diverged(d);
             }

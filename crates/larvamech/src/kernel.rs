@@ -245,8 +245,10 @@ pub(crate) mod muscles {
 pub(crate) struct Shape {
     /// Node count `N`.
     pub n: usize,
-    /// Whether the head–tail link is a segment (`ring`).
+    /// Whether the head–tail link is a segment (`ring`, `ring-passive-link`).
     pub ring: bool,
+    /// Whether that link has no muscle (`ring-passive-link`): its tension is never added.
+    pub passive_link: bool,
     /// Whether head and tail move as one body (`rigid`).
     pub rigid: bool,
     /// Pinned flag of each node.
@@ -269,7 +271,8 @@ impl Shape {
         let pinned = model.pinned_mask().to_vec();
         Shape {
             n: model.nodes(),
-            ring: model.topology() == crate::Topology::Ring,
+            ring: model.topology().has_link_segment(),
+            passive_link: model.topology() == crate::Topology::RingPassiveLink,
             rigid: model.topology() == crate::Topology::Rigid,
             plain: !pinned.iter().chain(&driven).any(|&b| b),
             pinned,
@@ -679,7 +682,10 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         drive: &old.ledger.drive[..n],
     };
     let (s_link, s_body) = (last, n.saturating_sub(2));
-    let (t_link, c_link, u_link) = if shape.ring {
+    let (t_link, c_link, u_link) = if shape.passive_link {
+        // No muscle on the link: its tension is the spring and damper alone, `u = 0`.
+        segment::<L, { muscles::NONE }>(k, x, v, tensions, s_link, last, 0)
+    } else if shape.ring {
         segment::<L, MUSCLES>(k, x, v, tensions, s_link, last, 0)
     } else {
         (zero, zero, zero)

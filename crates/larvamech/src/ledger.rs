@@ -11,40 +11,58 @@ use crate::state::State;
 /// `K + U + viscous + friction - muscle_work - drive_work = K0 + U0` then holds up to the error of
 /// the integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Ledger {
     /// `K0 + U0`, the energy at the start.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub initial: f64,
     /// Energy dissipated by the segments' dampers.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub viscous: f64,
     /// Energy dissipated by friction, including the stiction impulse that stops a node.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub friction: f64,
     /// Work done by the muscles.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub muscle_work: f64,
     /// Work done by the external drives.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub drive_work: f64,
 }
 
 /// The ledger closed at one state: every term, and how well they balance.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct EnergyReport {
     /// Kinetic energy `K` now.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub kinetic: f64,
     /// Elastic energy `U` now.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub elastic: f64,
     /// Viscous loss so far.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub viscous: f64,
     /// Friction loss so far.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub friction: f64,
     /// Muscle work so far.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub muscle_work: f64,
     /// Drive work so far.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub drive_work: f64,
     /// `K0 + U0`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub initial: f64,
     /// `K + U + viscous + friction - muscle_work - drive_work - (K0 + U0)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub residual: f64,
     /// `|residual|` relative to all the energy that was ever available,
     /// `K0 + U0 + |muscle_work| + |drive_work|` (0 when that is 0).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub balance_error: f64,
 }
 
@@ -86,6 +104,8 @@ impl Ledger {
 
 /// The running counts of a run that integrators update as they go.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Tally {
     /// The energy ledger.
     pub ledger: Ledger,

@@ -35,6 +35,7 @@
 //! ```
 
 pub mod batch;
+mod cancel;
 #[cfg_attr(not(target_arch = "x86_64"), path = "compact_none.rs")]
 mod compact;
 mod control;
@@ -49,10 +50,13 @@ mod model;
 mod modes;
 mod params;
 mod run;
+#[cfg(feature = "serde")]
+pub mod serde_float;
 mod state;
 #[cfg(target_arch = "x86_64")]
 mod zmm;
 
+pub use cancel::Cancel;
 pub use control::{ControlLaw, Controller, Passive, PositiveFeedback, Prescribed};
 pub use error::{Divergence, Field, ParamError, Quantity};
 pub use exact::{Exact, first_root};
@@ -67,6 +71,7 @@ pub use params::{
 };
 pub use run::{
     NoRecord, Observer, RunResult, RunSettings, Simulation, Termination, Trajectory, run,
+    run_cancellable,
 };
 pub use state::State;
 

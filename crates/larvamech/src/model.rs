@@ -189,10 +189,16 @@ impl Model {
     }
 
     /// Clamps raw muscle commands into `[0, d]` (MODEL.md §2). A NaN command stays NaN, so
-    /// that a diverging controller is caught by the run's finiteness check.
+    /// that a diverging controller is caught by the run's finiteness check. A segment without a
+    /// muscle (the link of [`Topology::RingPassiveLink`]) gets `0` whatever its command.
     #[inline]
     pub fn clamp_tensions(&self, u: &mut [f64]) {
         let d = self.params.muscle_limit;
+        if self.topology() == Topology::RingPassiveLink
+            && let Some(link) = u.get_mut(self.nodes() - 1)
+        {
+            *link = 0.0;
+        }
         for uj in u {
             // `max`/`min` would turn NaN into a bound and hide a divergence.
             if *uj < 0.0 {

@@ -13,6 +13,8 @@ use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Angular frequencies and shapes of the normal modes, ascending in frequency.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct NormalModes {
     /// Angular frequencies `ω_k ≥ 0`, ascending (zero modes included).
     pub omega: Vec<f64>,
@@ -23,6 +25,8 @@ pub struct NormalModes {
 }
 
 /// The normal modes of `model` (its friction, damping, muscles and drives play no part).
+///
+/// A body with no free node (every node pinned) has no mode: both lists are empty.
 pub fn normal_modes(model: &Model) -> NormalModes {
     let n = model.nodes();
     // Column c of P: the nodes that coordinate c moves.
@@ -39,6 +43,12 @@ pub fn normal_modes(model: &Model) -> NormalModes {
         }
     }
     let r = columns.len();
+    if r == 0 {
+        return NormalModes {
+            omega: Vec::new(),
+            shapes: Vec::new(),
+        };
+    }
     let mut p = DMatrix::<f64>::zeros(n, r);
     for (c, nodes) in columns.iter().enumerate() {
         for &i in nodes {
@@ -191,6 +201,17 @@ mod tests {
         assert_eq!(modes.omega.len(), 1);
         assert_abs_diff_eq!(modes.omega[0], 1.0, epsilon = 1e-14);
         assert_eq!(modes.shapes[0], vec![0.0, 1.0]);
+    }
+
+    #[test]
+    fn a_body_with_every_node_pinned_has_no_mode() {
+        for topology in Topology::ALL {
+            let modes = normal_modes(&model(4, topology, vec![0, 1, 2, 3]));
+            assert!(
+                modes.omega.is_empty() && modes.shapes.is_empty(),
+                "{topology}"
+            );
+        }
     }
 
     #[test]

@@ -21,11 +21,21 @@ pub enum Topology {
     Rigid,
     /// `N-1` body segments and no link between head and tail.
     Open,
+    /// As [`Topology::Ring`] (`N` segments, the head–tail spring-damper), but the link segment
+    /// `N-1` has no muscle: its tension is `0` after the clamp whatever the controller commands,
+    /// so the link is a passive spring-damper. Written `ring-passive-link`.
+    #[cfg_attr(feature = "serde", serde(rename = "ring-passive-link"))]
+    RingPassiveLink,
 }
 
 impl Topology {
     /// All topologies, in the order of MODEL.md §1.
-    pub const ALL: [Topology; 3] = [Topology::Ring, Topology::Rigid, Topology::Open];
+    pub const ALL: [Topology; 4] = [
+        Topology::Ring,
+        Topology::Rigid,
+        Topology::Open,
+        Topology::RingPassiveLink,
+    ];
 
     /// The lower-case name used in configs and on the command line.
     pub fn name(self) -> &'static str {
@@ -33,15 +43,27 @@ impl Topology {
             Topology::Ring => "ring",
             Topology::Rigid => "rigid",
             Topology::Open => "open",
+            Topology::RingPassiveLink => "ring-passive-link",
         }
     }
 
     /// Number of segments of a body of `nodes` nodes.
     pub fn segment_count(self, nodes: usize) -> usize {
         match self {
-            Topology::Ring => nodes,
+            Topology::Ring | Topology::RingPassiveLink => nodes,
             Topology::Rigid | Topology::Open => nodes.saturating_sub(1),
         }
+    }
+
+    /// Whether the head–tail link is a spring-damper segment (`ring`, `ring-passive-link`).
+    pub fn has_link_segment(self) -> bool {
+        matches!(self, Topology::Ring | Topology::RingPassiveLink)
+    }
+
+    /// Whether segment `j` of a body of `nodes` nodes has a muscle: every segment but the
+    /// `ring-passive-link` link `N-1`.
+    pub fn has_muscle(self, j: usize, nodes: usize) -> bool {
+        !(self == Topology::RingPassiveLink && j + 1 == nodes)
     }
 
     /// The fewest nodes this topology makes sense with: a ring or a rigid link needs three
@@ -49,7 +71,7 @@ impl Topology {
     /// needs one segment.
     pub fn min_nodes(self) -> usize {
         match self {
-            Topology::Ring | Topology::Rigid => 3,
+            Topology::Ring | Topology::RingPassiveLink | Topology::Rigid => 3,
             Topology::Open => 2,
         }
     }
@@ -67,12 +89,18 @@ impl FromStr for Topology {
         Topology::ALL
             .into_iter()
             .find(|t| t.name() == s)
-            .ok_or_else(|| format!("unknown topology `{s}`: expected one of ring, rigid, open"))
+            .ok_or_else(|| {
+                format!(
+                    "unknown topology `{s}`: expected one of ring, rigid, open, ring-passive-link"
+                )
+            })
     }
 }
 
 /// The shape of the body.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct BodyParams {
     /// Node count `N` (head, tail and the segment boundaries). Default 11.
     pub nodes: usize,
@@ -94,6 +122,8 @@ impl Default for BodyParams {
 
 /// Asymmetric Coulomb friction with stiction (paper Eq. 5, MODEL.md §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FrictionParams {
     /// `γ ≥ 0`: maximum static friction against backward motion; `0` turns friction off.
     /// Default 0.9.
@@ -154,6 +184,8 @@ impl FrictionParams {
 /// An external force `F cos(ω t + φ)` applied to each of a set of nodes (the paper's Fig. 5
 /// drives the tail).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Drive {
     /// The nodes the force acts on (each receives the full force).
     pub nodes: Vec<usize>,
@@ -161,7 +193,8 @@ pub struct Drive {
     pub amplitude: f64,
     /// `ω`, in units of `1 / t_c`; may be 0 for a constant force `F cos φ`.
     pub omega: f64,
-    /// `φ`, in radians.
+    /// `φ`, in radians. Default 0 (when read with serde).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub phase: f64,
 }
 
@@ -177,6 +210,8 @@ impl Drive {
 ///
 /// Build a validated [`Model`](crate::Model) from it with [`Model::new`](crate::Model::new).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ModelParams {
     /// Node count, topology and pinned nodes.
     pub body: BodyParams,
@@ -186,6 +221,7 @@ pub struct ModelParams {
     pub zeta: f64,
     /// Muscle tension limit `d ≥ 0`; tensions are clamped into `[0, d]`. `f64::INFINITY`
     /// (the default) means no saturation.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub muscle_limit: f64,
     /// External sinusoidal drives. Default none.
     pub drives: Vec<Drive>,
@@ -205,6 +241,8 @@ impl Default for ModelParams {
 
 /// The model in physical units (paper Eq. 1–2). Any consistent unit system will do.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DimensionalParams {
     /// Mass of one node `m > 0`.
     pub m: f64,
@@ -223,23 +261,29 @@ pub struct DimensionalParams {
     /// Kinetic/static friction ratio `μ_ks ∈ [0, 1]`.
     pub mu_ks: f64,
     /// Largest muscle force `d_dim ≥ 0` (a force; may be infinite).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub d: f64,
 }
 
 /// The nondimensional numbers that [`DimensionalParams`] reduce to (MODEL.md §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Nondimensional {
     /// `ζ = η / (2 √(k m))`.
     pub zeta: f64,
     /// `γ = μ m g / b`, `γ_fb = μ_fb`, `γ_ks = μ_ks`.
     pub friction: FrictionParams,
     /// `d = d_dim / b`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
     pub muscle_limit: f64,
 }
 
 /// The units that turn nondimensional quantities back into physical ones: time `t_c = √(m/k)`,
 /// length `b/k`, force `b`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Scales {
     /// Node mass `m`.
     pub m: f64,

@@ -7,8 +7,11 @@ use crate::model::Model;
 /// `v = ẋ` of every node. A node is at rest when its velocity is exactly `0.0`: the stick rule
 /// (MODEL.md §4) sets it so, which is what makes stuck nodes detectable.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct State {
-    /// Time, in units of `t_c`.
+    /// Time, in units of `t_c`. Default 0 (when read with serde).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub t: f64,
     /// Displacement of every node.
     pub x: Vec<f64>,

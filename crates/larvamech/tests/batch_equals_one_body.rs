@@ -207,15 +207,34 @@ fn incompatible_bodies_are_refused() {
             what: "the topology"
         }
     );
-    let prescribed = Prescribed::new(|_, u: &mut [f64]| u.fill(0.1));
-    let err = run_batch(
-        &[&a],
-        &[&prescribed],
-        std::slice::from_ref(&s),
-        RunSettings::default(),
+}
+
+#[test]
+fn a_controller_without_a_lane_form_runs_on_the_one_body_path() {
+    // A prescribed command between two feedback bodies: the batch runs it alone, as `run` does.
+    let a = Model::new(params(11, Topology::Ring, vec![], paper_friction(0.4), 0.1)).unwrap();
+    let mut x = head_compressed(11, 1.5);
+    x[3] = 0.2;
+    let s = State::new(&a, x, vec![0.0; 11]).unwrap();
+    let prescribed = Prescribed::new(|t: f64, u: &mut [f64]| u.fill(0.1 * t.sin()));
+    let feedback = PositiveFeedback::new(0.2).unwrap();
+    let controllers: [&dyn Controller; 3] = [&feedback, &prescribed, &feedback];
+    let settings = RunSettings {
+        t_end: 10.0,
+        ..RunSettings::default()
+    };
+    let batch = run_batch(
+        &[&a, &a, &a],
+        &controllers,
+        &[s.clone(), s.clone(), s.clone()],
+        settings,
     )
-    .unwrap_err();
-    assert_eq!(err, BatchError::UnsupportedController { index: 0 });
+    .unwrap();
+    for (k, c) in controllers.iter().enumerate() {
+        let one = run(&a, *c, s.clone(), settings, &mut NoRecord).unwrap();
+        same(&batch[k], &one).unwrap();
+    }
+    assert_ne!(format!("{:?}", batch[0]), format!("{:?}", batch[1]));
 }
 
 #[test]

@@ -257,10 +257,7 @@ fn fixed_step_schemes_converge_to_exact_at_first_order() {
                     &Passive,
                     x0.clone(),
                     vec![0.0; 11],
-                    RunSettings {
-                        record_every: 1_000_000,
-                        ..settings(scheme, dt, t_end)
-                    },
+                    ends_only(settings(scheme, dt, t_end)),
                 );
                 assert_eq!(r.movements(), reference.movements(), "{scheme} dt {dt}");
                 r.state
@@ -390,10 +387,7 @@ proptest::proptest! {
             }
         }
         let count = |dt| {
-            simulate(p.clone(), &controller, x0.clone(), vec![0.0; 11], RunSettings {
-                record_every: 1_000_000,
-                ..settings(Scheme::Symplectic, dt, t_end)
-            }).0.movements()
+            simulate(p.clone(), &controller, x0.clone(), vec![0.0; 11], ends_only(settings(Scheme::Symplectic, dt, t_end))).0.movements()
         };
         let (coarse, fine) = (count(2e-5), count(1e-5));
         if coarse == fine {
@@ -427,10 +421,7 @@ fn driven_body_with_friction_balances_and_matches_symplectic() {
         &Passive,
         vec![0.0; 11],
         vec![0.0; 11],
-        RunSettings {
-            record_every: 1_000_000,
-            ..settings(Scheme::Symplectic, 1e-5, 30.0)
-        },
+        ends_only(settings(Scheme::Symplectic, 1e-5, 30.0)),
     );
     assert_eq!(result.movements(), fine.movements());
     for (a, b) in result.state.x.iter().zip(&fine.state.x) {
@@ -467,8 +458,7 @@ fn breakaway_with_equal_static_and_kinetic_friction_is_not_mistaken_for_a_stop()
         vec![0.0; 11],
         RunSettings {
             stop_at_rest: true,
-            record_every: 1_000_000,
-            ..settings(Scheme::Symplectic, 1e-5, 100.0)
+            ..ends_only(settings(Scheme::Symplectic, 1e-5, 100.0))
         },
     );
     assert_eq!(result.movements(), fine.movements());

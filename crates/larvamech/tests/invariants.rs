@@ -208,8 +208,11 @@ fn unbounded_high_gain_feedback_diverges_and_says_when() {
             .chain(&result.state.v)
             .all(|z| z.is_finite())
     );
-    assert_eq!(result.state.t, d.t);
-    assert!(*traj.t.last().unwrap() <= d.t);
+    // Dated by the first state that is not finite, one step after the last finite one, which
+    // the run keeps and the trajectory ends with.
+    assert_eq!(d.t, (result.steps + 1) as f64 * 1e-3);
+    assert_eq!(result.state.t, result.steps as f64 * 1e-3);
+    assert_eq!(*traj.t.last().unwrap(), result.state.t);
     assert!(d.to_string().contains(&format!("t = {}", d.t)));
 }
 

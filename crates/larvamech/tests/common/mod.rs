@@ -48,6 +48,14 @@ pub fn settings(scheme: Scheme, dt: f64, t_end: f64) -> RunSettings {
     }
 }
 
+/// `s` recording only the start and the end (the whole run as one stride).
+pub fn ends_only(s: RunSettings) -> RunSettings {
+    RunSettings {
+        record_every: s.steps(),
+        ..s
+    }
+}
+
 pub fn simulate(
     p: ModelParams,
     controller: &dyn Controller,
