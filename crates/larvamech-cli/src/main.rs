@@ -9,6 +9,7 @@ mod modes_cmd;
 mod output;
 mod parquet_out;
 mod plot;
+mod readings_view;
 mod reproduce_cmd;
 mod run_cmd;
 mod sweep_cmd;

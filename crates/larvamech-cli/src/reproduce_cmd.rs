@@ -173,9 +173,15 @@ fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
 }
 
 fn write_table(dir: &OutDir, table: &Table) -> Result<()> {
-    let rows = table.rows.iter().map(|row| {
+    let rows = table.rows.iter().enumerate().map(|(r, row)| {
         row.iter()
-            .map(|&v| crate::output::number(v))
+            .enumerate()
+            .map(
+                |(c, &v)| match table.text.iter().find(|(col, _)| *col == c) {
+                    Some((_, cells)) => cells[r].clone(),
+                    None => crate::output::number(v),
+                },
+            )
             .collect::<Vec<_>>()
     });
     dir.write_csv(&format!("{}.csv", table.name), &table.columns, rows)?;
@@ -187,7 +193,7 @@ fn write_claims(dir: &OutDir, figures: &[Figure]) -> Result<()> {
         .iter()
         .flat_map(|f| {
             f.claims.iter().map(move |c| {
-                json!({"id": c.id, "figure": f.id, "statement": c.statement, "measured": c.measured, "holds": c.holds})
+                json!({"id": c.id, "figure": f.id, "statement": c.statement, "measured": c.measured, "holds": c.holds, "readings": crate::readings_view::json(c)})
             })
         })
         .collect();
@@ -281,31 +287,34 @@ fn write_report(
                 .join(", ")
         );
     }
-    html.push_str("<h2 id=\"claims\">Claims</h2>\n<table><tr><th>claim</th><th>figure</th><th>measured</th><th>verdict</th></tr>\n");
+    html.push_str("<h2 id=\"claims\">Claims</h2>\n<p>The verdict is for the default reading; the last column says under which readings of the paper (the open choices, by their <code>--set</code> names) the claim holds and under which it fails (every reading's numbers are in <code>claims.json</code>).</p>\n<table><tr><th>claim</th><th>figure</th><th>measured</th><th>verdict</th><th>under every reading</th></tr>\n");
     let _ = writeln!(
         md,
-        "## Claims\n\n| claim | figure | measured | verdict |\n|---|---|---|---|"
+        "## Claims\n\nThe verdict is for the default reading; the last column says under which readings of the paper (the open choices, by their `--set` names) the claim holds and under which it fails (every reading's numbers are in `claims.json`).\n\n| claim | figure | measured | verdict | under every reading |\n|---|---|---|---|---|"
     );
     for fig in figures {
         for c in &fig.claims {
             let verdict = if c.holds { "holds" } else { "not confirmed" };
+            let readings = crate::readings_view::summary(c);
             let _ = writeln!(
                 html,
-                "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td>{}</td><td class=\"{}\">{}</td></tr>",
+                "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
                 html_escape(&c.statement),
                 fig.id,
                 fig.id,
                 html_escape(&c.measured),
                 if c.holds { "holds" } else { "fails" },
-                verdict
+                verdict,
+                html_escape(&readings)
             );
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} |",
                 c.statement,
                 fig.id,
                 c.measured.replace('|', "/"),
-                verdict
+                verdict,
+                readings.replace('|', "/")
             );
         }
     }

@@ -30,6 +30,26 @@ const REDUCED: &[&str] = &[
     "convergence_fit_dt_max=1e-2",
     "--set",
     "convergence_t_end=5",
+    "--set",
+    "fig7_root_step=0.05",
+    "--set",
+    "fig7c_d=0.1",
+    "--set",
+    "fig7c_gamma_fb=0.4",
+    "--set",
+    "fig7c_compressions=2",
+    "--set",
+    "fig7c_windows=20",
+    "--set",
+    "fig6b_compressions=2",
+    "--set",
+    "fig6b_t_end=20",
+    "--set",
+    "fig6b_beta_step=0.05",
+    "--set",
+    "fig5c_amplitudes=5",
+    "--set",
+    "fig5c_points=11",
 ];
 
 fn reproduce(out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
@@ -61,9 +81,12 @@ fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
         "fig4c",
         "fig5a",
         "fig5b",
+        "fig5c",
         "fig6",
+        "fig6b",
         "fig7a",
         "fig7b",
+        "fig7c",
         "convergence",
     ];
     let html = fs::read_to_string(out.join("report.html")).unwrap();
@@ -87,12 +110,25 @@ fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
         assert!(!csvs.is_empty(), "{id} has no data");
         for csv in csvs {
             let mut reader = csv::Reader::from_path(&csv).unwrap();
-            let width = reader.headers().unwrap().len();
+            let headers = reader.headers().unwrap().clone();
+            let width = headers.len();
             let mut rows = 0;
             for record in reader.records() {
                 let record = record.unwrap();
                 assert_eq!(record.len(), width);
-                for field in record.iter() {
+                for (name, field) in headers.iter().zip(record.iter()) {
+                    // Text: a topology's name; empty: a threshold or root that does not exist.
+                    if name == "topology" {
+                        assert!(
+                            ["rigid", "ring", "ring-passive-link", "open"].contains(&field),
+                            "{}: `{field}` is not a topology",
+                            csv.display()
+                        );
+                        continue;
+                    }
+                    if field.is_empty() && (name == "beta_min" || name == "beta_zero") {
+                        continue;
+                    }
                     field
                         .parse::<f64>()
                         .unwrap_or_else(|_| panic!("{}: `{field}` is not a number", csv.display()));
@@ -113,7 +149,7 @@ fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
     // Self-contained: images embedded, nothing fetched.
     assert_eq!(html.matches("data:image/png;base64,").count(), ids.len());
     assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("<script"));
-    for heading in ["Claims", "Provenance", "Parameters"] {
+    for heading in ["Claims", "Provenance", "Parameters", "under every reading"] {
         assert!(html.contains(heading), "report.html lacks {heading}");
     }
     let columns = fs::read_to_string(out.join("fig4c").join("fig4c_movements.csv")).unwrap();
@@ -131,6 +167,13 @@ fn reproduce_writes_every_figure_claims_and_a_self_contained_report() {
             );
         }
         assert!(c["holds"].is_boolean());
+        let readings = c["readings"].as_array().unwrap();
+        assert!(!readings.is_empty(), "{} has no readings", c["id"]);
+        for r in readings {
+            assert!(
+                r["reading"].is_object() && r["holds"].is_boolean() && r["measured"].is_string()
+            );
+        }
         assert!(
             html.contains(c["id"].as_str().unwrap())
                 || html.contains(&html_escape(c["statement"].as_str().unwrap()))

@@ -7,7 +7,7 @@ use crate::figures::{Claim, body, fmt_list, friction, head_compressed, param, se
 use crate::{Figure, Panel, ReproduceParams, Series, Table};
 use larvamech::{
     Controller, Model, ModelParams, NoRecord, Passive, PositiveFeedback, RunResult, RunSettings,
-    Scheme, State, Topology, run,
+    Scheme, State, run,
 };
 use rayon::prelude::*;
 
@@ -109,22 +109,22 @@ struct Row {
 pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
     let cases = [
         Case {
-            label: "Fig. 4A (passive, γ_fb = 0.9)".into(),
+            label: format!("Fig. 4A (passive, {} link, γ_fb = {})", p.link, p.gamma_fb),
             params: ModelParams {
-                body: body(11, Topology::Ring, vec![]),
-                friction: friction(0.9, 0.1),
+                body: body(11, p.link, vec![]),
+                friction: friction(p.gamma_fb, 0.1),
                 ..ModelParams::default()
             },
             beta: None,
         },
         Case {
             label: format!(
-                "Fig. 6 (feedback β = {}, d = {}, γ_fb = {})",
-                p.fig6_beta, p.fig6_d, p.fig6_gamma_fb
+                "Fig. 6 (feedback β = {}, d = {}, {} link, γ_fb = {})",
+                p.fig6_beta, p.fig6_d, p.link, p.gamma_fb
             ),
             params: ModelParams {
-                body: body(11, Topology::Ring, vec![]),
-                friction: friction(p.fig6_gamma_fb, 0.1),
+                body: body(11, p.link, vec![]),
+                friction: friction(p.gamma_fb, 0.1),
                 muscle_limit: p.fig6_d,
                 ..ModelParams::default()
             },
@@ -155,7 +155,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                     - exact[case].centre_of_mass_displacement)
                     .abs(),
                 movements: r.movements(),
-                balance_error: r.energy.balance_error,
+                balance_error: p.ledger_norm.error(&r.energy),
             }
         })
         .collect();
@@ -239,7 +239,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
     ));
     let exact_worst = exact
         .iter()
-        .map(|r| r.energy.balance_error)
+        .map(|r| p.ledger_norm.error(&r.energy))
         .fold(1e-17, f64::max);
     balance_lines.push(series(
         "exact (both cases, the larger)",
@@ -301,7 +301,11 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
         id: "euler_ledger_criterion".into(),
         statement: "The paper accepted forward Euler at dt = 1e-3 because the energy ledger then balanced to within 1 %.".into(),
         measured: format!(
-            "forward Euler at dt = {near}: ledger error {} ({}), {} ({}); final-state error against the exact solution {:.3e} and {:.3e}, movements {} and {} (exact {} and {}). Semi-implicit Euler at the same step: ledger {} and {}, state error {:.3e} and {:.3e}. The exact scheme balances to {:.1e} and {:.1e}.",
+            "ledger errors divided by {}; forward Euler at dt = {near}: ledger error {} ({}), {} ({}); final-state error against the exact solution {:.3e} and {:.3e}, movements {} and {} (exact {} and {}). Semi-implicit Euler at the same step: ledger {} and {}, state error {:.3e} and {:.3e}. The exact scheme balances to {:.1e} and {:.1e}.",
+            match p.ledger_norm {
+                crate::LedgerNorm::E0PlusWork => "K0 + U0 + |muscle work| + |drive work|",
+                crate::LedgerNorm::E0 => "K0 + U0",
+            },
             pct(at(0, Scheme::Euler).balance_error),
             cases[0].label,
             pct(at(1, Scheme::Euler).balance_error),
@@ -316,10 +320,11 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             pct(at(1, Scheme::Symplectic).balance_error),
             at(0, Scheme::Symplectic).state_error,
             at(1, Scheme::Symplectic).state_error,
-            exact[0].energy.balance_error,
-            exact[1].energy.balance_error,
+            p.ledger_norm.error(&exact[0].energy),
+            p.ledger_norm.error(&exact[1].energy),
         ),
         holds: euler_ok,
+        readings: vec![],
     };
 
     let order_text = orders
@@ -346,7 +351,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             r.movements as f64,
             exact[r.case].movements() as f64,
             r.balance_error,
-            exact[r.case].energy.balance_error,
+            p.ledger_norm.error(&exact[r.case].energy),
         ]);
     }
     let order_rows = orders
@@ -363,7 +368,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                 r.steps as f64,
                 r.movements() as f64,
                 r.centre_of_mass_displacement,
-                r.energy.balance_error,
+                p.ledger_norm.error(&r.energy),
             ]
         })
         .collect();
@@ -390,7 +395,9 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             param("compression", p.compression),
             param("fig6_beta", p.fig6_beta),
             param("fig6_d", p.fig6_d),
-            param("fig6_gamma_fb", p.fig6_gamma_fb),
+            param("link", p.link),
+            param("gamma_fb", p.gamma_fb),
+            param("ledger_norm", p.ledger_norm),
         ],
         panels,
         tables: vec![
@@ -410,6 +417,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                 .map(String::from)
                 .to_vec(),
                 rows: table_rows,
+                text: vec![],
             },
             Table {
                 name: "convergence_orders".into(),
@@ -417,6 +425,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                     .map(String::from)
                     .to_vec(),
                 rows: order_rows,
+                text: vec![],
             },
             Table {
                 name: "convergence_exact".into(),
@@ -431,6 +440,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                 .map(String::from)
                 .to_vec(),
                 rows: reference_rows,
+                text: vec![],
             },
         ],
         claims: vec![claim],

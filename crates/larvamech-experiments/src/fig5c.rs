@@ -9,11 +9,9 @@
 //! friction that lowered the peak the way damping does would broaden it as much as `ζ_eq` does.
 
 use crate::figures::{Claim, body, friction, param, series};
-use crate::readings::{Job, grid_scheme, half_maximum_width, run_jobs_timed};
+use crate::readings::{Job, grid_scheme, half_maximum_width, recall, remember, run_jobs_timed};
 use crate::{Figure, Panel, ReproduceParams, Table};
-use larvamech::{
-    Drive, FrictionParams, Model, ModelParams, RunSettings, Topology, normal_modes,
-};
+use larvamech::{Drive, FrictionParams, Model, ModelParams, RunSettings, Topology, normal_modes};
 
 /// The links of Fig. 5C: the text's rigid link and the spring ring.
 pub(crate) const RESONANCE_LINKS: [Topology; 2] = [Topology::Rigid, Topology::Ring];
@@ -22,7 +20,13 @@ pub(crate) const RESONANCE_LINKS: [Topology; 2] = [Topology::Rigid, Topology::Ri
 const ZETA: f64 = 0.05;
 
 /// The driven body of Fig. 5 (at rest, `F cos(ωt)` on the tail).
-fn driven(link: Topology, f: FrictionParams, zeta: f64, amplitude: f64, omega: f64) -> Job {
+pub(crate) fn driven(
+    link: Topology,
+    f: FrictionParams,
+    zeta: f64,
+    amplitude: f64,
+    omega: f64,
+) -> Job {
     Job::new(
         ModelParams {
             body: body(11, link, vec![]),
@@ -57,13 +61,24 @@ pub(crate) fn lowest_mode(link: Topology) -> f64 {
 }
 
 /// One power evaluation: link, friction, ζ, amplitude, ω.
-type Point = (Topology, FrictionParams, f64, f64, f64);
+pub(crate) type Point = (Topology, FrictionParams, f64, f64, f64);
 
-/// Mean drive power at every point, batched by duration.
-fn powers(p: &ReproduceParams, points: &[Point]) -> Vec<f64> {
-    let jobs: Vec<(Job, f64)> = points
+/// Mean drive power at every point, batched by duration; each point's value is remembered
+/// (Figs. 5B and 5C and the readings of the Fig. 5B claim ask for the same points).
+pub(crate) fn powers(p: &ReproduceParams, points: &[Point]) -> Vec<f64> {
+    let scheme = grid_scheme(p.scheme);
+    let key = |&(link, f, zeta, a, w): &Point| {
+        format!(
+            "power {link} {f:?} {zeta:?} {a:?} {w:?} {:?} {:?} {scheme}",
+            p.fig5_cycles, p.fig5_dt
+        )
+    };
+    let mut out: Vec<Option<f64>> = points.iter().map(|pt| recall::<f64>(&key(pt))).collect();
+    let missing: Vec<usize> = (0..points.len()).filter(|&k| out[k].is_none()).collect();
+    let jobs: Vec<(Job, f64)> = missing
         .iter()
-        .map(|&(link, f, zeta, a, w)| {
+        .map(|&k| {
+            let (link, f, zeta, a, w) = points[k];
             (
                 driven(link, f, zeta, a, w),
                 p.fig5_cycles * std::f64::consts::TAU / w,
@@ -71,15 +86,19 @@ fn powers(p: &ReproduceParams, points: &[Point]) -> Vec<f64> {
         })
         .collect();
     let base = RunSettings {
-        scheme: grid_scheme(p.scheme),
+        scheme,
         dt: p.fig5_dt,
         record_every: u64::MAX / 4,
         stop_at_rest: false,
         ..RunSettings::default()
     };
-    run_jobs_timed(&jobs, base)
-        .iter()
-        .map(|r| r.energy.drive_work / r.state.t)
+    for (&k, r) in missing.iter().zip(run_jobs_timed(&jobs, base)) {
+        let power = r.energy.drive_work / r.state.t;
+        remember(key(&points[k]), power);
+        out[k] = Some(power);
+    }
+    out.into_iter()
+        .map(|v| v.expect("every point ran"))
         .collect()
 }
 
@@ -107,12 +126,14 @@ impl PeakWidths {
     }
 }
 
-/// The widths of the lowest-mode peak for every (link, amplitude), link slowest.
+/// The widths of the lowest-mode peak for every (link, amplitude), link slowest, with each
+/// link's frequency grid and the curves (per link: the frictionless one at F = 1, then one with
+/// friction per amplitude).
 pub(crate) fn peak_widths(
     p: &ReproduceParams,
     links: &[Topology],
     amplitudes: &[f64],
-) -> (Vec<Vec<f64>>, Vec<PeakWidths>) {
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<PeakWidths>) {
     let n = p.fig5c_points;
     let fric = friction(p.fig5b_gamma_fb, 0.1);
     let grids: Vec<Vec<f64>> = links
@@ -166,12 +187,14 @@ pub(crate) fn peak_widths(
         }
     }
     equivalent_damping(p, links, &grids, &curves, amplitudes.len(), &mut out);
-    (grids, out)
+    (grids, curves, out)
 }
 
 /// Fills in `ζ_eq`, the damping ratio at which the frictionless peak (at F = 1, scaled by F²)
 /// is as high as the friction peak, by secant steps on `ln P_max` against `ln ζ` (nearly a
-/// line: a damped mode's peak power goes as 1/ζ), then the width of its curve.
+/// line: a damped mode's peak power goes as 1/ζ), then the width of its curve. `ζ_eq` is NaN
+/// where the steps do not bring the peak within 0.1 % of the target (friction that stops the
+/// drive altogether has no equivalent damping ratio below 10).
 fn equivalent_damping(
     p: &ReproduceParams,
     links: &[Topology],
@@ -181,33 +204,41 @@ fn equivalent_damping(
     out: &mut [PeakWidths],
 ) {
     let n = grids[0].len();
-    // The frictionless peak stays at the mode as ζ grows: look only near the ζ = 0.05 maximum.
-    let near: Vec<Vec<usize>> = (0..links.len())
+    // The frictionless peak stays at the mode as ζ grows: look near the ζ = 0.05 maximum.
+    let apex: Vec<usize> = (0..links.len())
         .map(|li| {
             let free = &curves[li * (amplitudes + 1)];
-            let k = (0..n).fold(0, |b, k| if free[k] > free[b] { k } else { b });
-            (k.saturating_sub(4)..(k + 5).min(n)).collect()
+            (0..n).fold(0, |b, k| if free[k] > free[b] { k } else { b })
         })
         .collect();
+    let near = |li: usize| apex[li].saturating_sub(4)..(apex[li] + 5).min(n);
+    // Frictionless power at F = 1 for each (reading, ζ, grid index), batched.
+    let at = |asks: &[(usize, f64, usize)]| -> Vec<f64> {
+        let points: Vec<Point> = asks
+            .iter()
+            .map(|&(r, z, k)| {
+                let li = r / amplitudes;
+                (links[li], FrictionParams::none(), z, 1.0, grids[li][k])
+            })
+            .collect();
+        powers(p, &points)
+    };
     let peak_at = |zetas: &[(usize, f64)]| -> Vec<f64> {
-        let mut points: Vec<Point> = Vec::new();
-        for &(r, z) in zetas {
-            let li = r / amplitudes;
-            for &k in &near[li] {
-                points.push((links[li], FrictionParams::none(), z, 1.0, grids[li][k]));
-            }
-        }
-        let power = powers(p, &points);
-        let mut at = 0;
+        let asks: Vec<(usize, f64, usize)> = zetas
+            .iter()
+            .flat_map(|&(r, z)| near(r / amplitudes).map(move |k| (r, z, k)))
+            .collect();
+        let power = at(&asks);
+        let mut from = 0;
         zetas
             .iter()
             .map(|&(r, _)| {
-                let m = near[r / amplitudes].len();
-                let top = power[at..at + m]
+                let m = near(r / amplitudes).len();
+                let top = power[from..from + m]
                     .iter()
                     .cloned()
                     .fold(f64::NEG_INFINITY, f64::max);
-                at += m;
+                from += m;
                 top
             })
             .collect()
@@ -221,57 +252,98 @@ fn equivalent_damping(
         .iter()
         .map(|w| (w.peak_frictionless / (w.amplitude * w.amplitude)).ln())
         .collect();
-    // Secant on ln ζ: start from ζ = 0.05 and the 1/ζ guess.
+    let (lo, hi) = (1e-3_f64.ln(), 10.0_f64.ln());
+    // Secant on ln ζ from ζ = 0.05 and the 1/ζ guess; each reading's steps depend on its own
+    // values only.
     let mut prev: Vec<(f64, f64)> = (0..out.len()).map(|r| (ZETA.ln(), base[r])).collect();
     let mut cur: Vec<f64> = (0..out.len())
-        .map(|r| ZETA.ln() + (base[r] - target[r]).max(0.0))
+        .map(|r| (ZETA.ln() + (base[r] - target[r])).clamp(lo, hi))
         .collect();
-    let mut done = vec![false; out.len()];
+    let mut found: Vec<Option<f64>> = vec![None; out.len()];
+    let mut open: Vec<bool> = target.iter().map(|t| t.is_finite()).collect();
     for _ in 0..p.fig5c_secant_steps {
         let ask: Vec<(usize, f64)> = (0..out.len())
-            .filter(|&r| !done[r])
+            .filter(|&r| open[r])
             .map(|r| (r, cur[r].exp()))
             .collect();
         if ask.is_empty() {
             break;
         }
         let got = peak_at(&ask);
-        for (&(r, _), g) in ask.iter().zip(got) {
+        for (&(r, z), g) in ask.iter().zip(got) {
             let lg = g.ln();
-            if (lg - target[r]).abs() < 1e-6 || !lg.is_finite() {
-                done[r] = true;
+            if (lg - target[r]).abs() < 1e-3 {
+                found[r] = Some(z);
+                open[r] = false;
                 continue;
             }
             let (z0, l0) = prev[r];
-            let slope = if (cur[r] - z0).abs() > 1e-12 {
-                (lg - l0) / (cur[r] - z0)
+            let slope = (lg - l0) / (cur[r] - z0);
+            prev[r] = (cur[r], lg);
+            // The peak falls as ζ grows; a step the wrong way is replaced by the 1/ζ guess.
+            let slope = if slope.is_finite() && slope < 0.0 {
+                slope
             } else {
                 -1.0
             };
-            prev[r] = (cur[r], lg);
-            let step = (target[r] - lg) / if slope < 0.0 { slope } else { -1.0 };
-            cur[r] += step.clamp(-1.0, 1.0);
+            cur[r] = (cur[r] + ((target[r] - lg) / slope).clamp(-1.0, 1.0)).clamp(lo, hi);
         }
     }
-    // The width of the equivalent curve, on the full grid.
-    let mut points: Vec<Point> = Vec::new();
-    for (r, _) in out.iter().enumerate() {
-        let li = r / amplitudes;
-        for &w in &grids[li] {
-            points.push((links[li], FrictionParams::none(), cur[r].exp(), 1.0, w));
+    // The width of each equivalent curve: walk out from the apex until the power is below half
+    // its maximum on both sides (or the grid ends).
+    let mut span: Vec<(usize, usize)> = (0..out.len())
+        .map(|r| {
+            let k = near(r / amplitudes);
+            (k.start, k.end - 1)
+        })
+        .collect();
+    let mut done: Vec<bool> = found.iter().map(|f| f.is_none()).collect();
+    let mut curve: Vec<Vec<f64>> = vec![Vec::new(); out.len()];
+    loop {
+        let asks: Vec<(usize, f64, usize)> = (0..out.len())
+            .filter(|&r| !done[r])
+            .flat_map(|r| {
+                let z = found[r].expect("a found ratio");
+                (span[r].0..=span[r].1).map(move |k| (r, z, k))
+            })
+            .collect();
+        if asks.is_empty() {
+            break;
+        }
+        let power = at(&asks);
+        let mut from = 0;
+        for r in 0..out.len() {
+            if done[r] {
+                continue;
+            }
+            let (a, b) = span[r];
+            let y = power[from..from + (b - a + 1)].to_vec();
+            from += b - a + 1;
+            let top = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let (left_low, right_low) = (y[0] < top / 2.0, y[b - a] < top / 2.0);
+            if (left_low || a == 0) && (right_low || b + 1 == n) {
+                done[r] = true;
+                curve[r] = y;
+            } else {
+                span[r] = (
+                    if left_low { a } else { a.saturating_sub(4) },
+                    if right_low { b } else { (b + 4).min(n - 1) },
+                );
+            }
         }
     }
-    let power = powers(p, &points);
     for (r, w) in out.iter_mut().enumerate() {
+        let Some(z) = found[r] else { continue };
         let li = r / amplitudes;
-        w.zeta_equivalent = cur[r].exp();
-        w.width_equivalent = half_maximum_width(&grids[li], &power[r * n..(r + 1) * n]);
+        let (a, b) = span[r];
+        w.zeta_equivalent = z;
+        w.width_equivalent = half_maximum_width(&grids[li][a..=b], &curve[r]);
     }
 }
 
 pub(crate) fn fig5c(p: &ReproduceParams) -> Figure {
     let amps = &p.fig5c_amplitudes.0;
-    let (_, widths) = peak_widths(p, &RESONANCE_LINKS, amps);
+    let (_, _, widths) = peak_widths(p, &RESONANCE_LINKS, amps);
     let names: Vec<String> = widths.iter().map(|w| w.link.name().to_string()).collect();
     let main = Table {
         name: "fig5c_widths".into(),
@@ -302,9 +374,14 @@ pub(crate) fn fig5c(p: &ReproduceParams) -> Figure {
     };
     let equivalent = Table {
         name: "fig5c_equivalent_damping".into(),
-        columns: ["topology", "amplitude", "zeta_equivalent", "width_equivalent"]
-            .map(String::from)
-            .to_vec(),
+        columns: [
+            "topology",
+            "amplitude",
+            "zeta_equivalent",
+            "width_equivalent",
+        ]
+        .map(String::from)
+        .to_vec(),
         rows: widths
             .iter()
             .map(|w| vec![f64::NAN, w.amplitude, w.zeta_equivalent, w.width_equivalent])
@@ -359,10 +436,7 @@ pub(crate) fn fig5c(p: &ReproduceParams) -> Figure {
             "Width at half maximum (edges interpolated linearly) of the lowest-mode peak of the mean power of F cos(ωt) on the tail, over {} cycles from rest on {} frequencies over ω₁ ± 20 %, ζ = {ZETA}, without friction and with γ = 0.9, γ_fb = {}, γ_ks = 0.1, against F ∈ {{{}}}, for the rigid link and the spring ring; and the width of the frictionless peak at the damping ratio ζ_eq that lowers it as much as friction does.",
             p.fig5_cycles, p.fig5c_points, p.fig5b_gamma_fb, p.fig5c_amplitudes
         ),
-        comparison: format!(
-            "The paper does not state F. {}.",
-            summary.join("; ")
-        ),
+        comparison: format!("The paper does not state F. {}.", summary.join("; ")),
         parameters: vec![
             param("amplitude", &p.fig5c_amplitudes),
             param("links", "rigid, ring"),

@@ -7,6 +7,22 @@ use crate::readings::{Job, LINKS, cell, grid_scheme, link_muscle, step_grid, sus
 use crate::{Figure, Panel, ReproduceParams, Table};
 use larvamech::{ModelParams, Topology};
 
+/// The Fig. 6B body: positive feedback at `beta` from the head pushed back by `c`.
+pub(crate) fn fig6b_job(p: &ReproduceParams, link: Topology, c: f64, beta: f64) -> Job {
+    Job::new(
+        ModelParams {
+            body: body(11, link, vec![]),
+            friction: friction(p.gamma_fb, 0.1),
+            zeta: 0.0,
+            muscle_limit: p.fig6_d,
+            ..ModelParams::default()
+        },
+        Some(beta),
+        head_compressed(11, c),
+        vec![0.0; 11],
+    )
+}
+
 /// Whether each (link, compression, gain) of the grid sustains locomotion, link slowest.
 pub(crate) fn sustain_grid(
     p: &ReproduceParams,
@@ -18,18 +34,7 @@ pub(crate) fn sustain_grid(
     for &link in links {
         for &c in compressions {
             for &beta in betas {
-                jobs.push(Job::new(
-                    ModelParams {
-                        body: body(11, link, vec![]),
-                        friction: friction(p.gamma_fb, 0.1),
-                        zeta: 0.0,
-                        muscle_limit: p.fig6_d,
-                        ..ModelParams::default()
-                    },
-                    Some(beta),
-                    head_compressed(11, c),
-                    vec![0.0; 11],
-                ));
+                jobs.push(fig6b_job(p, link, c, beta));
             }
         }
     }
@@ -121,7 +126,10 @@ pub(crate) fn fig6b(p: &ReproduceParams) -> Figure {
         parameters: vec![
             param("links", LINKS.map(|t| t.name()).join(", ")),
             param("compression", &p.fig6b_compressions),
-            param("beta grid", format!("0 to {} step {}", p.fig6b_beta_max, p.fig6b_beta_step)),
+            param(
+                "beta grid",
+                format!("0 to {} step {}", p.fig6b_beta_max, p.fig6b_beta_step),
+            ),
             param("d", p.fig6_d),
             param("gamma_fb", p.gamma_fb),
             param("t_end", p.fig6b_t_end),

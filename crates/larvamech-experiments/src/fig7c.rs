@@ -7,8 +7,8 @@
 
 use crate::figures::{Claim, body, friction, head_compressed, param};
 use crate::readings::{
-    Job, LINKS, bisect_all, delta_e, first_upward_bracket, grid_scheme, link_muscle, run_jobs,
-    step_grid,
+    Job, LINKS, bisect_all, cell, delta_e, first_upward_bracket, grid_scheme, link_muscle, recall,
+    remember, run_jobs, step_grid,
 };
 use crate::{Figure, Panel, ReproduceParams, Table};
 use larvamech::{ModelParams, RunSettings, Scheme, Topology};
@@ -51,7 +51,7 @@ impl EnergyReading {
 }
 
 /// How roots of ΔE(β) are searched for: the grid, the bisection tolerance and the numerics.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct RootSearch {
     pub step: f64,
     pub max: f64,
@@ -157,8 +157,11 @@ fn grid_values(search: &RootSearch, readings: &[EnergyReading], grid: &[f64]) ->
         let chains = |t: f64| {
             search.scheme.is_fixed_step()
                 && search.settings(w).steps()
-                    == (if t > 0.0 { search.settings(t).steps() } else { 0 })
-                        + search.settings(w - t).steps()
+                    == (if t > 0.0 {
+                        search.settings(t).steps()
+                    } else {
+                        0
+                    }) + search.settings(w - t).steps()
         };
         let mut by_span: Vec<(u64, Vec<usize>)> = Vec::new();
         for &l in &needed {
@@ -188,8 +191,9 @@ fn grid_values(search: &RootSearch, readings: &[EnergyReading], grid: &[f64]) ->
                     continue;
                 }
                 values[l] = r.energy.kinetic + r.energy.elastic - lanes[l].e0;
-                lanes[l].job.start = larvamech::State::new(&lanes[l].job.model, r.state.x, r.state.v)
-                    .expect("a state the engine reached");
+                lanes[l].job.start =
+                    larvamech::State::new(&lanes[l].job.model, r.state.x, r.state.v)
+                        .expect("a state the engine reached");
                 lanes[l].t = w;
             }
         }
@@ -226,16 +230,41 @@ pub(crate) fn energy_change_roots(
     readings: &[EnergyReading],
 ) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Option<f64>>) {
     let grid = step_grid(search.step, search.max);
-    let values = grid_values(search, readings, &grid);
-    let brackets: Vec<Option<(f64, f64)>> = values
+    // Each reading's curve and root are remembered: Figs. 6, 7A and 7C and the readings of
+    // their claims ask for the same ones.
+    let key = |r: &EnergyReading| format!("roots {r:?} {search:?}");
+    type Found = (Vec<f64>, Option<f64>);
+    let mut found: Vec<Option<Found>> = readings.iter().map(|r| recall::<Found>(&key(r))).collect();
+    let missing: Vec<EnergyReading> = readings
         .iter()
-        .map(|v| first_upward_bracket(&grid, v))
+        .zip(&found)
+        .filter(|(_, f)| f.is_none())
+        .map(|(r, _)| *r)
         .collect();
-    let roots = bisect_all(&brackets, search.tol, &|mids| {
-        let points: Vec<(EnergyReading, f64)> =
-            mids.iter().map(|&(k, beta)| (readings[k], beta)).collect();
-        delta_e_at(search, &points)
-    });
+    if !missing.is_empty() {
+        let values = grid_values(search, &missing, &grid);
+        let brackets: Vec<Option<(f64, f64)>> = values
+            .iter()
+            .map(|v| first_upward_bracket(&grid, v))
+            .collect();
+        let roots = bisect_all(&brackets, search.tol, &|mids| {
+            let points: Vec<(EnergyReading, f64)> =
+                mids.iter().map(|&(k, beta)| (missing[k], beta)).collect();
+            delta_e_at(search, &points)
+        });
+        for ((r, v), root) in missing.iter().zip(values).zip(roots) {
+            for (k, f) in found.iter_mut().enumerate() {
+                if f.is_none() && readings[k] == *r {
+                    *f = Some((v.clone(), root));
+                }
+            }
+            remember(key(r), (v, root));
+        }
+    }
+    let (values, roots) = found
+        .into_iter()
+        .map(|f| f.expect("every reading was measured"))
+        .unzip();
     (grid, values, roots)
 }
 
@@ -263,7 +292,11 @@ pub(crate) fn fig7c_readings(p: &ReproduceParams) -> Vec<EnergyReading> {
 }
 
 fn fmt_d(d: f64) -> String {
-    if d.is_infinite() { "∞".into() } else { d.to_string() }
+    if d.is_infinite() {
+        "∞".into()
+    } else {
+        d.to_string()
+    }
 }
 
 pub(crate) fn fig7c(p: &ReproduceParams) -> Figure {
@@ -299,7 +332,13 @@ pub(crate) fn fig7c(p: &ReproduceParams) -> Figure {
         .map(String::from)
         .to_vec(),
         rows,
-        text: vec![(0, readings.iter().map(|r| r.link.name().to_string()).collect())],
+        text: vec![
+            (
+                0,
+                readings.iter().map(|r| r.link.name().to_string()).collect(),
+            ),
+            (6, roots.iter().map(|r| cell(*r)).collect()),
+        ],
     };
     // Heat map: a row per (link, d, γ_fb), a column per (compression, window).
     let inner = p.fig7c_compressions.0.len() * p.fig7c_windows.0.len();
@@ -344,7 +383,12 @@ pub(crate) fn fig7c(p: &ReproduceParams) -> Figure {
         title: "The zero-energy-change gain under every reading of Fig. 7A".into(),
         caption: format!(
             "The root β* of ΔE(β) = E(T) − E(0) = 0 (positive feedback, ζ = 0, γ = 0.9, γ_ks = 0.1, the head pushed back by c) by head–tail link, muscle limit d ∈ {{{}}}, γ_fb ∈ {{{}}}, start compression c ∈ {{{}}} and window T ∈ {{{}}}: the first upward sign change of ΔE on a {} grid over [0, {}], refined by bisection to {:e}. Black: no root on the grid.",
-            p.fig7c_d.0.iter().map(|d| fmt_d(*d)).collect::<Vec<_>>().join(", "),
+            p.fig7c_d
+                .0
+                .iter()
+                .map(|d| fmt_d(*d))
+                .collect::<Vec<_>>()
+                .join(", "),
             p.fig7c_gamma_fb,
             p.fig7c_compressions,
             p.fig7c_windows,
@@ -355,7 +399,11 @@ pub(crate) fn fig7c(p: &ReproduceParams) -> Figure {
         comparison: format!(
             "{found} of {} readings have a root on the grid. Readings within 0.01 of the paper's β = 0.105: {}.",
             readings.len(),
-            if near_paper.is_empty() { "none".into() } else { near_paper.join("; ") }
+            if near_paper.is_empty() {
+                "none".into()
+            } else {
+                near_paper.join("; ")
+            }
         ),
         parameters: vec![
             param("links", LINKS.map(|t| t.name()).join(", ")),
@@ -363,7 +411,10 @@ pub(crate) fn fig7c(p: &ReproduceParams) -> Figure {
             param("gamma_fb", &p.fig7c_gamma_fb),
             param("compression", &p.fig7c_compressions),
             param("window", &p.fig7c_windows),
-            param("beta grid", format!("0 to {} step {}", search.max, search.step)),
+            param(
+                "beta grid",
+                format!("0 to {} step {}", search.max, search.step),
+            ),
             param("bisection tolerance", search.tol),
             param("scheme, dt", format!("{}, {}", search.scheme, search.dt)),
         ],
@@ -412,7 +463,10 @@ mod tests {
         let grid = step_grid(s.step, s.max);
         let both = grid_values(
             &s,
-            &[reading(Topology::Rigid, 10.0), reading(Topology::Rigid, 25.0)],
+            &[
+                reading(Topology::Rigid, 10.0),
+                reading(Topology::Rigid, 25.0),
+            ],
             &grid,
         );
         let alone = grid_values(&s, &[reading(Topology::Rigid, 25.0)], &grid);
@@ -425,12 +479,18 @@ mod tests {
     #[test]
     fn every_root_is_a_sign_change_of_the_energy_change() {
         let s = search();
-        let readings = [reading(Topology::Rigid, 20.0), reading(Topology::Ring, 20.0)];
+        let readings = [
+            reading(Topology::Rigid, 20.0),
+            reading(Topology::Ring, 20.0),
+        ];
         let (_, _, roots) = energy_change_roots(&s, &readings);
         for (r, root) in readings.iter().zip(roots) {
             let Some(b) = root else { continue };
             let at = delta_e_at(&s, &[(*r, b - s.tol), (*r, b + s.tol)]);
-            assert!(at[0] < 0.0 && at[1] >= 0.0, "{r:?}: ΔE around {b} is {at:?}");
+            assert!(
+                at[0] < 0.0 && at[1] >= 0.0,
+                "{r:?}: ΔE around {b} is {at:?}"
+            );
         }
     }
 }

@@ -18,8 +18,10 @@ pub struct Claim {
     pub statement: String,
     /// What was measured, with the numbers.
     pub measured: String,
-    /// Whether the model confirms the claim.
+    /// Whether the model confirms the claim under the default reading.
     pub holds: bool,
+    /// The claim under every reading that matters for it (docs/model.md §6).
+    pub readings: Vec<crate::readings::ReadingVerdict>,
 }
 
 type FigureFn = fn(&ReproduceParams) -> Figure;
@@ -34,9 +36,12 @@ const FIGURES: &[(&str, FigureFn)] = &[
     ("fig4c", fig4c),
     ("fig5a", fig5a),
     ("fig5b", fig5b),
+    ("fig5c", crate::fig5c::fig5c),
     ("fig6", fig6),
+    ("fig6b", crate::fig6b::fig6b),
     ("fig7a", fig7a),
     ("fig7b", fig7b),
+    ("fig7c", crate::fig7c::fig7c),
     ("convergence", crate::convergence::convergence),
 ];
 
@@ -50,12 +55,15 @@ pub fn run_figure(id: &str, p: &ReproduceParams) -> Option<Figure> {
     FIGURES
         .iter()
         .find(|(name, _)| *name == id)
-        .map(|(_, f)| f(p))
+        .map(|(_, f)| crate::readings::with_readings(*f, p))
 }
 
 /// Regenerates every figure.
 pub fn all_figures(p: &ReproduceParams) -> Vec<Figure> {
-    FIGURES.iter().map(|(_, f)| f(p)).collect()
+    FIGURES
+        .iter()
+        .map(|(_, f)| crate::readings::with_readings(*f, p))
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -197,6 +205,7 @@ fn long_table(name: &str, x_name: &str, y_name: &str, all: &[Series]) -> Table {
         name: name.into(),
         columns: vec!["series".into(), x_name.into(), y_name.into()],
         rows,
+        text: vec![],
     }
 }
 
@@ -312,6 +321,7 @@ fn fig3a(p: &ReproduceParams) -> Figure {
             if edges_ok { "yes" } else { "no" }
         ),
         holds: misplaced == 0 && edges_ok,
+        readings: vec![],
     };
 
     // Claim: overshoot iff ζ < 1, frictionless single spring released from x = 1.
@@ -355,6 +365,7 @@ fn fig3a(p: &ReproduceParams) -> Figure {
                 .join("; ")
         ),
         holds: overshoot_ok,
+        readings: vec![],
     };
 
     Figure {
@@ -517,22 +528,39 @@ fn tail_starts_during_head_motion(tr: &Trajectory) -> usize {
     count
 }
 
+/// Fig. 4A's runs: the reading's link and `γ_fb` first, then the other links (the passive
+/// `ring-passive-link` is the ring) and the other of the caption's and the text's `γ_fb`.
+fn fig4a_runs(p: &ReproduceParams) -> Vec<(Topology, f64)> {
+    let mut runs = vec![(p.link, p.gamma_fb)];
+    for link in [Topology::Rigid, Topology::Ring, Topology::Open] {
+        if link != p.link && !(link == Topology::Ring && p.link == Topology::RingPassiveLink) {
+            runs.push((link, p.gamma_fb));
+        }
+    }
+    let other = if p.gamma_fb == 0.9 { 0.4 } else { 0.9 };
+    runs.push((p.link, other));
+    runs
+}
+
+/// The largest `|ẋ_tail − ẋ_head|` at any sample (0 for the rigid link, by the constraint).
+fn link_velocity_gap(tr: &Trajectory) -> f64 {
+    (0..tr.len())
+        .map(|k| (tr.v_at(k)[0] - tr.v_at(k)[tr.nodes - 1]).abs())
+        .fold(0.0, f64::max)
+}
+
 fn fig4a(p: &ReproduceParams) -> Figure {
-    let runs = [
-        ("ring, γ_fb = 0.9", Topology::Ring, 0.9),
-        ("ring, γ_fb = 0.4", Topology::Ring, 0.4),
-        ("rigid link, γ_fb = 0.4", Topology::Rigid, 0.4),
-        ("open, γ_fb = 0.4", Topology::Open, 0.4),
-    ];
+    let runs = fig4a_runs(p);
     let results: Vec<(RunResult, Trajectory)> = runs
         .par_iter()
-        .map(|&(_, t, fb)| passive_wave(p, t, friction(fb, 0.1), 0.0, p.fig4_t_end))
+        .map(|&(t, fb)| passive_wave(p, t, friction(fb, 0.1), 0.0, p.fig4_t_end))
         .collect();
     let mut panels = Vec::new();
     let mut tables = Vec::new();
     let mut summary_rows = Vec::new();
-    for (k, ((label, _, fb), (res, tr))) in runs.iter().zip(&results).enumerate() {
-        let s = offset_displacements(tr, label, p.compression);
+    for (k, ((link, fb), (res, tr))) in runs.iter().zip(&results).enumerate() {
+        let label = format!("{link}, γ_fb = {fb}");
+        let s = offset_displacements(tr, &label, p.compression);
         tables.push(long_table(
             &format!("fig4a_run{k}_displacements"),
             "t",
@@ -550,59 +578,78 @@ fn fig4a(p: &ReproduceParams) -> Figure {
         ));
         summary_rows.push(vec![
             k as f64,
+            f64::NAN,
             *fb,
             res.movements() as f64,
             res.centre_of_mass_displacement,
             tail_starts_during_head_motion(tr) as f64,
+            link_velocity_gap(tr),
         ]);
     }
     tables.push(Table {
         name: "fig4a_runs".into(),
         columns: vec![
             "run".into(),
+            "topology".into(),
             "gamma_fb".into(),
             "movements".into(),
             "com_displacement".into(),
             "tail_starts_during_head_motion".into(),
+            "max_tail_head_velocity_gap".into(),
         ],
         rows: summary_rows,
+        text: vec![(1, runs.iter().map(|(l, _)| l.name().to_string()).collect())],
     });
     let first_moves = |tr: &Trajectory| -> Vec<f64> {
         (0..tr.nodes)
             .map(|i| episode_starts(tr, i).first().copied().unwrap_or(f64::NAN))
             .collect()
     };
-    let ring = first_moves(&results[1].1);
-    let open = first_moves(&results[3].1);
-    // The two waves from the junction meet near the middle; compare the tail half only.
-    let tail_to_head = ring.windows(2).take(4).all(|w| w[0] < w[1]);
+    let reading = first_moves(&results[0].1);
+    let open_run = runs
+        .iter()
+        .position(|r| r.0 == Topology::Open)
+        .expect("the open chain is always run");
+    let open = first_moves(&results[open_run].1);
+    // From the tail to the middle (in the spring ring a second wave leaves the junction
+    // head-to-tail and meets this one mid-body).
+    let tail_to_head = reading.windows(2).take(4).all(|w| w[0] < w[1]);
     let reentry: Vec<usize> = results
         .iter()
         .map(|(_, tr)| tail_starts_during_head_motion(tr))
         .collect();
     let open_tail_last = open[0].is_finite() && open[1..].iter().all(|&t| t < open[0]);
+    let linked = p.link != Topology::Open;
     let claim = Claim {
         id: "wave_reenters_only_with_link".into(),
         statement: "Passive waves travel tail-to-head, and re-enter at the tail only when head and tail are linked.".into(),
         measured: format!(
-            "ring (γ_fb = 0.4): first movements of nodes 0–5 at t = {} (increasing from the tail to the middle, where the wave meets the one sent head-to-tail). Tail movements that start while the head slides: ring {}, rigid link {}, open {}. In the open chain the tail first moves at t = {:.2}, after every other node (reached only through the body). The ring's start (head pushed back, so the link is stretched too) also sends a wave head-to-tail.",
-            fmt_list(&ring[..6].iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()),
-            reentry[1],
-            reentry[2],
-            reentry[3],
-            open[0]
+            "{} (γ_fb = {}, head pushed back by {}): first movements of nodes 0–5 at t = {} ({}). Tail movements that start while the head slides: {}. In the open chain the tail first moves at t = {:.2}{}.",
+            p.link,
+            p.gamma_fb,
+            p.compression,
+            fmt_list(&reading[..6].iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()),
+            if tail_to_head { "increasing from the tail" } else { "not increasing from the tail" },
+            runs.iter()
+                .zip(&reentry)
+                .map(|((l, fb), n)| format!("{l} (γ_fb = {fb}) {n}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            open[0],
+            if open_tail_last { ", after every other node (reached only through the body)" } else { "" }
         ),
-        holds: tail_to_head && reentry[1] >= 2 && reentry[2] >= 1 && reentry[3] == 0 && open_tail_last,
+        holds: linked && tail_to_head && reentry[0] >= 1 && reentry[open_run] == 0 && open_tail_last,
+        readings: vec![],
     };
     Figure {
         id: "fig4a".into(),
         title: "Passive peristaltic waves of the whole body".into(),
         caption: format!(
-            "Segment-boundary displacements without muscle tension, ζ = 0, γ = 0.9, γ_ks = 0.1, the head pushed back by {} at rest: the ring with the caption's γ_fb = 0.9 and the text's γ_fb = 0.4; the paper's rigid head–tail link; and the link removed (open).",
-            p.compression
+            "Segment-boundary displacements without muscle tension, ζ = 0, γ = 0.9, γ_ks = 0.1, the head pushed back by {} at rest: the {} link with γ_fb = {} (the reading), the other links, and the other of the caption's γ_fb = 0.9 and the text's 0.4.",
+            p.compression, p.link, p.gamma_fb
         ),
-        comparison: "In the ring Σ s_j = 0, so compressing the head segment also stretches the head–tail link, and waves leave the junction both ways; with the rigid link only the head segment is strained. Without a link the tail is reached only by the wave running down the body.".into(),
-        parameters: vec![param("compression", p.compression), param("zeta", 0), param("t_end", p.fig4_t_end), param("dt", p.dt)],
+        comparison: "With the rigid link only the head segment is strained at the start; the head expands forward, the link carries the tail with it and compresses the tail segment, and one wave runs tail to head. In the spring ring Σ s_j = 0, so compressing the head segment also stretches the link, and waves leave the junction both ways. Without a link the tail is reached only by the wave running down the body.".into(),
+        parameters: vec![param("link", p.link), param("gamma_fb", p.gamma_fb), param("compression", p.compression), param("zeta", 0), param("t_end", p.fig4_t_end), param("dt", p.dt)],
         panels,
         tables,
         claims: vec![claim],
@@ -641,6 +688,7 @@ fn energy_maps(tr: &Trajectory, id: &str) -> (Vec<Panel>, Vec<Table>) {
                     .collect()
             })
             .collect(),
+        text: vec![],
     };
     let tables = vec![
         table(format!("{id}_elastic"), "U", &u_rows),
@@ -664,14 +712,14 @@ fn energy_maps(tr: &Trajectory, id: &str) -> (Vec<Panel>, Vec<Table>) {
 }
 
 fn fig4b(p: &ReproduceParams) -> Figure {
-    let (_, tr) = passive_wave(p, Topology::Ring, friction(0.9, 0.1), 0.0, p.fig4_t_end);
+    let (_, tr) = passive_wave(p, p.link, friction(p.gamma_fb, 0.1), 0.0, p.fig4_t_end);
     let (panels, tables) = energy_maps(&tr, "fig4b");
     Figure {
         id: "fig4b".into(),
         title: "Elastic energy per segment and kinetic energy per node during the passive wave".into(),
-        caption: "Elastic energy stored in each segment (top) and kinetic energy of each segment boundary (bottom) during the ring wave of Fig. 4A (γ_fb = 0.9).".into(),
-        comparison: "Energy moves from segment to segment as the wave passes; segment 9 (head) and segment 10 (the head–tail link) start loaded.".into(),
-        parameters: vec![param("compression", p.compression), param("gamma_fb", 0.9), param("t_end", p.fig4_t_end)],
+        caption: format!("Elastic energy stored in each segment (top) and kinetic energy of each segment boundary (bottom) during the wave of Fig. 4A ({} link, γ_fb = {}).", p.link, p.gamma_fb),
+        comparison: "Energy moves from segment to segment as the wave passes; the head segment (9) starts loaded, and in the spring ring the head–tail link (segment 10) too.".into(),
+        parameters: vec![param("link", p.link), param("compression", p.compression), param("gamma_fb", p.gamma_fb), param("t_end", p.fig4_t_end)],
         tables,
         panels,
         claims: vec![],
@@ -682,7 +730,7 @@ fn fig4b(p: &ReproduceParams) -> Figure {
 fn wave_movements(p: &ReproduceParams, zeta: f64, gamma_ks: f64, gamma_fb: f64) -> (u64, bool) {
     let (r, _) = simulate(
         ModelParams {
-            body: body(11, Topology::Ring, vec![]),
+            body: body(11, p.link, vec![]),
             friction: friction(gamma_fb, gamma_ks),
             zeta,
             ..ModelParams::default()
@@ -731,6 +779,7 @@ fn fig4c(p: &ReproduceParams) -> Figure {
             PAIRS.iter().zip(&wave_limits).map(|((ks, fb), z)| format!("(γ_ks, γ_fb) = ({ks}, {fb}): {}", if z.is_nan() { "none".into() } else { format!("{z}") })).collect::<Vec<_>>().join("; ")
         ),
         holds: wave_limits[0].is_finite() && wave_limits[0] < 0.6 + p.fig4c_zeta_step && wave_limits[0] >= wave_limits[1..].iter().fold(f64::NEG_INFINITY, |a, &b| if b.is_nan() { a } else { a.max(b) }),
+        readings: vec![],
     };
     Figure {
         id: "fig4c".into(),
@@ -740,7 +789,7 @@ fn fig4c(p: &ReproduceParams) -> Figure {
             "Runs stop when every node is stuck, or at t = {} (overdamped nodes creep and never stop exactly).",
             p.fig4c_t_max
         ),
-        parameters: vec![param("zeta step", p.fig4c_zeta_step), param("zeta max", p.fig4c_zeta_max), param("t_max", p.fig4c_t_max), param("compression", p.compression)],
+        parameters: vec![param("link", p.link), param("zeta step", p.fig4c_zeta_step), param("zeta max", p.fig4c_zeta_max), param("t_max", p.fig4c_t_max), param("compression", p.compression)],
         tables: vec![long_table("fig4c_movements", "zeta", "movements", &all)],
         panels: vec![lines("Movements per passive wave", "damping ratio ζ", "movements", all)],
         claims: vec![claim],
@@ -750,10 +799,11 @@ fn fig4c(p: &ReproduceParams) -> Figure {
 // ---------------------------------------------------------------------------------------------
 // Fig. 5: resonance
 
-/// The resonance experiment: the ring at rest, driven by F cos(ωt) on the tail.
+/// The resonance experiment: the body of the reading's link at rest, driven by F cos(ωt) on
+/// the tail.
 fn drive_params(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -> ModelParams {
     ModelParams {
-        body: body(11, Topology::Ring, vec![]),
+        body: body(11, p.link, vec![]),
         friction: f,
         zeta,
         drives: vec![Drive {
@@ -764,19 +814,6 @@ fn drive_params(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -
         }],
         ..ModelParams::default()
     }
-}
-
-fn mean_power(p: &ReproduceParams, f: FrictionParams, zeta: f64, omega: f64) -> f64 {
-    let t_total = p.fig5_cycles * std::f64::consts::TAU / omega;
-    let (r, _) = simulate(
-        drive_params(p, f, zeta, omega),
-        &Passive,
-        vec![0.0; 11],
-        vec![0.0; 11],
-        settings(p.scheme, p.fig5_dt, t_total, u64::MAX / 4, false),
-        false,
-    );
-    r.energy.drive_work / r.state.t
 }
 
 const FIG5_ZETAS: [f64; 6] = [0.005, 0.025, 0.05, 0.5, 1.0, 2.0];
@@ -840,12 +877,17 @@ fn fwhm(x: &[f64], y: &[f64]) -> f64 {
     x[hi] - x[lo]
 }
 
-fn mode_frequencies() -> Vec<f64> {
-    let model = Model::new(ModelParams::default()).expect("default model");
+/// The distinct non-zero normal-mode frequencies of a body of this link.
+fn mode_frequencies(link: Topology) -> Vec<f64> {
+    let model = Model::new(ModelParams {
+        body: body(11, link, vec![]),
+        ..ModelParams::default()
+    })
+    .expect("valid model");
     let mut w: Vec<f64> = normal_modes(&model)
         .omega
         .into_iter()
-        .filter(|&w| w > 0.0)
+        .filter(|&w| w > 1e-9)
         .collect();
     w.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     w
@@ -853,7 +895,7 @@ fn mode_frequencies() -> Vec<f64> {
 
 fn resonance_figure(p: &ReproduceParams, id: &str, f: FrictionParams) -> Figure {
     let (omegas, curves) = power_curves(p, f);
-    let modes = mode_frequencies();
+    let modes = mode_frequencies(p.link);
     let s: Vec<Series> = FIG5_ZETAS
         .iter()
         .zip(&curves)
@@ -890,6 +932,7 @@ fn resonance_figure(p: &ReproduceParams, id: &str, f: FrictionParams) -> Figure 
                 spacing
             ),
             holds: within && !major.is_empty(),
+            readings: vec![],
         });
         let heights: Vec<f64> = curves
             .iter()
@@ -917,6 +960,7 @@ fn resonance_figure(p: &ReproduceParams, id: &str, f: FrictionParams) -> Figure 
                     .join(", ")
             ),
             holds: lowered && broadened,
+            readings: vec![],
         });
     }
     Figure {
@@ -954,45 +998,81 @@ fn fig5a(p: &ReproduceParams) -> Figure {
     resonance_figure(p, "fig5a", FrictionParams::none())
 }
 
-fn fig5b(p: &ReproduceParams) -> Figure {
-    let mut fig = resonance_figure(p, "fig5b", friction(p.fig5b_gamma_fb, 0.1));
-    // Compare with the frictionless curve at the same damping (ζ = 0.05; only that one is needed).
-    let k = 2;
-    let omegas = linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points);
-    let free_curve: Vec<f64> = omegas
-        .par_iter()
-        .map(|&w| mean_power(p, FrictionParams::none(), FIG5_ZETAS[k], w))
-        .collect();
-    let frict: Vec<Vec<f64>> = FIG5_ZETAS
-        .iter()
-        .enumerate()
-        .map(|(k, _)| {
-            if let Panel::Lines { series, .. } = &fig.panels[0] {
-                series[k].y.clone()
-            } else {
-                unreachable!()
-            }
+/// The points Fig. 5B's claim needs: on the sweep grid at ζ = 0.05, the frictionless body at
+/// F = 1 (it is linear: its power at F is F² times that) and the body with friction at F.
+fn fig5b_points(p: &ReproduceParams) -> Vec<crate::fig5c::Point> {
+    let f = friction(p.fig5b_gamma_fb, 0.1);
+    linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points)
+        .into_iter()
+        .flat_map(|w| {
+            [
+                (p.link, FrictionParams::none(), FIG5_ZETAS[2], 1.0, w),
+                (p.link, f, FIG5_ZETAS[2], p.fig5_amplitude, w),
+            ]
         })
-        .collect();
+        .collect()
+}
+
+/// Runs what the readings of Fig. 5B's claim need as few batches (they differ only in link and
+/// amplitude).
+pub(crate) fn fig5b_prefetch(readings: &[ReproduceParams]) {
+    let Some(q) = readings.first() else { return };
+    let points: Vec<crate::fig5c::Point> = readings.iter().flat_map(fig5b_points).collect();
+    crate::fig5c::powers(q, &points);
+    let mut links: Vec<Topology> = readings.iter().map(|r| r.link).collect();
+    links.dedup();
+    let mut amps: Vec<f64> = readings.iter().map(|r| r.fig5_amplitude).collect();
+    amps.sort_by(f64::total_cmp);
+    amps.dedup();
+    crate::fig5c::peak_widths(q, &links, &amps);
+}
+
+/// Fig. 5B's claim: friction lowers the peaks without broadening them and adds a peak near
+/// zero frequency.
+pub(crate) fn fig5b_claims(p: &ReproduceParams) -> Vec<Claim> {
+    let omegas = linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points);
+    let power = crate::fig5c::powers(p, &fig5b_points(p));
+    let f2 = p.fig5_amplitude * p.fig5_amplitude;
+    let free_curve: Vec<f64> = power.iter().step_by(2).map(|v| f2 * v).collect();
+    let fric: Vec<f64> = power.iter().skip(1).step_by(2).copied().collect();
     let top_free = free_curve.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let top_fric = frict[k].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    // The width of the lowest-mode peak, on a fine local grid (the sweep's grid is too coarse).
-    let w1 = mode_frequencies()[0];
-    let local = linspace(0.8 * w1, 1.2 * w1, 81);
-    let scan = |f: FrictionParams| -> Vec<f64> {
-        local
-            .par_iter()
-            .map(|&w| mean_power(p, f, FIG5_ZETAS[k], w))
-            .collect()
-    };
-    let (local_free, local_fric) = (
-        scan(FrictionParams::none()),
-        scan(friction(p.fig5b_gamma_fb, 0.1)),
-    );
-    let (w_free, w_fric) = (fwhm(&local, &local_free), fwhm(&local, &local_fric));
+    let top_fric = fric.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (_, _, widths) = crate::fig5c::peak_widths(p, &[p.link], &[p.fig5_amplitude]);
+    let w = widths[0];
     let low = omegas.iter().position(|&w| w >= 0.25).unwrap_or(1);
     let low_max = |c: &[f64]| c[..low].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let low_gain = low_max(&frict[k]) > low_max(&free_curve);
+    let low_gain = low_max(&fric) > low_max(&free_curve);
+    let lowered = top_fric < top_free;
+    let not_broadened = w.ratio() <= 1.25;
+    vec![Claim {
+        id: "friction_lowers_without_broadening".into(),
+        statement: "Friction lowers the resonance peaks without broadening them, and adds a peak near zero frequency.".into(),
+        measured: format!(
+            "{} link, F = {}, ζ = 0.05: highest power {top_free:.3} without friction, {top_fric:.3} with ({}); half-maximum width of the lowest-mode peak (ω₁ = {:.4}, {} points over ±20 %, edges interpolated) {:.4} without, {:.4} with, ratio {:.3} ({}; the damping ratio that lowers the frictionless peak as much is {:.3}, width {:.4}); below ω = 0.25 friction {} the power (largest {:.2e} vs {:.2e})",
+            p.link,
+            p.fig5_amplitude,
+            if lowered { "lowered" } else { "not lowered" },
+            crate::fig5c::lowest_mode(p.link),
+            p.fig5c_points,
+            w.width_frictionless,
+            w.width_friction,
+            w.ratio(),
+            if not_broadened { "not broadened beyond 25 %" } else { "broadened" },
+            w.zeta_equivalent,
+            w.width_equivalent,
+            if low_gain { "raises" } else { "does not raise" },
+            low_max(&fric),
+            low_max(&free_curve),
+        ),
+        holds: lowered && not_broadened && low_gain,
+        readings: vec![],
+    }]
+}
+
+fn fig5b(p: &ReproduceParams) -> Figure {
+    let mut fig = resonance_figure(p, "fig5b", friction(p.fig5b_gamma_fb, 0.1));
+    let (grids, curves, _) = crate::fig5c::peak_widths(p, &[p.link], &[p.fig5_amplitude]);
+    let f2 = p.fig5_amplitude * p.fig5_amplitude;
     fig.tables.push(Table {
         name: "fig5b_lowest_mode_peak".into(),
         columns: vec![
@@ -1000,27 +1080,14 @@ fn fig5b(p: &ReproduceParams) -> Figure {
             "power_no_friction".into(),
             "power_friction".into(),
         ],
-        rows: local
+        rows: grids[0]
             .iter()
-            .zip(local_free.iter().zip(&local_fric))
-            .map(|(w, (a, b))| vec![*w, *a, *b])
+            .zip(curves[0].iter().zip(&curves[1]))
+            .map(|(w, (a, b))| vec![*w, f2 * a, *b])
             .collect(),
+        text: vec![],
     });
-    let lowered = top_fric < top_free;
-    let not_broadened = w_fric <= 1.25 * w_free;
-    fig.claims.push(Claim {
-        id: "friction_lowers_without_broadening".into(),
-        statement: "Friction lowers the resonance peaks without broadening them, and adds a peak near zero frequency.".into(),
-        measured: format!(
-            "ζ = 0.05: highest power {top_free:.3} without friction, {top_fric:.3} with ({}); half-maximum width of the lowest-mode peak (ω₁ = {w1:.4}, 81 points over ±20 %) {w_free:.4} without, {w_fric:.4} with ({}); below ω = 0.25 friction {} the power (largest {:.2e} vs {:.2e})",
-            if lowered { "lowered" } else { "not lowered" },
-            if not_broadened { "not broadened beyond 25 %" } else { "broadened" },
-            if low_gain { "raises" } else { "does not raise" },
-            low_max(&frict[k]),
-            low_max(&free_curve),
-        ),
-        holds: lowered && not_broadened && low_gain,
-    });
+    fig.claims.extend(fig5b_claims(p));
     fig
 }
 
@@ -1075,20 +1142,39 @@ fn continuous(tr: &Trajectory, fraction: f64) -> bool {
     all_move && com(last) > com(from)
 }
 
+/// The reading of Fig. 7A whose root is Fig. 6's tuned gain: Fig. 6's body and start (its
+/// link, `d`, `γ_fb`, compression) over Fig. 7A's window.
+pub(crate) fn fig6_tuning_reading(p: &ReproduceParams) -> crate::fig7c::EnergyReading {
+    crate::fig7c::EnergyReading {
+        link: p.link,
+        d: p.fig6_d,
+        gamma_fb: p.gamma_fb,
+        compression: p.compression,
+        window: p.fig7_window,
+    }
+}
+
+/// `E(T) − E(0)` of a finished run.
+fn energy_change(r: &RunResult) -> f64 {
+    r.energy.kinetic + r.energy.elastic - r.energy.initial
+}
+
 fn fig6(p: &ReproduceParams) -> Figure {
-    let f = friction(p.fig6_gamma_fb, 0.1);
-    let (res, tr) = feedback_run(
-        p,
-        FeedbackCase {
-            friction: f,
-            zeta: 0.0,
-            beta: p.fig6_beta,
-            d: p.fig6_d,
-            topology: Topology::Ring,
-        },
-        p.fig4_t_end,
-        true,
+    let f = friction(p.gamma_fb, 0.1);
+    let case = |beta: f64, topology: Topology| FeedbackCase {
+        friction: f,
+        zeta: 0.0,
+        beta,
+        d: p.fig6_d,
+        topology,
+    };
+    let (_, _, tuned) = crate::fig7c::energy_change_roots(
+        &crate::fig7c::RootSearch::of(p),
+        &[fig6_tuning_reading(p)],
     );
+    let tuned = tuned[0];
+    let (res, tr) = feedback_run(p, case(p.fig6_beta, p.link), p.fig4_t_end, true);
+    let tuned_run = tuned.map(|b| feedback_run(p, case(b, p.link), p.fig4_t_end, true));
     let disp = offset_displacements(&tr, "feedback", p.compression);
     let (energy_panels, energy_tables) = energy_maps(&tr, "fig6");
     let u_max = tr.u.iter().cloned().fold(0.0, f64::max).max(1e-300);
@@ -1103,75 +1189,165 @@ fn fig6(p: &ReproduceParams) -> Figure {
             )
         })
         .collect();
-    let sustained =
-        continuous(&tr, p.fig7_tail_fraction) && res.termination == Termination::Completed;
-    // The same controller with head and tail decoupled.
-    let (open_res, open) = feedback_run(
-        p,
-        FeedbackCase {
-            friction: f,
-            zeta: 0.0,
-            beta: p.fig6_beta,
-            d: p.fig6_d,
-            topology: Topology::Open,
-        },
-        p.fig4_t_end,
-        true,
-    );
-    let open_sustained = continuous(&open, p.fig7_tail_fraction);
-    let claim = Claim {
-        id: "feedback_needs_head_tail_link".into(),
-        statement: "Local positive feedback sustains locomotion in the linked body and fails when head and tail are decoupled.".into(),
-        measured: format!(
-            "β = {}, d = {}, γ_fb = {}: ring {} (in the last quarter every node slides and the centre of mass advances), centre of mass moved {:.3} in all; open chain {}, centre of mass moved {:.3}",
-            p.fig6_beta,
-            p.fig6_d,
-            p.fig6_gamma_fb,
-            if sustained { "sustained" } else { "not sustained" },
-            res.centre_of_mass_displacement,
-            if open_sustained { "sustained" } else { "not sustained" },
-            open_res.centre_of_mass_displacement
-        ),
-        holds: sustained && !open_sustained,
+    let sustains = |r: &RunResult, t: &Trajectory| {
+        continuous(t, p.fig7_tail_fraction) && r.termination == Termination::Completed
     };
+    // The claim at the gain the reading asks for: the paper's β or the tuned one.
+    let claim_beta = match p.fig6_gain {
+        crate::readings::GainChoice::Literal => Some(p.fig6_beta),
+        crate::readings::GainChoice::Tuned => tuned,
+    };
+    let claim = match claim_beta {
+        Some(beta) => {
+            let (linked_res, linked) = if beta == p.fig6_beta {
+                (res.clone(), tr.clone())
+            } else {
+                tuned_run.clone().expect("the tuned run exists when its gain does")
+            };
+            let sustained = sustains(&linked_res, &linked);
+            // The same controller with head and tail decoupled.
+            let (open_res, open) = feedback_run(p, case(beta, Topology::Open), p.fig4_t_end, true);
+            let open_sustained = continuous(&open, p.fig7_tail_fraction);
+            Claim {
+                id: "feedback_needs_head_tail_link".into(),
+                statement: "Local positive feedback sustains locomotion in the linked body and fails when head and tail are decoupled.".into(),
+                measured: format!(
+                    "β = {beta:.4} ({}), d = {}, γ_fb = {}, head pushed back by {}: {} link {} (in the last {} every node slides and the centre of mass advances), centre of mass moved {:.3} in all; open chain {}, centre of mass moved {:.3}",
+                    match p.fig6_gain {
+                        crate::readings::GainChoice::Literal => "the paper's",
+                        crate::readings::GainChoice::Tuned => "tuned: ΔE = 0 over Fig. 7A's window",
+                    },
+                    p.fig6_d,
+                    p.gamma_fb,
+                    p.compression,
+                    p.link,
+                    if sustained { "sustained" } else { "not sustained" },
+                    p.fig7_tail_fraction,
+                    linked_res.centre_of_mass_displacement,
+                    if open_sustained { "sustained" } else { "not sustained" },
+                    open_res.centre_of_mass_displacement
+                ),
+                holds: p.link != Topology::Open && sustained && !open_sustained,
+                readings: vec![],
+            }
+        }
+        None => Claim {
+            id: "feedback_needs_head_tail_link".into(),
+            statement: "Local positive feedback sustains locomotion in the linked body and fails when head and tail are decoupled.".into(),
+            measured: format!(
+                "no tuned gain: ΔE(β) has no upward zero on the grid for the {} link, d = {}, γ_fb = {}, head pushed back by {}, window {}",
+                p.link, p.fig6_d, p.gamma_fb, p.compression, p.fig7_window
+            ),
+            holds: false,
+            readings: vec![],
+        },
+    };
+    let literal_change = energy_change(&res);
+    let tuned_text = match (&tuned, &tuned_run) {
+        (Some(b), Some((r, _))) => format!(
+            "At the tuned gain β = {b:.4} (the Fig. 7A root of this reading: ΔE = 0 over a window of {}) the total energy changes by {:+.3} over {} ({:.3} → {:.3}).",
+            p.fig7_window,
+            energy_change(r),
+            p.fig4_t_end,
+            r.energy.initial,
+            r.energy.kinetic + r.energy.elastic
+        ),
+        _ => {
+            "ΔE(β) has no upward zero on the grid for this reading: there is no tuned gain.".into()
+        }
+    };
+    let mut tables = vec![
+        long_table("fig6_displacements", "t", "x_plus_offset", &disp),
+        long_table("fig6_tensions", "t", "u_normalised_plus_offset", &tensions),
+    ];
+    tables.extend(energy_tables);
+    let mut panels = vec![lines(
+        &format!(
+            "Displacements at the paper's β = {} (offset by index)",
+            p.fig6_beta
+        ),
+        "time (t_c)",
+        "x_i + offset",
+        disp,
+    )];
+    panels.extend(energy_panels);
+    panels.push(lines(
+        "Muscle tensions (normalised, offset)",
+        "time (t_c)",
+        "u_j / max u + j",
+        tensions,
+    ));
+    let mut summary = vec![vec![
+        p.fig6_beta,
+        literal_change,
+        res.centre_of_mass_displacement,
+        f64::from(u8::from(sustains(&res, &tr))),
+        link_velocity_gap(&tr),
+    ]];
+    if let (Some(b), Some((r, t))) = (tuned, &tuned_run) {
+        let d = offset_displacements(t, "tuned", p.compression);
+        tables.push(long_table(
+            "fig6_tuned_displacements",
+            "t",
+            "x_plus_offset",
+            &d,
+        ));
+        panels.push(lines(
+            &format!("Displacements at the tuned β = {b:.4} (offset by index)"),
+            "time (t_c)",
+            "x_i + offset",
+            d,
+        ));
+        summary.push(vec![
+            b,
+            energy_change(r),
+            r.centre_of_mass_displacement,
+            f64::from(u8::from(sustains(r, t))),
+            link_velocity_gap(t),
+        ]);
+    }
+    tables.push(Table {
+        name: "fig6_runs".into(),
+        columns: [
+            "beta",
+            "delta_e",
+            "com_displacement",
+            "sustained",
+            "max_tail_head_velocity_gap",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: summary,
+        text: vec![],
+    });
     Figure {
         id: "fig6".into(),
         title: "Locomotion under local positive feedback".into(),
         caption: format!(
-            "Displacements, energies per segment and node, and normalised muscle tensions under u = clamp(-β ṡ, 0, d) with β = {}, d = {}, other parameters as in Fig. 4A.",
-            p.fig6_beta, p.fig6_d
+            "Displacements, energies per segment and node, and normalised muscle tensions under u = clamp(-β ṡ, 0, d) with the paper's β = {}, d = {}, other parameters as in Fig. 4A ({} link, γ_fb = {}, head pushed back by {}): the total energy changes by {:+.3} over {} ({:.3} → {:.3}), not the paper's \"near-constant total body energy\". {tuned_text}",
+            p.fig6_beta,
+            p.fig6_d,
+            p.link,
+            p.gamma_fb,
+            p.compression,
+            literal_change,
+            p.fig4_t_end,
+            res.energy.initial,
+            res.energy.kinetic + res.energy.elastic
         ),
-        comparison: "The paper does not state d for Fig. 6; d is a parameter here.".into(),
+        comparison: "The paper does not state d for Fig. 6; d is a parameter here. The paper tuned β for near-constant energy (Fig. 7A); its β = 0.105 is that tuning under its own unstated start and window, so both runs are shown.".into(),
         parameters: vec![
             param("beta", p.fig6_beta),
+            param("tuned beta", tuned.map_or("none".into(), |b| format!("{b:.5}"))),
+            param("claim gain", p.fig6_gain),
             param("d", p.fig6_d),
+            param("link", p.link),
+            param("gamma_fb", p.gamma_fb),
             param("compression", p.compression),
             param("t_end", p.fig4_t_end),
         ],
-        tables: [
-            vec![
-                long_table("fig6_displacements", "t", "x_plus_offset", &disp),
-                long_table("fig6_tensions", "t", "u_normalised_plus_offset", &tensions),
-            ],
-            energy_tables,
-        ]
-        .concat(),
-        panels: [
-            vec![lines(
-                "Displacements (offset by index)",
-                "time (t_c)",
-                "x_i + offset",
-                disp,
-            )],
-            energy_panels,
-            vec![lines(
-                "Muscle tensions (normalised, offset)",
-                "time (t_c)",
-                "u_j / max u + j",
-                tensions,
-            )],
-        ]
-        .concat(),
+        tables,
+        panels,
         claims: vec![claim],
     }
 }
@@ -1185,7 +1361,7 @@ fn delta_e(p: &ReproduceParams, f: FrictionParams, zeta: f64, beta: f64, d: f64)
             zeta,
             beta,
             d,
-            topology: Topology::Ring,
+            topology: p.link,
         },
         p.fig7_window,
         false,
@@ -1213,24 +1389,25 @@ fn first_root(grid: &[f64], values: &[f64], g: &dyn Fn(f64) -> f64) -> Option<f6
     Some(0.5 * (a + b))
 }
 
+/// The readings of Fig. 7A: its body and start with `d = ∞` and with `d = fig7_d`.
+pub(crate) fn fig7a_readings(p: &ReproduceParams) -> Vec<crate::fig7c::EnergyReading> {
+    [f64::INFINITY, p.fig7_d]
+        .map(|d| crate::fig7c::EnergyReading {
+            link: p.link,
+            d,
+            gamma_fb: p.fig7_gamma_fb,
+            compression: p.compression,
+            window: p.fig7_window,
+        })
+        .to_vec()
+}
+
 fn fig7a(p: &ReproduceParams) -> Figure {
-    let f = friction(0.9, 0.1);
-    let betas = linspace(0.0, p.fig7_beta_max, p.fig7_points);
     let limits = [f64::INFINITY, p.fig7_d];
-    let jobs: Vec<(f64, f64)> = limits
-        .iter()
-        .flat_map(|&d| betas.iter().map(move |&b| (d, b)))
-        .collect();
-    let flat: Vec<f64> = jobs
-        .par_iter()
-        .map(|&(d, b)| delta_e(p, f, 0.0, b, d))
-        .collect();
-    let curves: Vec<Vec<f64>> = flat.chunks(betas.len()).map(|c| c.to_vec()).collect();
-    let roots: Vec<Option<f64>> = limits
-        .iter()
-        .zip(&curves)
-        .map(|(&d, c)| first_root(&betas, c, &|b| delta_e(p, f, 0.0, b, d)))
-        .collect();
+    // The root search Figs. 6 and 7C share: ΔE on the root grid, the first upward sign change,
+    // bisection to the tolerance.
+    let search = crate::fig7c::RootSearch::of(p);
+    let (betas, curves, roots) = crate::fig7c::energy_change_roots(&search, &fig7a_readings(p));
     let crossings = |c: &[f64]| {
         c.windows(2)
             .filter(|w| w[0].is_finite() && w[1].is_finite() && (w[0] < 0.0) != (w[1] < 0.0))
@@ -1272,41 +1449,46 @@ fn fig7a(p: &ReproduceParams) -> Figure {
             statement: "ΔE grows exponentially with β when d = ∞ and saturates when d = 0.1."
                 .into(),
             measured: format!(
-                "d = ∞: d ln ΔE / dβ ≈ {growth:.1} over the upper half of the grid, largest ΔE {inf_top:.3e}; d = {}: largest ΔE {sat_top:.3}",
-                p.fig7_d
+                "{} link, γ_fb = {}, head pushed back by {}, window {}: d = ∞: d ln ΔE / dβ ≈ {growth:.1} over the upper half of the grid, largest ΔE {inf_top:.3e}; d = {}: largest ΔE {sat_top:.3}",
+                p.link, p.fig7_gamma_fb, p.compression, p.fig7_window, p.fig7_d
             ),
             holds: growth.is_finite() && growth > 5.0 && sat_top < inf_top,
+            readings: vec![],
         },
         Claim {
             id: "zero_energy_gain".into(),
             statement: "Some β gives ΔE = 0 (the paper: β = 0.105).".into(),
             measured: format!(
-                "root of ΔE(β) by bisection: d = ∞: {}; d = {}: {}; ΔE changes sign {} time(s) on the d = ∞ grid. Ours differs from 0.105 insofar as the start (compression {}) and the window ({}) differ from the paper's, which it does not state.",
-                roots[0].map_or("none".into(), |b| format!("{b:.5}")),
-                p.fig7_d,
-                roots[1].map_or("none".into(), |b| format!("{b:.5}")),
-                crossings(inf),
+                "{} link, γ_fb = {}, head pushed back by {}, window {}: root of ΔE(β) (bisected to {:e}): d = ∞: {}; d = {}: {}; ΔE changes sign {} time(s) on the d = ∞ grid. The paper's 0.105 depends on its start and window, which it does not state (Fig. 7C: every reading).",
+                p.link,
+                p.fig7_gamma_fb,
                 p.compression,
-                p.fig7_window
+                p.fig7_window,
+                search.tol,
+                roots[0].map_or("none".into(), |b| format!("{b:.4}")),
+                p.fig7_d,
+                roots[1].map_or("none".into(), |b| format!("{b:.4}")),
+                crossings(inf),
             ),
             holds: roots[0].is_some(),
+            readings: vec![],
         },
     ];
     Figure {
         id: "fig7a".into(),
         title: "Change in total energy against feedback gain".into(),
         caption: format!(
-            "Change in K + U over a window of {} against β, for d = ∞ and d = {}, parameters of Fig. 4A; the β with ΔE = 0 is found by bisection.",
-            p.fig7_window, p.fig7_d
+            "Change in K + U over a window of {} against β, for d = ∞ and d = {}, parameters of Fig. 4A ({} link, γ_fb = {}, head pushed back by {}); the β with ΔE = 0 is the first upward sign change on the grid, bisected to {:e}.",
+            p.fig7_window, p.fig7_d, p.link, p.fig7_gamma_fb, p.compression, search.tol
         ),
         comparison: "A diverged run (d = ∞ at high gain) is left out of the curve.".into(),
         parameters: vec![
             param("window", p.fig7_window),
-            param(
-                "beta",
-                format!("0 to {} ({} points)", p.fig7_beta_max, p.fig7_points),
-            ),
+            param("beta", format!("0 to {} step {}", search.max, search.step)),
             param("d", format!("inf, {}", p.fig7_d)),
+            param("link", p.link),
+            param("gamma_fb", p.fig7_gamma_fb),
+            param("compression", p.compression),
         ],
         tables: vec![
             long_table("fig7a_delta_e", "beta", "delta_e", &s),
@@ -1318,6 +1500,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
                     .zip(&roots)
                     .map(|(d, r)| vec![*d, r.unwrap_or(f64::NAN)])
                     .collect(),
+                text: vec![],
             },
         ],
         panels: vec![Panel::Lines {
@@ -1373,7 +1556,7 @@ fn fig7b(p: &ReproduceParams) -> Figure {
                             zeta,
                             beta,
                             d: p.fig7b_d,
-                            topology: Topology::Ring,
+                            topology: p.link,
                         },
                         p.fig7_window,
                         true,
@@ -1418,6 +1601,7 @@ fn fig7b(p: &ReproduceParams) -> Figure {
             found.len()
         ),
         holds: highest < lowest && highest < zetas.len(),
+        readings: vec![],
     };
     Figure {
         id: "fig7b".into(),
@@ -1430,6 +1614,7 @@ fn fig7b(p: &ReproduceParams) -> Figure {
             "Continuous locomotion is our operational definition; the paper does not define it."
                 .into(),
         parameters: vec![
+            param("link", p.link),
             param("window", p.fig7_window),
             param("d", p.fig7b_d),
             param("tail fraction", p.fig7_tail_fraction),
@@ -1444,6 +1629,7 @@ fn fig7b(p: &ReproduceParams) -> Figure {
                 "continuous".into(),
             ],
             rows,
+            text: vec![],
         }],
         panels: vec![Panel::Heatmap {
             title: "β for continuous locomotion".into(),

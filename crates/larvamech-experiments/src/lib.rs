@@ -6,11 +6,18 @@
 //! with rayon and collect in input order, so results do not depend on the thread count.
 
 mod convergence;
+mod fig5c;
+mod fig6b;
+mod fig7c;
 mod figures;
 mod params;
+mod readings;
 
 pub use figures::{Claim, all_figures, figure_ids, run_figure};
 pub use params::ReproduceParams;
+pub use readings::{
+    GainChoice, LINKS, LedgerNorm, NumList, ReadingVerdict, forget_remembered, half_maximum_width,
+};
 
 /// A table of named numeric columns (the data behind a figure, written as CSV).
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +28,9 @@ pub struct Table {
     pub columns: Vec<String>,
     /// Rows, each as long as `columns`.
     pub rows: Vec<Vec<f64>>,
+    /// Text columns: `(column, cells)` gives every row's cell of that column as text (a
+    /// topology's name, or an empty cell where a value is missing), in place of its number.
+    pub text: Vec<(usize, Vec<String>)>,
 }
 
 /// One line of a line plot.

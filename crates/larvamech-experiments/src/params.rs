@@ -1,7 +1,8 @@
 //! Every choice the paper leaves open, as a named parameter with a documented default
 //! (MODEL.md §6, "Unstated amounts").
 
-use larvamech::{Field, ParamError, Scheme};
+use crate::readings::{GainChoice, LedgerNorm, NumList};
+use larvamech::{Field, ParamError, Scheme, Topology};
 
 macro_rules! reproduce_params {
     ($( $(#[doc = $doc:literal])* $name:ident : $ty:ty = $default:expr ),* $(,)?) => {
@@ -80,8 +81,8 @@ reproduce_params! {
     fig6_beta: f64 = 0.105,
     /// Muscle limit d of Fig. 6 (the paper does not state it; inf = no saturation).
     fig6_d: f64 = 0.1,
-    /// Forward/backward friction ratio of Fig. 6 ("as in Fig. 4A": the caption says 0.9, the text 0.4; with 0.9 and d = 0.1 the middle segments never move).
-    fig6_gamma_fb: f64 = 0.4,
+    /// The gain Fig. 6's claim is judged at: literal (fig6_beta, the paper's 0.105) or tuned (the Fig. 7A root of the same reading, at d = fig6_d).
+    fig6_gain: GainChoice = GainChoice::Literal,
     /// Window over which Fig. 7 measures the change in total energy.
     fig7_window: f64 = 40.0,
     /// Largest gain of the Fig. 7 sweeps.
@@ -94,6 +95,46 @@ reproduce_params! {
     fig7b_d: f64 = f64::INFINITY,
     /// Continuous locomotion (Figs. 6, 7B): in the last fig7_tail_fraction of the window every node slides and the centre of mass advances.
     fig7_tail_fraction: f64 = 0.25,
+    /// Head–tail link of the whole-body figures (4A, 4B, 4C, 5A, 5B, 6, 7A, 7B): rigid (the text's constraint), ring (a spring-damper link with a muscle), ring-passive-link (without the muscle) or open.
+    link: Topology = Topology::Ring,
+    /// Forward/backward friction ratio of Figs. 4A, 4B and 6 ("parameters as in Fig. 4A": the caption says 0.9, the text 0.4).
+    gamma_fb: f64 = 0.4,
+    /// Forward/backward friction ratio of Fig. 7A (the caption's 0.9).
+    fig7_gamma_fb: f64 = 0.9,
+    /// How the ledger error of the convergence study is normalised: e0+work (by K0 + U0 + |muscle work| + |drive work|) or e0 (by K0 + U0 alone).
+    ledger_norm: LedgerNorm = LedgerNorm::E0PlusWork,
+    /// Step of the gain grid on which Figs. 6, 7A and 7C look for the first upward sign change of ΔE.
+    fig7_root_step: f64 = 0.01,
+    /// Largest gain of that grid.
+    fig7_root_max: f64 = 0.3,
+    /// The root of ΔE(β) is bisected until its bracket is at most this wide.
+    fig7_root_tol: f64 = 1e-4,
+    /// Muscle limits d of Fig. 7C (inf = no saturation).
+    fig7c_d: NumList = NumList(vec![f64::INFINITY, 0.1]),
+    /// Forward/backward friction ratios of Fig. 7C.
+    fig7c_gamma_fb: NumList = NumList(vec![0.9, 0.4]),
+    /// Start compressions of Fig. 7C.
+    fig7c_compressions: NumList = NumList(vec![0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0]),
+    /// Windows of Fig. 7C.
+    fig7c_windows: NumList = NumList(vec![40.0, 100.0]),
+    /// Step of the gain grid of Fig. 6B.
+    fig6b_beta_step: f64 = 0.005,
+    /// Largest gain of Fig. 6B.
+    fig6b_beta_max: f64 = 0.3,
+    /// Start compressions of Fig. 6B.
+    fig6b_compressions: NumList = NumList(vec![0.9, 1.2, 1.35, 2.0, 2.5]),
+    /// Duration of the Fig. 6B runs (sustained = over the last fig7_tail_fraction of it).
+    fig6b_t_end: f64 = 200.0,
+    /// Sample interval at which Fig. 6B looks for sliding nodes.
+    fig6b_sample: f64 = 0.01,
+    /// Fig. 6B: the centre of mass must advance more than this over the last part.
+    fig6b_min_advance: f64 = 0.5,
+    /// Drive amplitudes F of Fig. 5C.
+    fig5c_amplitudes: NumList = NumList(vec![1.0, 2.0, 5.0, 10.0, 30.0]),
+    /// Frequencies of Fig. 5C (over ω₁ ± 20 %).
+    fig5c_points: usize = 81,
+    /// Secant steps of Fig. 5C's search for the equivalent damping ratio.
+    fig5c_secant_steps: usize = 6,
     /// Largest time step of the convergence study (steps run 1, 2, 5 per decade down to convergence_dt_min).
     convergence_dt_max: f64 = 1e-1,
     /// Smallest time step of the convergence study.
@@ -107,6 +148,7 @@ reproduce_params! {
 impl ReproduceParams {
     /// Checks every value.
     pub fn validate(&self) -> Result<(), ParamError> {
+        crate::readings::validate(self)?;
         let positive = [
             ("dt", self.dt),
             ("fig3_start", self.fig3_start),

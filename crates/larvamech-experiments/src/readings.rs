@@ -19,10 +19,10 @@ use std::str::FromStr;
 
 /// The head–tail links a whole-body figure can be read under (docs/model.md §1), in the order
 /// the tables list them: the text's rigid link first.
-pub const LINKS: [Topology; 3] = [
+pub const LINKS: [Topology; 4] = [
     Topology::Rigid,
     Topology::Ring,
-    // TEMP Topology::RingPassiveLink,
+    Topology::RingPassiveLink,
     Topology::Open,
 ];
 
@@ -84,6 +84,7 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
     use larvamech::{Field, ParamError};
     let positive = [
         ("gamma_fb", p.gamma_fb),
+        ("fig7_gamma_fb", p.fig7_gamma_fb),
         ("fig7_root_step", p.fig7_root_step),
         ("fig7_root_max", p.fig7_root_max),
         ("fig7_root_tol", p.fig7_root_tol),
@@ -94,7 +95,11 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
     ];
     for (name, v) in positive {
         if !(v.is_finite() && v > 0.0) {
-            return Err(ParamError::new(Field::Other(name), v, "must be finite and > 0"));
+            return Err(ParamError::new(
+                Field::Other(name),
+                v,
+                "must be finite and > 0",
+            ));
         }
     }
     if !(p.fig6b_min_advance.is_finite() && p.fig6b_min_advance >= 0.0) {
@@ -112,20 +117,41 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
             return Err(ParamError::new(
                 Field::Other(name),
                 step,
-                format!("must be at most the grid's largest gain ({max}) and give at most 10000 points"),
+                format!(
+                    "must be at most the grid's largest gain ({max}) and give at most 10000 points"
+                ),
             ));
         }
     }
     let lists: [(&'static str, &NumList, f64, f64); 6] = [
         ("fig7c_d", &p.fig7c_d, 0.0, f64::INFINITY),
         ("fig7c_gamma_fb", &p.fig7c_gamma_fb, f64::MIN_POSITIVE, 10.0),
-        ("fig7c_compressions", &p.fig7c_compressions, f64::MIN_POSITIVE, 10.0),
+        (
+            "fig7c_compressions",
+            &p.fig7c_compressions,
+            f64::MIN_POSITIVE,
+            10.0,
+        ),
         ("fig7c_windows", &p.fig7c_windows, f64::MIN_POSITIVE, 1e4),
-        ("fig6b_compressions", &p.fig6b_compressions, f64::MIN_POSITIVE, 10.0),
-        ("fig5c_amplitudes", &p.fig5c_amplitudes, f64::MIN_POSITIVE, 1e3),
+        (
+            "fig6b_compressions",
+            &p.fig6b_compressions,
+            f64::MIN_POSITIVE,
+            10.0,
+        ),
+        (
+            "fig5c_amplitudes",
+            &p.fig5c_amplitudes,
+            f64::MIN_POSITIVE,
+            1e3,
+        ),
     ];
     for (name, list, lo, hi) in lists {
-        if let Some(v) = list.0.iter().find(|v| !(**v >= lo && **v <= hi) || (v.is_infinite() && name != "fig7c_d")) {
+        if let Some(v) = list
+            .0
+            .iter()
+            .find(|v| !(**v >= lo && **v <= hi) || (v.is_infinite() && name != "fig7c_d"))
+        {
             return Err(ParamError::new(
                 Field::Other(name),
                 v,
@@ -134,7 +160,11 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
         }
     }
     if p.fig5c_points < 5 {
-        return Err(ParamError::new(Field::Other("fig5c_points"), p.fig5c_points, "must be >= 5"));
+        return Err(ParamError::new(
+            Field::Other("fig5c_points"),
+            p.fig5c_points,
+            "must be >= 5",
+        ));
     }
     if p.fig6b_sample < p.dt {
         return Err(ParamError::new(
@@ -144,6 +174,36 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
         ));
     }
     Ok(())
+}
+
+/// Which gain Fig. 6's claim is judged at: the paper's β (`literal`) or the root of Fig. 7A
+/// under the same reading (`tuned`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainChoice {
+    /// `fig6_beta`, the paper's 0.105.
+    Literal,
+    /// The gain with ΔE = 0 over Fig. 7A's window for Fig. 6's body and start.
+    Tuned,
+}
+
+impl fmt::Display for GainChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            GainChoice::Literal => "literal",
+            GainChoice::Tuned => "tuned",
+        })
+    }
+}
+
+impl FromStr for GainChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "literal" => Ok(GainChoice::Literal),
+            "tuned" => Ok(GainChoice::Tuned),
+            _ => Err(format!("unknown gain `{s}`: expected literal or tuned")),
+        }
+    }
 }
 
 /// A list of numbers as a reproduce parameter, written `1, 2, 5` (commas, optional spaces).
@@ -212,9 +272,17 @@ const CHUNK: usize = 2 * LANES;
 /// Fixed-step runs go through the batched engine (a chunk per [`CHUNK`] bodies of one layout);
 /// exact runs one body at a time.
 pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
+    // Nothing is recorded; a stride past the end (asking for the ends only) is the run's length.
+    let settings = RunSettings {
+        record_every: settings.record_every.min(settings.steps().max(1)),
+        ..settings
+    };
     let feedback: Vec<Option<PositiveFeedback>> = jobs
         .iter()
-        .map(|j| j.beta.map(|b| PositiveFeedback::new(b).expect("gain is valid")))
+        .map(|j| {
+            j.beta
+                .map(|b| PositiveFeedback::new(b).expect("gain is valid"))
+        })
         .collect();
     let controller = |k: usize| -> &dyn Controller {
         match &feedback[k] {
@@ -247,10 +315,7 @@ pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
             None => groups.push((key.0, key.1, vec![k])),
         }
     }
-    let chunks: Vec<&[usize]> = groups
-        .iter()
-        .flat_map(|g| g.2.chunks(CHUNK))
-        .collect();
+    let chunks: Vec<&[usize]> = groups.iter().flat_map(|g| g.2.chunks(CHUNK)).collect();
     let done: Vec<Vec<(usize, RunResult)>> = chunks
         .par_iter()
         .map(|idx| {
@@ -266,9 +331,7 @@ pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
     for (k, r) in done.into_iter().flatten() {
         out[k] = Some(r);
     }
-    out.into_iter()
-        .map(|r| r.expect("every job ran"))
-        .collect()
+    out.into_iter().map(|r| r.expect("every job ran")).collect()
 }
 
 /// `E(T) − E(0)` of a run (`E = K + U`), or NaN if it diverged.
@@ -288,20 +351,26 @@ pub(crate) fn first_upward_bracket(grid: &[f64], values: &[f64]) -> Option<(f64,
     Some((grid[k], grid[k + 1]))
 }
 
+/// Evaluates `g` at `(index, midpoint)` pairs, all at once.
+pub(crate) type Midpoints<'a> = dyn Fn(&[(usize, f64)]) -> Vec<f64> + 'a;
+
 /// Bisects every bracket `(a, b)` of `brackets` (`g(a) < 0 ≤ g(b)`) until it is at most `tol`
 /// wide and returns its midpoint. `evaluate` takes the midpoints of every open bracket at once
 /// (so that one call can run them all as one batch) and returns `g` at each.
 pub(crate) fn bisect_all(
     brackets: &[Option<(f64, f64)>],
     tol: f64,
-    evaluate: &dyn Fn(&[(usize, f64)]) -> Vec<f64>,
+    evaluate: &Midpoints<'_>,
 ) -> Vec<Option<f64>> {
     let mut open: Vec<Option<(f64, f64)>> = brackets.to_vec();
     loop {
         let mids: Vec<(usize, f64)> = open
             .iter()
             .enumerate()
-            .filter_map(|(k, b)| b.filter(|(a, b)| b - a > tol).map(|(a, b)| (k, 0.5 * (a + b))))
+            .filter_map(|(k, b)| {
+                b.filter(|(a, b)| b - a > tol)
+                    .map(|(a, b)| (k, 0.5 * (a + b)))
+            })
             .collect();
         if mids.is_empty() {
             break;
@@ -328,15 +397,13 @@ pub(crate) fn step_grid(step: f64, max: f64) -> Vec<f64> {
 /// linearly between the grid points that straddle half the maximum. NaN if the curve does not
 /// fall below half its maximum on both sides within the grid.
 pub fn half_maximum_width(x: &[f64], y: &[f64]) -> f64 {
-    let Some((k, &top)) = y
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.is_finite())
-        .fold(None, |best: Option<(usize, &f64)>, (i, v)| match best {
+    let Some((k, &top)) = y.iter().enumerate().filter(|(_, v)| v.is_finite()).fold(
+        None,
+        |best: Option<(usize, &f64)>, (i, v)| match best {
             Some((_, b)) if *b >= *v => best,
             _ => Some((i, v)),
-        })
-    else {
+        },
+    ) else {
         return f64::NAN;
     };
     let half = top / 2.0;
@@ -363,7 +430,9 @@ pub fn half_maximum_width(x: &[f64], y: &[f64]) -> f64 {
 pub(crate) fn cell(v: Option<f64>) -> String {
     match v {
         None => String::new(),
-        Some(v) if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) => format!("{v:e}"),
+        Some(v) if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) => {
+            format!("{v:e}")
+        }
         Some(v) => v.to_string(),
     }
 }
@@ -378,7 +447,14 @@ pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunR
     // Durations in increasing order; each group's runs are independent of the others'.
     let groups: Vec<(u64, Vec<usize>)> = spans
         .into_iter()
-        .map(|s| (s, (0..jobs.len()).filter(|&k| jobs[k].1.to_bits() == s).collect()))
+        .map(|s| {
+            (
+                s,
+                (0..jobs.len())
+                    .filter(|&k| jobs[k].1.to_bits() == s)
+                    .collect(),
+            )
+        })
         .collect();
     let done: Vec<Vec<RunResult>> = groups
         .par_iter()
@@ -398,9 +474,7 @@ pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunR
             out[k] = Some(r);
         }
     }
-    out.into_iter()
-        .map(|r| r.expect("every job ran"))
-        .collect()
+    out.into_iter().map(|r| r.expect("every job ran")).collect()
 }
 
 /// Whether a run sustains locomotion over its last part (`fig6b`): every node slides at some
@@ -432,7 +506,8 @@ impl SustainWatch {
 
     /// How far the centre of mass advanced between the first and last samples.
     pub fn advance(&self) -> f64 {
-        self.com_first.map_or(f64::NAN, |first| self.com_last - first)
+        self.com_first
+            .map_or(f64::NAN, |first| self.com_last - first)
     }
 }
 
@@ -515,6 +590,257 @@ pub(crate) fn sustained_runs(
         .collect()
 }
 
+// ---------------------------------------------------------------------------------------------
+// Memo: results shared between figures (fig5b and fig5c, fig6, fig7a and fig7c) and between the
+// readings of one claim. Every value is a pure function of its key, so what is remembered
+// changes no output, only how often it is computed.
+
+type Memo = std::sync::Mutex<std::collections::HashMap<String, Box<dyn std::any::Any + Send>>>;
+
+fn memo_table() -> &'static Memo {
+    static TABLE: std::sync::OnceLock<Memo> = std::sync::OnceLock::new();
+    TABLE.get_or_init(Default::default)
+}
+
+/// The remembered value of `key`, if any.
+pub(crate) fn recall<T: Clone + 'static>(key: &str) -> Option<T> {
+    let table = memo_table().lock().unwrap_or_else(|e| e.into_inner());
+    table.get(key).and_then(|v| v.downcast_ref::<T>()).cloned()
+}
+
+/// Forgets every remembered result, so that a test can compute one number by two routes.
+pub fn forget_remembered() {
+    memo_table()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clear();
+}
+
+/// Remembers `value` under `key`.
+pub(crate) fn remember<T: Send + 'static>(key: String, value: T) {
+    let mut table = memo_table().lock().unwrap_or_else(|e| e.into_inner());
+    table.insert(key, Box::new(value));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Every claim under every reading.
+
+/// A claim's verdict under one reading of the paper.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadingVerdict {
+    /// The reading: the open choices and their values, by the names `--set` takes.
+    pub reading: Vec<(String, String)>,
+    /// Whether the claim holds under it.
+    pub holds: bool,
+    /// What was measured under it.
+    pub measured: String,
+}
+
+/// The readings of a figure's claims: the overrides to evaluate them under, and whether the
+/// figure is passive (no muscle acts: `ring-passive-link` is then the ring, bit for bit).
+fn plan(id: &str, p: &crate::ReproduceParams) -> (Vec<Vec<(&'static str, String)>>, bool) {
+    let links: Vec<String> = LINKS.iter().map(|t| t.name().to_string()).collect();
+    let product = |axes: Vec<(&'static str, Vec<String>)>| {
+        let mut out: Vec<Vec<(&'static str, String)>> = vec![vec![]];
+        for (name, values) in axes {
+            out = out
+                .into_iter()
+                .flat_map(|r| {
+                    values.iter().map(move |v| {
+                        let mut r = r.clone();
+                        r.push((name, v.clone()));
+                        r
+                    })
+                })
+                .collect();
+        }
+        out
+    };
+    let nums = |l: &NumList| l.0.iter().map(|v| v.to_string()).collect::<Vec<_>>();
+    let strs = |l: &[&str]| l.iter().map(|v| v.to_string()).collect::<Vec<_>>();
+    match id {
+        "fig4a" => (
+            product(vec![
+                ("link", links),
+                ("gamma_fb", strs(&["0.4", "0.9"])),
+                ("compression", strs(&["1", "2", "3"])),
+            ]),
+            true,
+        ),
+        "fig4c" => (
+            product(vec![
+                ("link", links),
+                ("compression", strs(&["1", "2", "3"])),
+            ]),
+            true,
+        ),
+        "fig5a" => (product(vec![("link", links)]), true),
+        // The rigid link at every amplitude of Fig. 5C, the spring ring at the figure's own
+        // (each reading is a whole frequency sweep; Fig. 5C has the ring's widths at every F).
+        "fig5b" => {
+            let mut r = product(vec![
+                ("link", strs(&["rigid"])),
+                ("fig5_amplitude", nums(&p.fig5c_amplitudes)),
+            ]);
+            r.push(vec![
+                ("link", "ring".into()),
+                ("fig5_amplitude", p.fig5_amplitude.to_string()),
+            ]);
+            (r, true)
+        }
+        "fig6" => (
+            product(vec![
+                ("link", links),
+                ("compression", nums(&p.fig6b_compressions)),
+                ("fig6_gain", strs(&["literal", "tuned"])),
+            ]),
+            false,
+        ),
+        "fig7a" => (
+            product(vec![
+                ("link", links),
+                ("fig7_gamma_fb", nums(&p.fig7c_gamma_fb)),
+                ("compression", nums(&p.fig7c_compressions)),
+                ("fig7_window", nums(&p.fig7c_windows)),
+            ]),
+            false,
+        ),
+        "fig7b" => (product(vec![("link", links)]), false),
+        "convergence" => (
+            product(vec![("ledger_norm", strs(&["e0+work", "e0"]))]),
+            false,
+        ),
+        _ => (vec![vec![]], true),
+    }
+}
+
+/// Computes a figure's claims under some parameters.
+type ClaimsFn<'a> = dyn Fn(&crate::ReproduceParams) -> Vec<crate::figures::Claim> + 'a;
+
+/// Regenerates a figure with `f` and evaluates its claims under every reading of its plan.
+pub(crate) fn with_readings(
+    f: fn(&crate::ReproduceParams) -> crate::Figure,
+    p: &crate::ReproduceParams,
+) -> crate::Figure {
+    let mut fig = f(p);
+    // Fig. 5B's claim needs only its ζ = 0.05 curves, not the figure's six.
+    let claims: Box<ClaimsFn<'_>> = match fig.id.as_str() {
+        "fig5b" => Box::new(crate::figures::fig5b_claims),
+        _ => Box::new(move |q: &crate::ReproduceParams| f(q).claims),
+    };
+    attach(&mut fig, p, &*claims);
+    fig
+}
+
+/// The figure's claims recomputed under `p` (remembered: readings of different claims, and a
+/// reading equal to another, share one run).
+fn claims_under(
+    id: &str,
+    f: &ClaimsFn<'_>,
+    p: &crate::ReproduceParams,
+) -> Vec<crate::figures::Claim> {
+    let key = format!("claims {id} {p:?}");
+    if let Some(c) = recall::<Vec<crate::figures::Claim>>(&key) {
+        return c;
+    }
+    let claims = f(p);
+    remember(key, claims.clone());
+    claims
+}
+
+/// Work that lets many readings share batches, done before they are evaluated one by one.
+fn prefetch(id: &str, p: &crate::ReproduceParams, readings: &[crate::ReproduceParams]) {
+    match id {
+        "fig7a" => {
+            let search = crate::fig7c::RootSearch::of(p);
+            let all: Vec<crate::fig7c::EnergyReading> = readings
+                .iter()
+                .flat_map(crate::figures::fig7a_readings)
+                .collect();
+            crate::fig7c::energy_change_roots(&search, &all);
+        }
+        "fig6" => {
+            let search = crate::fig7c::RootSearch::of(p);
+            let all: Vec<crate::fig7c::EnergyReading> = readings
+                .iter()
+                .map(crate::figures::fig6_tuning_reading)
+                .collect();
+            crate::fig7c::energy_change_roots(&search, &all);
+        }
+        "fig5b" => crate::figures::fig5b_prefetch(readings),
+        _ => {}
+    }
+}
+
+/// One reading: its overrides, the parameters it is computed with, and whether those are an
+/// alias (ring-passive-link computed as the ring).
+type Case = (Vec<(&'static str, String)>, crate::ReproduceParams, bool);
+
+/// Evaluates every claim of `fig` under every reading of its plan and attaches the verdicts.
+fn attach(fig: &mut crate::Figure, p: &crate::ReproduceParams, f: &ClaimsFn<'_>) {
+    if fig.claims.is_empty() {
+        return;
+    }
+    let (grid, passive) = plan(&fig.id, p);
+    // Each reading's parameters, and those it is computed with (ring-passive-link is the ring
+    // in a passive figure).
+    let mut cases: Vec<Case> = Vec::new();
+    for overrides in grid {
+        let mut q = p.clone();
+        let mut alias = false;
+        for (name, value) in &overrides {
+            let value = if passive && *name == "link" && value == "ring-passive-link" {
+                alias = true;
+                "ring"
+            } else {
+                value.as_str()
+            };
+            q.set(name, value).expect("a reading's values are valid");
+        }
+        cases.push((overrides, q, alias));
+    }
+    let distinct: Vec<crate::ReproduceParams> = cases.iter().map(|c| c.1.clone()).collect();
+    prefetch(&fig.id, p, &distinct);
+    let default_claims = fig.claims.clone();
+    remember(format!("claims {} {p:?}", fig.id), default_claims);
+    let under: Vec<Vec<crate::figures::Claim>> = cases
+        .iter()
+        .map(|(_, q, _)| claims_under(&fig.id, f, q))
+        .collect();
+    for claim in &mut fig.claims {
+        claim.readings = cases
+            .iter()
+            .zip(&under)
+            .map(|((overrides, _, alias), claims)| {
+                let c = claims
+                    .iter()
+                    .find(|c| c.id == claim.id)
+                    .expect("a figure makes the same claims under every reading");
+                ReadingVerdict {
+                    reading: overrides
+                        .iter()
+                        .map(|(n, v)| (n.to_string(), v.clone()))
+                        .collect(),
+                    holds: c.holds,
+                    measured: if *alias {
+                        format!(
+                            "the same bits as ring (no muscle acts in this passive figure): {}",
+                            c.measured
+                        )
+                    } else if overrides.is_empty() {
+                        format!(
+                            "no open choice of the paper enters this claim: {}",
+                            c.measured
+                        )
+                    } else {
+                        c.measured.clone()
+                    },
+                }
+            })
+            .collect();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -552,6 +878,63 @@ mod tests {
         let g = step_grid(0.005, 0.3);
         assert_eq!(g.len(), 61);
         assert_eq!(g[60], 60.0 * 0.005);
+    }
+
+    /// Runs a job on the one-body path, recording every tenth step.
+    fn trajectory(job: &Job, t_end: f64) -> larvamech::Trajectory {
+        let mut tr = larvamech::Trajectory::new(&job.model);
+        let feedback = job.beta.map(|b| PositiveFeedback::new(b).unwrap());
+        let controller: &dyn Controller = match &feedback {
+            Some(f) => f,
+            None => &Passive,
+        };
+        let s = RunSettings {
+            t_end,
+            record_every: 10,
+            ..RunSettings::default()
+        };
+        run(&job.model, controller, job.start.clone(), s, &mut tr).unwrap();
+        tr
+    }
+
+    #[test]
+    fn the_rigid_link_moves_tail_and_head_as_one_in_every_sensitivity_figure() {
+        let p = crate::ReproduceParams::default();
+        let jobs = [
+            // Fig. 5C (and 5B's claim): driven on the tail alone.
+            crate::fig5c::driven(
+                Topology::Rigid,
+                crate::figures::friction(0.4, 0.1),
+                0.05,
+                5.0,
+                crate::fig5c::lowest_mode(Topology::Rigid),
+            ),
+            // Fig. 6B.
+            crate::fig6b::fig6b_job(&p, Topology::Rigid, 2.0, 0.1),
+            // Figs. 6, 7A and 7C.
+            crate::fig7c::EnergyReading {
+                link: Topology::Rigid,
+                d: f64::INFINITY,
+                gamma_fb: 0.9,
+                compression: 1.5,
+                window: 40.0,
+            }
+            .job(0.2),
+        ];
+        for job in &jobs {
+            let tr = trajectory(job, 30.0);
+            let mut moved = false;
+            for k in 0..tr.len() {
+                let v = tr.v_at(k);
+                assert_eq!(
+                    v[0], v[10],
+                    "tail and head velocities differ at t = {}",
+                    tr.t[k]
+                );
+                moved |= v[0] != 0.0;
+            }
+            assert!(moved, "the pair never moved: the test would prove nothing");
+        }
     }
 
     #[test]

@@ -148,7 +148,7 @@ fn every_figure_has_panels_tables_and_consistent_data() {
             }
         }
     }
-    assert_eq!(figure_ids().len(), 12);
+    assert_eq!(figure_ids().len(), 15);
     assert!(run_figure("fig99", &p).is_none());
 }
 
