@@ -50,7 +50,7 @@ pub struct Config {
 pub struct BodyConfig {
     /// Node count `N` (default 11).
     pub nodes: usize,
-    /// `ring` (default), `rigid` or `open`.
+    /// `rigid` (default: the paper's text), `ring`, `ring-passive-link` or `open`.
     pub topology: Topology,
     /// Nodes held at rest (default none).
     pub pinned: Vec<usize>,
@@ -61,7 +61,8 @@ impl Default for BodyConfig {
         let b = BodyParams::default();
         BodyConfig {
             nodes: b.nodes,
-            topology: b.topology,
+            // The paper's text (docs/model.md §1), whatever the library's body default.
+            topology: larvamech::Topology::default(),
             pinned: b.pinned,
         }
     }

@@ -315,7 +315,7 @@ fn out_of_range_values_name_field_value_and_allowed_range() {
         ),
         (
             "[body]\nnodes = 2\n",
-            "body.nodes = 2 is not allowed: the ring topology needs at least 3 nodes",
+            "body.nodes = 2 is not allowed: the rigid topology needs at least 3 nodes",
         ),
         (
             "[body]\nnodes = 1\ntopology = \"open\"\n",

@@ -1395,7 +1395,7 @@ pub(crate) fn fig7a_readings(p: &ReproduceParams) -> Vec<crate::fig7c::EnergyRea
         .map(|d| crate::fig7c::EnergyReading {
             link: p.link,
             d,
-            gamma_fb: p.fig7_gamma_fb,
+            gamma_fb: p.gamma_fb,
             compression: p.compression,
             window: p.fig7_window,
         })
@@ -1450,7 +1450,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
                 .into(),
             measured: format!(
                 "{} link, γ_fb = {}, head pushed back by {}, window {}: d = ∞: d ln ΔE / dβ ≈ {growth:.1} over the upper half of the grid, largest ΔE {inf_top:.3e}; d = {}: largest ΔE {sat_top:.3}",
-                p.link, p.fig7_gamma_fb, p.compression, p.fig7_window, p.fig7_d
+                p.link, p.gamma_fb, p.compression, p.fig7_window, p.fig7_d
             ),
             holds: growth.is_finite() && growth > 5.0 && sat_top < inf_top,
             readings: vec![],
@@ -1461,7 +1461,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
             measured: format!(
                 "{} link, γ_fb = {}, head pushed back by {}, window {}: root of ΔE(β) (bisected to {:e}): d = ∞: {}; d = {}: {}; ΔE changes sign {} time(s) on the d = ∞ grid. The paper's 0.105 depends on its start and window, which it does not state (Fig. 7C: every reading).",
                 p.link,
-                p.fig7_gamma_fb,
+                p.gamma_fb,
                 p.compression,
                 p.fig7_window,
                 search.tol,
@@ -1479,7 +1479,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
         title: "Change in total energy against feedback gain".into(),
         caption: format!(
             "Change in K + U over a window of {} against β, for d = ∞ and d = {}, parameters of Fig. 4A ({} link, γ_fb = {}, head pushed back by {}); the β with ΔE = 0 is the first upward sign change on the grid, bisected to {:e}.",
-            p.fig7_window, p.fig7_d, p.link, p.fig7_gamma_fb, p.compression, search.tol
+            p.fig7_window, p.fig7_d, p.link, p.gamma_fb, p.compression, search.tol
         ),
         comparison: "A diverged run (d = ∞ at high gain) is left out of the curve.".into(),
         parameters: vec![
@@ -1487,7 +1487,7 @@ fn fig7a(p: &ReproduceParams) -> Figure {
             param("beta", format!("0 to {} step {}", search.max, search.step)),
             param("d", format!("inf, {}", p.fig7_d)),
             param("link", p.link),
-            param("gamma_fb", p.fig7_gamma_fb),
+            param("gamma_fb", p.gamma_fb),
             param("compression", p.compression),
         ],
         tables: vec![

@@ -96,11 +96,9 @@ reproduce_params! {
     /// Continuous locomotion (Figs. 6, 7B): in the last fig7_tail_fraction of the window every node slides and the centre of mass advances.
     fig7_tail_fraction: f64 = 0.25,
     /// Head–tail link of the whole-body figures (4A, 4B, 4C, 5A, 5B, 6, 7A, 7B): rigid (the text's constraint), ring (a spring-damper link with a muscle), ring-passive-link (without the muscle) or open.
-    link: Topology = Topology::Ring,
-    /// Forward/backward friction ratio of Figs. 4A, 4B and 6 ("parameters as in Fig. 4A": the caption says 0.9, the text 0.4).
+    link: Topology = Topology::Rigid,
+    /// Forward/backward friction ratio of Figs. 4A, 4B, 6 and 7A ("parameters as in Fig. 4A": the caption says 0.9, the text 0.4).
     gamma_fb: f64 = 0.4,
-    /// Forward/backward friction ratio of Fig. 7A (the caption's 0.9).
-    fig7_gamma_fb: f64 = 0.9,
     /// How the ledger error of the convergence study is normalised: e0+work (by K0 + U0 + |muscle work| + |drive work|) or e0 (by K0 + U0 alone).
     ledger_norm: LedgerNorm = LedgerNorm::E0PlusWork,
     /// Step of the gain grid on which Figs. 6, 7A and 7C look for the first upward sign change of ΔE.

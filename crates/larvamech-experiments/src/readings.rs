@@ -84,7 +84,6 @@ pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::Para
     use larvamech::{Field, ParamError};
     let positive = [
         ("gamma_fb", p.gamma_fb),
-        ("fig7_gamma_fb", p.fig7_gamma_fb),
         ("fig7_root_step", p.fig7_root_step),
         ("fig7_root_max", p.fig7_root_max),
         ("fig7_root_tol", p.fig7_root_tol),
@@ -699,7 +698,7 @@ fn plan(id: &str, p: &crate::ReproduceParams) -> (Vec<Vec<(&'static str, String)
         "fig7a" => (
             product(vec![
                 ("link", links),
-                ("fig7_gamma_fb", nums(&p.fig7c_gamma_fb)),
+                ("gamma_fb", nums(&p.fig7c_gamma_fb)),
                 ("compression", nums(&p.fig7c_compressions)),
                 ("fig7_window", nums(&p.fig7c_windows)),
             ]),

@@ -30,7 +30,6 @@ fn small() -> ReproduceParams {
         fig7_root_step: 0.05,
         fig7c_d: NumList(vec![0.1]),
         fig7c_gamma_fb: NumList(vec![0.4]),
-        fig7_gamma_fb: 0.4,
         link: larvamech::Topology::Rigid,
         fig7c_compressions: NumList(vec![2.0]),
         fig7c_windows: NumList(vec![20.0, 30.0]),

@@ -13,11 +13,11 @@ use std::str::FromStr;
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Topology {
     /// `N` segments: the `N-1` body segments and a spring-damper from head to tail (the paper's
-    /// circulant Eq. 3). The default.
-    #[default]
+    /// circulant Eq. 3 read alone).
     Ring,
     /// `N-1` body segments and the constraint `ẋ_0 = ẋ_{N-1}`, enforced exactly: head and tail
-    /// move as one body of mass 2.
+    /// move as one body of mass 2 (the paper's text; the default, docs/model.md §1).
+    #[default]
     Rigid,
     /// `N-1` body segments and no link between head and tail.
     Open,
