@@ -160,8 +160,9 @@ fn run_batch_inner(
     }
     check_batchable(models)?;
     // Bodies whose controller has no lane form run one by one; the rest share chunks.
-    let (laned, alone): (Vec<usize>, Vec<usize>) =
-        (0..models.len()).partition(|&k| feedback_gain(controllers[k]).is_some());
+    let (laned, alone): (Vec<usize>, Vec<usize>) = (0..models.len()).partition(|&k| {
+        feedback_gain(controllers[k]).is_some() && controllers[k].memory_len(models[k]) == 0
+    });
     let mut results: Vec<Option<RunResult>> = vec![None; models.len()];
     if let Some(&first) = laned.first() {
         let pick = |k: &usize| (models[*k], controllers[*k], initial[*k].clone());
@@ -646,6 +647,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
             t: get(self.origin, l) + steps * self.settings.dt,
             x: lane(&self.now.x, l),
             v: lane(&self.now.v, l),
+            memory: Vec::new(),
         };
         let acc = &self.now.ledger;
         let accumulated = Accumulators {

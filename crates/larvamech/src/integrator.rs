@@ -234,12 +234,13 @@ impl FixedStep {
         self.dt
     }
 
-    /// One pass of the kernel from `now` into `next` at time `t`.
-    fn pass(&mut self, sys: System<'_>, t: f64) -> Outcome<f64> {
+    /// One pass of the kernel from `now` into `next` at time `t`, the controller's memory being
+    /// `memory`.
+    fn pass(&mut self, sys: System<'_>, t: f64, memory: &[f64]) -> Outcome<f64> {
         let model = sys.model;
         if self.law == ControlLaw::General {
             sys.controller
-                .tensions(model, t, &self.now.x, &self.now.v, &mut self.u);
+                .tensions(model, t, &self.now.x, &self.now.v, memory, &mut self.u);
             model.clamp_tensions(&mut self.u);
         }
         if !model.drives().is_empty() {
@@ -284,14 +285,14 @@ impl FixedStep {
 
     /// Whether the current state is at rest. A node the friction table sees that is sliding
     /// settles it at once; otherwise a pass of the kernel is made and its step thrown away.
-    fn at_rest_now(&mut self, sys: System<'_>, t: f64) -> bool {
+    fn at_rest_now(&mut self, sys: System<'_>, t: f64, memory: &[f64]) -> bool {
         let shape = &self.shape;
         let sliding = (0..shape.n).any(|i| {
             let seen = !(shape.pinned[i] || (shape.rigid && i == shape.n - 1));
             let v = self.now.v[i];
             seen && v != 0.0
         });
-        !sliding && self.pass(sys, t).at_rest
+        !sliding && self.pass(sys, t, memory).at_rest
     }
 
     /// Advances on the compact path, if this body and controller have one.
@@ -460,7 +461,7 @@ impl Integrator for FixedStep {
                 }
             }
             if self.n >= target {
-                let at_rest = self.at_rest_now(system, state.t);
+                let at_rest = self.at_rest_now(system, state.t, &state.memory);
                 tally.note_rest(state.t, at_rest);
                 break if stop_at_rest && at_rest {
                     Advance::AtRest
@@ -468,7 +469,7 @@ impl Integrator for FixedStep {
                     Advance::Reached
                 };
             }
-            let out = self.pass(system, state.t);
+            let out = self.pass(system, state.t, &state.memory);
             tally.note_rest(state.t, out.at_rest);
             if stop_at_rest && out.at_rest {
                 break Advance::AtRest;
@@ -481,6 +482,17 @@ impl Integrator for FixedStep {
                 )
             {
                 break Advance::Diverged(d);
+            }
+            // The step is taken: the controller's memory follows it, once (`control.rs`).
+            if !state.memory.is_empty() {
+                system.controller.advance(
+                    system.model,
+                    state.t,
+                    self.dt,
+                    &self.now.x,
+                    &self.now.v,
+                    &mut state.memory,
+                );
             }
             std::mem::swap(&mut self.now, &mut self.next);
             self.n += 1;

@@ -341,6 +341,7 @@ impl<'a> Simulation<'a> {
     ) -> Result<Self, ParamError> {
         settings.validate()?;
         check_state(&model, &initial)?;
+        let initial = with_memory(&model, &*controller, initial)?;
         let integrator = settings
             .scheme
             .integrator(&model, &*controller, &settings)?;
@@ -376,6 +377,27 @@ impl Simulation<'static> {
             settings,
         )
     }
+}
+
+/// `initial` with the controller's memory: its own if it has one (of the right length), else
+/// the controller's initial memory.
+pub(crate) fn with_memory(
+    model: &Model,
+    controller: &dyn Controller,
+    mut initial: State,
+) -> Result<State, ParamError> {
+    let len = controller.memory_len(model);
+    if initial.memory.is_empty() && len > 0 {
+        initial.memory = vec![0.0; len];
+        controller.initial_memory(model, &mut initial.memory);
+    }
+    check(
+        initial.memory.len() == len,
+        Field::Other("initial.memory"),
+        format!("a list of {}", initial.memory.len()),
+        &format!("the controller remembers {len} numbers (or give none to start from its own)"),
+    )?;
+    Ok(initial)
 }
 
 /// Checks that `initial` has one position and one velocity per node of `model`.
@@ -461,7 +483,7 @@ impl Simulation<'_> {
     pub fn tensions(&mut self) -> &[f64] {
         let s = &self.state;
         self.controller
-            .tensions(&self.model, s.t, &s.x, &s.v, &mut self.u);
+            .tensions(&self.model, s.t, &s.x, &s.v, &s.memory, &mut self.u);
         self.model.clamp_tensions(&mut self.u);
         &self.u
     }

@@ -17,6 +17,12 @@ pub struct State {
     pub x: Vec<f64>,
     /// Velocity of every node.
     pub v: Vec<f64>,
+    /// The controller's memory ([`Controller::memory_len`](crate::Controller::memory_len)
+    /// numbers; empty for a memoryless controller). A run started from a state whose memory is
+    /// empty starts its controller from
+    /// [`Controller::initial_memory`](crate::Controller::initial_memory).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub memory: Vec<f64>,
 }
 
 impl State {
@@ -71,7 +77,12 @@ impl State {
                 ),
             )?;
         }
-        Ok(State { t: 0.0, x, v })
+        Ok(State {
+            t: 0.0,
+            x,
+            v,
+            memory: Vec::new(),
+        })
     }
 
     /// The body at rest in its rest shape at `t = 0`.
@@ -81,6 +92,7 @@ impl State {
             t: 0.0,
             x: vec![0.0; n],
             v: vec![0.0; n],
+            memory: Vec::new(),
         }
     }
 

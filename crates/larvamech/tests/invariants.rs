@@ -431,7 +431,7 @@ struct TravellingWave {
 }
 
 impl Controller for TravellingWave {
-    fn tensions(&self, _: &Model, t: f64, _: &[f64], _: &[f64], u: &mut [f64]) {
+    fn tensions(&self, _: &Model, t: f64, _: &[f64], _: &[f64], _: &[f64], u: &mut [f64]) {
         for (j, uj) in u.iter_mut().enumerate() {
             *uj = self.amplitude * (self.omega * t - self.phase_lag * j as f64).sin();
         }

@@ -228,6 +228,7 @@ fn the_batch_validates_like_run() {
         t: 0.0,
         x: vec![0.0; 10],
         v: vec![0.0; 11],
+        memory: vec![],
     };
     let err = run_batch(&refs, &controllers, &[short], RunSettings::default()).unwrap_err();
     assert!(
