@@ -107,7 +107,7 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     for id in &selected {
         bar.set_message(format!("computing {id}"));
         let t0 = Instant::now();
-        let fig = run_figure(id, &params).expect("id was checked");
+        let fig = run_figure(id, &params).map_err(|e| miette!("{id}: {e}"))?;
         let compute = t0.elapsed().as_secs_f64();
         bar.set_message(format!("drawing {id}"));
         write_figure(&dir, &fig)?;

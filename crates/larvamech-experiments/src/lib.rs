@@ -4,96 +4,28 @@
 //! No I/O and no plotting: every figure is a [`Figure`] of [`Panel`]s (named series and heat
 //! maps) plus the [`Table`]s behind it; front ends draw and write them. Sweeps run in parallel
 //! with rayon and collect in input order, so results do not depend on the thread count.
+//!
+//! The crate's layout:
+//!
+//! * [`registry`](crate::registry) — the one list of figure ids and the functions that make
+//!   them; the public entry points [`figure_ids`], [`run_figure`], [`run_figure_cancellable`]
+//!   and [`all_figures`].
+//! * `figures/` — one file per figure or figure family (`fig3.rs` … `fig7.rs`,
+//!   `convergence.rs`): what each figure computes, the claims it checks and its prose.
+//! * `common/` — what several figures share: building and running the paper's bodies
+//!   (with cancellation), grids, measurements on trajectories and curves, tables and panels.
+//! * [`Claim`], [`Figure`] and its parts, [`ReproduceParams`], [`Error`].
 
-mod convergence;
+mod claim;
+mod common;
+mod error;
+mod figure;
 mod figures;
 mod params;
+mod registry;
 
-pub use figures::{Claim, all_figures, figure_ids, run_figure};
+pub use claim::Claim;
+pub use error::Error;
+pub use figure::{Figure, Panel, Series, Table};
 pub use params::ReproduceParams;
-
-/// A table of named numeric columns (the data behind a figure, written as CSV).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    /// File stem, e.g. `fig3a_positions`.
-    pub name: String,
-    /// Column names.
-    pub columns: Vec<String>,
-    /// Rows, each as long as `columns`.
-    pub rows: Vec<Vec<f64>>,
-}
-
-/// One line of a line plot.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Series {
-    /// Legend entry.
-    pub name: String,
-    /// Abscissae.
-    pub x: Vec<f64>,
-    /// Ordinates.
-    pub y: Vec<f64>,
-}
-
-/// One panel of a figure.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Panel {
-    /// Lines on shared axes.
-    Lines {
-        /// Panel title.
-        title: String,
-        /// Axis labels.
-        x_label: String,
-        /// Axis labels.
-        y_label: String,
-        /// The lines.
-        series: Vec<Series>,
-        /// Shaded bands `[lo, hi]` along x, with a label (e.g. the static band).
-        x_bands: Vec<(f64, f64, String)>,
-        /// Vertical marker lines (e.g. normal-mode frequencies).
-        x_marks: Vec<f64>,
-        /// Logarithmic y axis.
-        log_y: bool,
-        /// Logarithmic x axis (drawn with a marker at every point).
-        log_x: bool,
-    },
-    /// A heat map of `values[row][col]` over columns `x` and labelled rows.
-    Heatmap {
-        /// Panel title.
-        title: String,
-        /// Axis label of the columns.
-        x_label: String,
-        /// Axis label of the rows.
-        y_label: String,
-        /// Column coordinates.
-        x: Vec<f64>,
-        /// Column labels for a categorical axis (empty: numeric `x`).
-        columns: Vec<String>,
-        /// Row labels, bottom to top.
-        rows: Vec<String>,
-        /// Values, `rows × x`; NaN means "none" (drawn black).
-        values: Vec<Vec<f64>>,
-        /// Colour-bar label.
-        value_label: String,
-    },
-}
-
-/// A figure of the paper, regenerated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Figure {
-    /// `fig3a`, `fig4c`, …
-    pub id: String,
-    /// A one-line title.
-    pub title: String,
-    /// The paper's caption in our words.
-    pub caption: String,
-    /// What matches the paper and what differs.
-    pub comparison: String,
-    /// The parameters used, as `(name, value)`.
-    pub parameters: Vec<(String, String)>,
-    /// Panels, drawn top to bottom.
-    pub panels: Vec<Panel>,
-    /// The data behind the panels.
-    pub tables: Vec<Table>,
-    /// Claims of the paper this figure checks.
-    pub claims: Vec<Claim>,
-}
+pub use registry::{all_figures, figure_ids, run_figure, run_figure_cancellable};

@@ -1,5 +1,5 @@
 //! Every choice the paper leaves open, as a named parameter with a documented default
-//! (MODEL.md §6, "Unstated amounts").
+//! (docs/model.md §6, "Unstated amounts").
 
 use larvamech::{Field, ParamError, Scheme};
 

@@ -149,7 +149,10 @@ fn every_figure_has_panels_tables_and_consistent_data() {
         }
     }
     assert_eq!(figure_ids().len(), 12);
-    assert!(run_figure("fig99", &p).is_none());
+    assert!(matches!(
+        run_figure("fig99", &p),
+        Err(larvamech_experiments::Error::UnknownFigure { .. })
+    ));
 }
 
 #[test]

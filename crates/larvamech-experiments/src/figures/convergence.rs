@@ -1,13 +1,13 @@
-//! The convergence study: how far the fixed-step schemes of MODEL.md §4 (forward Euler, the
+//! The convergence study: how far the fixed-step schemes of docs/model.md §4 (forward Euler, the
 //! paper's, and semi-implicit Euler) are from the exact event-driven solution, for the paper's
 //! Fig. 4A and Fig. 6 cases, as the time step shrinks — and whether the paper's acceptance test
 //! (ledger balanced within 1 % at `dt = 10⁻³` with forward Euler) holds for its own figures.
 
-use crate::figures::{Claim, body, fmt_list, friction, head_compressed, param, series};
-use crate::{Figure, Panel, ReproduceParams, Series, Table};
+use crate::common::{Ctx, body, fmt_list, friction, head_compressed, param, run_one, series};
+use crate::{Claim, Error, Figure, Panel, Series, Table};
 use larvamech::{
     Controller, Model, ModelParams, NoRecord, Passive, PositiveFeedback, RunResult, RunSettings,
-    Scheme, State, Topology, run,
+    Scheme, State, Topology,
 };
 use rayon::prelude::*;
 
@@ -58,14 +58,14 @@ fn slope(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-fn simulate(case: &Case, p: &ReproduceParams, scheme: Scheme, dt: f64) -> RunResult {
-    let model = Model::new(case.params.clone()).expect("study parameters are valid");
-    let initial = State::new(&model, head_compressed(11, p.compression), vec![0.0; 11])
-        .expect("study start is valid");
+fn simulate(ctx: &Ctx<'_>, case: &Case, scheme: Scheme, dt: f64) -> Result<RunResult, Error> {
+    let p = ctx.p;
+    let model = Model::new(case.params.clone())?;
+    let initial = State::new(&model, head_compressed(11, p.compression), vec![0.0; 11])?;
     let feedback;
     let controller: &dyn Controller = match case.beta {
         Some(beta) => {
-            feedback = PositiveFeedback::new(beta).expect("gain is valid");
+            feedback = PositiveFeedback::new(beta)?;
             &feedback
         }
         None => &Passive,
@@ -79,7 +79,7 @@ fn simulate(case: &Case, p: &ReproduceParams, scheme: Scheme, dt: f64) -> RunRes
         stop_at_rest: false,
         ..RunSettings::default()
     };
-    run(&model, controller, initial, settings, &mut NoRecord).expect("study settings are valid")
+    run_one(ctx, &model, controller, initial, settings, &mut NoRecord)
 }
 
 /// Largest difference in any displacement or velocity.
@@ -103,7 +103,8 @@ struct Row {
     balance_error: f64,
 }
 
-pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
+pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
+    let p = ctx.p;
     let cases = [
         Case {
             label: "Fig. 4A (passive, γ_fb = 0.9)".into(),
@@ -131,8 +132,8 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
     let dts = one_two_five(p.convergence_dt_max, p.convergence_dt_min);
     let exact: Vec<RunResult> = cases
         .par_iter()
-        .map(|c| simulate(c, p, Scheme::Exact, 1e-3))
-        .collect();
+        .map(|c| simulate(ctx, c, Scheme::Exact, 1e-3))
+        .collect::<Result<_, Error>>()?;
     let mut jobs: Vec<(usize, Scheme, f64)> = Vec::new();
     for c in 0..cases.len() {
         for s in Scheme::FIXED_STEP {
@@ -142,8 +143,8 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
     let rows: Vec<Row> = jobs
         .par_iter()
         .map(|&(case, scheme, dt)| {
-            let r = simulate(&cases[case], p, scheme, dt);
-            Row {
+            let r = simulate(ctx, &cases[case], scheme, dt)?;
+            Ok(Row {
                 case,
                 scheme,
                 dt,
@@ -153,9 +154,9 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
                     .abs(),
                 movements: r.movements(),
                 balance_error: r.energy.balance_error,
-            }
+            })
         })
-        .collect();
+        .collect::<Result<_, Error>>()?;
 
     let scheme_index = |s: Scheme| if s == Scheme::Euler { 0.0 } else { 1.0 };
     let select = |case: usize, scheme: Scheme| {
@@ -294,10 +295,10 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
     };
     let pct = |v: f64| format!("{:.3} %", 100.0 * v);
     let euler_ok = (0..cases.len()).all(|c| at(c, Scheme::Euler).balance_error < 0.01);
-    let claim = Claim {
-        id: "euler_ledger_criterion".into(),
-        statement: "The paper accepted forward Euler at dt = 1e-3 because the energy ledger then balanced to within 1 %.".into(),
-        measured: format!(
+    let claim = Claim::new(
+        "euler_ledger_criterion",
+        "The paper accepted forward Euler at dt = 1e-3 because the energy ledger then balanced to within 1 %.",
+        format!(
             "forward Euler at dt = {near}: ledger error {} ({}), {} ({}); final-state error against the exact solution {:.3e} and {:.3e}, movements {} and {} (exact {} and {}). Semi-implicit Euler at the same step: ledger {} and {}, state error {:.3e} and {:.3e}. The exact scheme balances to {:.1e} and {:.1e}.",
             pct(at(0, Scheme::Euler).balance_error),
             cases[0].label,
@@ -316,8 +317,24 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             exact[0].energy.balance_error,
             exact[1].energy.balance_error,
         ),
-        holds: euler_ok,
-    };
+        euler_ok,
+    )
+    .with_value("dt", near)
+    .with_value("euler_ledger_fig4a", at(0, Scheme::Euler).balance_error)
+    .with_value("euler_ledger_fig6", at(1, Scheme::Euler).balance_error)
+    .with_value("euler_movements_fig4a", at(0, Scheme::Euler).movements as f64)
+    .with_value("euler_movements_fig6", at(1, Scheme::Euler).movements as f64)
+    .with_value("exact_movements_fig4a", exact[0].movements() as f64)
+    .with_value("exact_movements_fig6", exact[1].movements() as f64)
+    .with_value("symplectic_ledger_fig4a", at(0, Scheme::Symplectic).balance_error)
+    .with_value("symplectic_ledger_fig6", at(1, Scheme::Symplectic).balance_error)
+    .with_value("exact_ledger_fig4a", exact[0].energy.balance_error)
+    .with_value("exact_ledger_fig6", exact[1].energy.balance_error);
+    let claim = orders.iter().fold(claim, |c, (case, s, o, b)| {
+        let case = if *case == 0 { "fig4a" } else { "fig6" };
+        c.with_value(format!("order_state_{case}_{s}"), *o)
+            .with_value(format!("order_ledger_{case}_{s}"), *b)
+    });
 
     let order_text = orders
         .iter()
@@ -364,7 +381,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             ]
         })
         .collect();
-    Figure {
+    Ok(Figure {
         id: "convergence".into(),
         title: "Convergence of the fixed-step schemes to the exact solution".into(),
         caption: format!(
@@ -431,7 +448,7 @@ pub(crate) fn convergence(p: &ReproduceParams) -> Figure {
             },
         ],
         claims: vec![claim],
-    }
+    })
 }
 
 #[cfg(test)]

@@ -1,0 +1,70 @@
+//! The one list of figures: each id and the function that makes it, in the paper's order.
+//!
+//! Adding a figure is one file under `figures/` (a `pub(crate) fn(&Ctx) -> Result<Figure, Error>`)
+//! and one line in [`FIGURES`].
+
+use crate::common::Ctx;
+use crate::figures::{convergence, fig3, fig4, fig5, fig6, fig7};
+use crate::{Error, Figure, ReproduceParams};
+use std::sync::atomic::AtomicBool;
+
+/// Makes one figure from the parameters, stopping early with [`Error::Cancelled`] when asked.
+pub(crate) type FigureFn = fn(&Ctx<'_>) -> Result<Figure, Error>;
+
+/// Every figure, in the paper's order.
+const FIGURES: &[(&str, FigureFn)] = &[
+    ("fig3a", fig3::fig3a),
+    ("fig3b", fig3::fig3b),
+    ("fig3c", fig3::fig3c),
+    ("fig4a", fig4::fig4a),
+    ("fig4b", fig4::fig4b),
+    ("fig4c", fig4::fig4c),
+    ("fig5a", fig5::fig5a),
+    ("fig5b", fig5::fig5b),
+    ("fig6", fig6::fig6),
+    ("fig7a", fig7::fig7a),
+    ("fig7b", fig7::fig7b),
+    ("convergence", convergence::convergence),
+];
+
+/// The ids of every figure, in order.
+pub fn figure_ids() -> Vec<&'static str> {
+    FIGURES.iter().map(|(id, _)| *id).collect()
+}
+
+/// Regenerates one figure: [`Error::UnknownFigure`] for an unknown id, [`Error::Param`] for a
+/// parameter that is not allowed (checked before any work starts).
+pub fn run_figure(id: &str, p: &ReproduceParams) -> Result<Figure, Error> {
+    run_figure_cancellable(id, p, &AtomicBool::new(false))
+}
+
+/// Regenerates one figure, checking `cancel` throughout: once it is set (from a signal handler,
+/// another thread, a web request), the computation stops within about a second and returns
+/// [`Error::Cancelled`]. A bad parameter is [`Error::Param`], an unknown id
+/// [`Error::UnknownFigure`]; the parameters are validated before any work starts.
+pub fn run_figure_cancellable(
+    id: &str,
+    p: &ReproduceParams,
+    cancel: &AtomicBool,
+) -> Result<Figure, Error> {
+    let f = FIGURES
+        .iter()
+        .find(|(name, _)| *name == id)
+        .map(|(_, f)| f)
+        .ok_or_else(|| Error::UnknownFigure {
+            id: id.to_string(),
+            known: figure_ids().join(", "),
+        })?;
+    p.validate()?;
+    let ctx = Ctx::new(p, cancel);
+    ctx.check()?;
+    f(&ctx)
+}
+
+/// Regenerates every figure, in order.
+pub fn all_figures(p: &ReproduceParams) -> Result<Vec<Figure>, Error> {
+    figure_ids()
+        .into_iter()
+        .map(|id| run_figure(id, p))
+        .collect()
+}
