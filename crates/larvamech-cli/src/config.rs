@@ -233,6 +233,21 @@ pub struct ConfigError {
     label: String,
     #[help]
     help: Option<String>,
+    /// The offending key's config path (`friction.gamma`, `drive[0].omega`), where known.
+    field: Option<String>,
+    /// The message without the file and position in front (what `larvamech serve` returns).
+    reason: String,
+}
+
+impl ConfigError {
+    /// The offending key's config path, where known.
+    pub fn field(&self) -> Option<&str> {
+        self.field.as_deref()
+    }
+    /// The message without the file name and position in front.
+    pub fn reason(&self) -> &str {
+        &self.reason
+    }
 }
 
 impl Config {
@@ -253,6 +268,8 @@ impl Config {
                 label: "here".into(),
                 source_code: NamedSource::new(path.display().to_string(), text.clone()),
                 help: Some("see examples/ for commented configs".into()),
+                field: None,
+                reason: e.message().trim_end().to_string(),
             }
         })?;
         Ok((config, text))
@@ -268,6 +285,8 @@ impl Config {
                 label: "here".into(),
                 source_code: NamedSource::new(path.display().to_string(), text.to_string()),
                 help: Some(help),
+                field: Some(dotted(&path_in_file)),
+                reason: message,
             })?;
 
         let (friction, zeta, muscle_limit) = match &self.dimensional {
@@ -470,8 +489,26 @@ fn locate(path: &Path, text: &str, e: &ParamError) -> miette::Report {
         label: e.allowed.clone(),
         source_code: NamedSource::new(path.display().to_string(), text.to_string()),
         help: None,
+        field: Some(e.field.to_string()),
+        reason: e.to_string(),
     }
     .into()
+}
+
+/// A key path written as in messages: `control.kind`, `drive[0]`.
+fn dotted(path: &[Key]) -> String {
+    let mut out = String::new();
+    for key in path {
+        match key {
+            Key::Name(name) if out.is_empty() => out.push_str(name),
+            Key::Name(name) => {
+                out.push('.');
+                out.push_str(name);
+            }
+            Key::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
 }
 
 /// 1-based line and column of a byte offset.

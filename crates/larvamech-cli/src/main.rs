@@ -11,6 +11,8 @@ mod parquet_out;
 mod plot;
 mod reproduce_cmd;
 mod run_cmd;
+#[cfg(feature = "serve")]
+mod serve;
 mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
@@ -122,6 +124,10 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Serve the explorer: a page to watch a run, change the body and sweep parameters, and its
+    /// JSON API (loopback only unless --bind says otherwise).
+    #[cfg(feature = "serve")]
+    Serve(serve::Options),
 }
 
 fn main() -> ExitCode {
@@ -194,6 +200,8 @@ fn main() -> ExitCode {
             pinned,
             json,
         } => modes_cmd::modes(nodes, topology, pinned, json),
+        #[cfg(feature = "serve")]
+        Command::Serve(opts) => serve::serve(opts),
     };
     match outcome {
         Ok(code) => code,

@@ -30,10 +30,7 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         .map_err(|e| miette::miette!("{e}"))?
         .run(&mut trajectory);
 
-    write_summary(&dir, &config, &result, trajectory.len())?;
-    write_trajectory_csv(&dir, &trajectory)?;
-    write_tensions_csv(&dir, &trajectory)?;
-    write_npz(&dir, &trajectory)?;
+    write_outputs(&dir, &config, &result, &trajectory)?;
 
     match &result.termination {
         Termination::Diverged(d) => {
@@ -117,7 +114,31 @@ fn print_report(r: &RunResult, dir: &Path) {
     println!("results in {}", dir.display());
 }
 
+/// Writes a run's files into `dir`: `summary.json`, `trajectory.csv`, `tensions.csv` and
+/// `trajectory.npz` (also what `larvamech serve` offers for download).
+pub fn write_outputs(
+    dir: &OutDir,
+    config: &Config,
+    result: &RunResult,
+    trajectory: &Trajectory,
+) -> Result<()> {
+    write_summary(dir, config, result, trajectory.len())?;
+    write_trajectory_csv(dir, trajectory)?;
+    write_tensions_csv(dir, trajectory)?;
+    write_npz(dir, trajectory)
+}
+
 fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -> Result<()> {
+    let summary = summary(config, r, samples);
+    dir.write_atomic("summary.json", |f| {
+        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
+        writeln!(f).into_diagnostic()
+    })?;
+    Ok(())
+}
+
+/// The contents of `summary.json`.
+pub fn summary(config: &Config, r: &RunResult, samples: usize) -> serde_json::Value {
     let e = &r.energy;
     let (status, divergence) = match &r.termination {
         Termination::Completed => ("completed", serde_json::Value::Null),
@@ -140,7 +161,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),
         _ => serde_json::Value::Null,
     };
-    let summary = json!({
+    json!({
         "program": "larvamech",
         "version": larvamech::VERSION,
         "status": status,
@@ -169,12 +190,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
             "balance_error": e.balance_error,
         },
         "config": config,
-    });
-    dir.write_atomic("summary.json", |f| {
-        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
-        writeln!(f).into_diagnostic()
-    })?;
-    Ok(())
+    })
 }
 
 fn write_trajectory_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {

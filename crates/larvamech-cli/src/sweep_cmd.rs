@@ -50,7 +50,7 @@ struct Axis {
 }
 
 /// The runs of a sweep: one list of `(path, value)` per run.
-struct Plan {
+pub struct Plan {
     axes: Vec<Axis>,
     runs: Vec<Vec<usize>>,
 }
@@ -369,7 +369,8 @@ fn value_text(v: &toml::Value) -> String {
     }
 }
 
-fn header(plan: &Plan) -> Vec<String> {
+/// The columns of `runs.csv`.
+pub fn header(plan: &Plan) -> Vec<String> {
     std::iter::once("run".to_string())
         .chain(plan.axes.iter().map(|a| a.path.clone()))
         .chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string()))
@@ -444,8 +445,80 @@ fn batched(group: &[Resolved]) -> Option<Vec<RunResult>> {
     larvamech::batch::run_batch(&models, &controllers, &states, s).ok()
 }
 
-/// Runs one body on the one-body path, keeping its trajectory if asked.
-fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Result<Vec<String>> {
+/// Takes the `[sweep]` table out of a sweep file's document and expands it into runs.
+pub fn split(mut base: toml::Table, file: &Path) -> Result<(toml::Table, Plan)> {
+    let sweep = match base.remove("sweep") {
+        Some(toml::Value::Table(t)) => t,
+        Some(_) => return Err(miette!("{}: `sweep` must be a table", file.display())),
+        None => {
+            return Err(miette!(
+                "{}: no [sweep] table; add one naming the parameters to vary",
+                file.display()
+            ));
+        }
+    };
+    let plan = plan(&sweep).map_err(|e| miette!("{}: {e}", file.display()))?;
+    Ok((base, plan))
+}
+
+/// Every run's config, validated (before any run starts).
+pub fn resolve_runs(
+    base: &toml::Table,
+    plan: &Plan,
+    file: &Path,
+    text: &str,
+) -> Result<Vec<Resolved>> {
+    (0..plan.runs.len())
+        .map(|k| run_config(base, plan, k, file, text))
+        .collect()
+}
+
+/// The runs of one chunk as groups `(first, end)`: groups of four batches' worth share the
+/// batched engine (so that it can refill a lane whose body came to rest with the next body of
+/// its group); runs that keep a trajectory go one by one.
+pub fn groups(next: usize, upto: usize, keep: bool) -> Vec<(usize, usize)> {
+    let lanes = 4 * larvamech::batch::LANES;
+    if keep {
+        (next..upto).map(|k| (k, k + 1)).collect()
+    } else {
+        (next..upto)
+            .step_by(lanes)
+            .map(|k| (k, (k + lanes).min(upto)))
+            .collect()
+    }
+}
+
+/// Runs per chunk (between two rewrites of the table).
+pub fn chunk_len() -> usize {
+    2 * 4 * larvamech::batch::LANES * rayon::current_num_threads().max(1)
+}
+
+/// The rows of runs `a..b`: on the batched engine when the group can share it (its results
+/// are bit for bit those of the one-body path), else one by one, writing each trajectory into
+/// `keep` if given.
+pub fn group_rows(
+    resolved: &[Resolved],
+    plan: &Plan,
+    (a, b): (usize, usize),
+    keep: Option<&OutDir>,
+) -> Result<Vec<Vec<String>>> {
+    let group = &resolved[a..b];
+    Ok(match batched(group) {
+        Some(results) => results
+            .iter()
+            .enumerate()
+            .map(|(i, r)| row_fields(a + i, plan, r))
+            .collect(),
+        None => group
+            .iter()
+            .enumerate()
+            .map(|(i, r)| single(r, a + i, plan, keep))
+            .collect::<Result<Vec<_>>>()?,
+    })
+}
+
+/// Runs one body on the one-body path, keeping its trajectory in `keep` if given.
+fn single(r: &Resolved, k: usize, plan: &Plan, keep: Option<&OutDir>) -> Result<Vec<String>> {
     let sim = Simulation::new(
         &r.model,
         r.controller.as_ref(),
@@ -453,7 +526,7 @@ fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Resu
         r.settings,
     )
     .map_err(|e| miette!("run {k}: {e}"))?;
-    let result = if keep {
+    let result = if let Some(dir) = keep {
         let mut tr = Trajectory::new(&r.model);
         let result = sim.run(&mut tr);
         let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
@@ -469,23 +542,11 @@ fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Resu
 pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     let text = std::fs::read_to_string(opts.file)
         .map_err(|e| miette!("cannot read the sweep file {}: {e}", opts.file.display()))?;
-    let mut base: toml::Table =
+    let document: toml::Table =
         toml::from_str(&text).map_err(|e| miette!("{}: {}", opts.file.display(), e.message()))?;
-    let sweep = match base.remove("sweep") {
-        Some(toml::Value::Table(t)) => t,
-        Some(_) => return Err(miette!("{}: `sweep` must be a table", opts.file.display())),
-        None => {
-            return Err(miette!(
-                "{}: no [sweep] table; add one naming the parameters to vary",
-                opts.file.display()
-            ));
-        }
-    };
-    let plan = plan(&sweep).map_err(|e| miette!("{}: {e}", opts.file.display()))?;
+    let (base, plan) = split(document, opts.file)?;
     // Validate every run before starting any.
-    let resolved: Vec<Resolved> = (0..plan.runs.len())
-        .map(|k| run_config(&base, &plan, k, opts.file, &text))
-        .collect::<Result<_>>()?;
+    let resolved = resolve_runs(&base, &plan, opts.file, &text)?;
 
     if opts.keep_trajectories {
         for r in &resolved {
@@ -527,38 +588,16 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     // chunk, runs that can share the batched engine (same body layout, step, duration and
     // stopping; passive or feedback control; no trajectories kept) go through it in groups; its
     // results are bit for bit those of the one-body path, so the table does not depend on it.
-    // Groups of four chunks' worth, so that the batched engine can refill a lane whose body
-    // came to rest with the next body of its group.
-    let lanes = 4 * larvamech::batch::LANES;
-    let chunk = 2 * lanes * rayon::current_num_threads().max(1);
+    let chunk = chunk_len();
+    let keep = opts.keep_trajectories.then_some(&dir);
     let mut next = start;
     while next < end && !interrupted.load(Ordering::SeqCst) {
         let upto = (next + chunk).min(end);
-        let groups: Vec<(usize, usize)> = if opts.keep_trajectories {
-            (next..upto).map(|k| (k, k + 1)).collect()
-        } else {
-            (next..upto)
-                .step_by(lanes)
-                .map(|k| (k, (k + lanes).min(upto)))
-                .collect()
-        };
-        let results: Vec<Result<Vec<Vec<String>>>> = groups
+        let results: Vec<Result<Vec<Vec<String>>>> = groups(next, upto, opts.keep_trajectories)
             .into_par_iter()
-            .map(|(a, b)| {
-                let group = &resolved[a..b];
-                let rows = match batched(group) {
-                    Some(results) => results
-                        .iter()
-                        .enumerate()
-                        .map(|(i, r)| row_fields(a + i, &plan, r))
-                        .collect(),
-                    None => group
-                        .iter()
-                        .enumerate()
-                        .map(|(i, r)| single(r, a + i, &plan, &dir, opts.keep_trajectories))
-                        .collect::<Result<Vec<_>>>()?,
-                };
-                bar.inc((b - a) as u64);
+            .map(|g| {
+                let rows = group_rows(&resolved, &plan, g, keep)?;
+                bar.inc((g.1 - g.0) as u64);
                 Ok(rows)
             })
             .collect();
