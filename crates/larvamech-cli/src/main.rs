@@ -176,18 +176,7 @@ fn main() -> ExitCode {
             dt_max,
             dt_min,
             t_end,
-        } => reproduce_cmd::reproduce(reproduce_cmd::Options {
-            figures: &["convergence".to_string()],
-            out: &out,
-            force,
-            quiet,
-            set: &[
-                format!("convergence_dt_max={dt_max}"),
-                format!("convergence_dt_min={dt_min}"),
-                format!("convergence_t_end={t_end}"),
-            ],
-            params_file: None,
-        }),
+        } => reproduce_cmd::convergence(&out, force, quiet, (dt_max, dt_min, t_end)),
         Command::Modes {
             nodes,
             topology,

@@ -5,14 +5,23 @@ use crate::output::OutDir;
 use crate::plot;
 use base64::Engine;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use larvamech_experiments::{Figure, ReproduceParams, Table, figure_ids, run_figure};
+use larvamech_experiments::{
+    Error, Figure, ReproduceParams, Table, figure_ids, run_figure_cancellable,
+};
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// The flag of a run nobody cancels.
+static NEVER: AtomicBool = AtomicBool::new(false);
+
+/// The exit code of a run stopped by a signal (128 + SIGINT), as a shell reports it.
+pub const CANCELLED: u8 = 130;
 
 /// Options of `reproduce`.
 pub struct Options<'a> {
@@ -30,7 +39,8 @@ pub struct Options<'a> {
     pub params_file: Option<&'a Path>,
 }
 
-/// Resolves the parameters from a file and `--set` overrides.
+/// Resolves the parameters from a file and `--set` overrides, each checked against its range as
+/// it is read, then all of them against each other: before any work starts.
 fn resolve_params(opts: &Options<'_>) -> Result<ReproduceParams> {
     let mut params = ReproduceParams::default();
     if let Some(path) = opts.params_file {
@@ -65,11 +75,58 @@ fn resolve_params(opts: &Options<'_>) -> Result<ReproduceParams> {
             .set(name.trim(), value)
             .map_err(|e| miette!("--set: {e}"))?;
     }
+    params.validate().map_err(|e| miette!("{e}"))?;
     Ok(params)
+}
+
+/// `larvamech convergence`: the convergence study alone, from its three flags
+/// `(--dt-max, --dt-min, --t-end)`. Errors name the flags, not the parameters behind them.
+pub fn convergence(
+    out: &Path,
+    force: bool,
+    quiet: bool,
+    flags: (f64, f64, f64),
+) -> Result<ExitCode> {
+    convergence_cancellable(out, force, quiet, flags, &NEVER)
+}
+
+/// [`convergence`], stopping once `cancel` is set, as [`reproduce_cancellable`] does.
+pub fn convergence_cancellable(
+    out: &Path,
+    force: bool,
+    quiet: bool,
+    (dt_max, dt_min, t_end): (f64, f64, f64),
+    cancel: &AtomicBool,
+) -> Result<ExitCode> {
+    const FLAGS: [(&str, &str); 3] = [
+        ("convergence_dt_max", "--dt-max"),
+        ("convergence_dt_min", "--dt-min"),
+        ("convergence_t_end", "--t-end"),
+    ];
+    let as_flags = |e: larvamech::ParamError| {
+        let text = FLAGS
+            .iter()
+            .fold(e.to_string(), |t, (name, flag)| t.replace(name, flag));
+        miette!("{text}")
+    };
+    let mut params = ReproduceParams::default();
+    for ((name, _), value) in FLAGS.iter().zip([dt_max, dt_min, t_end]) {
+        // `{:?}` writes the value as given (1e-5, not 0.00001).
+        params.set(name, &format!("{value:?}")).map_err(as_flags)?;
+    }
+    params.validate().map_err(as_flags)?;
+    produce(&["convergence"], &params, out, force, quiet, cancel)
 }
 
 /// Runs the reproduction.
 pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
+    reproduce_cancellable(opts, &NEVER)
+}
+
+/// Runs the reproduction, stopping within about a second once `cancel` is set (e.g. by a
+/// SIGINT handler): the figures finished so far stay written, each whole; no claims or report
+/// are written, and the exit code is [`CANCELLED`].
+pub fn reproduce_cancellable(opts: Options<'_>, cancel: &AtomicBool) -> Result<ExitCode> {
     let known = figure_ids();
     for f in opts.figures {
         if !known.contains(&f.as_str()) {
@@ -89,10 +146,22 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
             .collect()
     };
     let params = resolve_params(&opts)?;
-    let dir = OutDir::prepare(opts.out, opts.force)?;
+    produce(&selected, &params, opts.out, opts.force, opts.quiet, cancel)
+}
+
+/// Computes, draws and writes the `selected` figures, then the claims and the report.
+fn produce(
+    selected: &[&str],
+    params: &ReproduceParams,
+    out: &Path,
+    force: bool,
+    quiet: bool,
+    cancel: &AtomicBool,
+) -> Result<ExitCode> {
+    let dir = OutDir::prepare(out, force)?;
 
     let bar = ProgressBar::new(selected.len() as u64);
-    if opts.quiet {
+    if quiet {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
     bar.set_style(
@@ -104,10 +173,25 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     let started = Instant::now();
     let mut figures = Vec::new();
     let mut timings = Vec::new();
-    for id in &selected {
+    let interrupted = |done: usize| {
+        eprintln!(
+            "interrupted: {done} of {} figure(s) written into {}; no claims or report",
+            selected.len(),
+            dir.path().display()
+        );
+        Ok(ExitCode::from(CANCELLED))
+    };
+    for id in selected {
         bar.set_message(format!("computing {id}"));
         let t0 = Instant::now();
-        let fig = run_figure(id, &params).map_err(|e| miette!("{id}: {e}"))?;
+        let fig = match run_figure_cancellable(id, params, cancel) {
+            Ok(fig) => fig,
+            Err(Error::Cancelled) => {
+                bar.finish_and_clear();
+                return interrupted(figures.len());
+            }
+            Err(e) => return Err(miette!("{id}: {e}")),
+        };
         let compute = t0.elapsed().as_secs_f64();
         bar.set_message(format!("drawing {id}"));
         write_figure(&dir, &fig)?;
@@ -121,10 +205,13 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     }
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
+    if cancel.load(Ordering::Relaxed) {
+        return interrupted(figures.len());
+    }
 
     write_claims(&dir, &figures)?;
-    write_report(&dir, &figures, &params, &timings, elapsed)?;
-    if !opts.quiet {
+    write_report(&dir, &figures, params, &timings, elapsed)?;
+    if !quiet {
         let claims: Vec<_> = figures.iter().flat_map(|f| &f.claims).collect();
         println!(
             "{} figure(s) in {:.1} s; {} of {} claims confirmed",
@@ -328,18 +415,20 @@ fn write_report(
         let _ = write!(html, "<tr><td>{id}</td><td>{c:.2}</td><td>{d:.2}</td></tr>");
         let _ = writeln!(md, "| {id} | {c:.2} | {d:.2} |");
     }
-    html.push_str("</table>\n<h3>Parameters (defaults unless overridden)</h3>\n<table><tr><th>name</th><th>value</th><th>meaning</th></tr>");
+    html.push_str("</table>\n<h3>Parameters (defaults unless overridden)</h3>\n<table><tr><th>name</th><th>value</th><th>allowed</th><th>meaning</th></tr>");
     let _ = writeln!(
         md,
-        "\n### Parameters (defaults unless overridden)\n\n| name | value | meaning |\n|---|---|---|"
+        "\n### Parameters (defaults unless overridden)\n\n| name | value | allowed | meaning |\n|---|---|---|---|"
     );
     for (name, value, doc) in params.entries() {
+        let allowed = ReproduceParams::allowed(name).map_or(String::new(), |a| a.to_string());
         let _ = write!(
             html,
-            "<tr><td><code>{name}</code></td><td>{value}</td><td>{}</td></tr>",
+            "<tr><td><code>{name}</code></td><td>{value}</td><td>{}</td><td>{}</td></tr>",
+            html_escape(&allowed),
             html_escape(doc)
         );
-        let _ = writeln!(md, "| `{name}` | {value} | {doc} |");
+        let _ = writeln!(md, "| `{name}` | {value} | {allowed} | {doc} |");
     }
     html.push_str("</table>\n</body></html>\n");
     dir.write_atomic("report.html", |f| {

@@ -196,10 +196,132 @@ fn one_figure_alone_and_bad_requests() {
         .failure()
         .code(2)
         .stderr(predicate::str::contains(
-            "fig7_window = -3 is not allowed: must be finite and > 0",
+            "fig7_window = -3 is not allowed: must be a number in (0, 1000000]",
         ));
     reproduce(&tmp.path().join("z"), &["--set", "nonsense"], "2")
         .failure()
         .code(2)
         .stderr(predicate::str::contains("write --set name=value"));
+}
+
+/// `reproduce --set` refuses, before any work starts, every value a figure could not run
+/// with: exit 2, naming the parameter, the value and the range.
+#[test]
+fn set_values_are_checked_against_their_ranges_before_any_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &str)] = &[
+        // Reached a simulation and panicked (a ParamError unwrapped in figure code).
+        (
+            "fig5_amplitude=inf",
+            "fig5_amplitude = inf is not allowed: must be a number in (0, 1000000]",
+        ),
+        (
+            "fig6_gamma_fb=0",
+            "fig6_gamma_fb = 0 is not allowed: must be a number in (0, 100]",
+        ),
+        (
+            "fig5b_gamma_fb=0",
+            "fig5b_gamma_fb = 0 is not allowed: must be a number in (0, 100]",
+        ),
+        // Grids with no upper bound.
+        (
+            "fig5_points=100000000000",
+            "fig5_points = 100000000000 is not allowed: must be a whole number in [2, 1000000]",
+        ),
+        (
+            "fig4c_zeta_step=1e-9",
+            "fig4c_zeta_step = 1e-9 is not allowed: the figure's grid would be",
+        ),
+        // A duration that implies more steps than `run` allows.
+        (
+            "fig4_t_end=1e6 --set dt=1e-7",
+            "fig4_t_end = 1000000.0 is not allowed: the longest run would take",
+        ),
+        (
+            "scheme=foo",
+            "scheme = foo is not allowed: must be one of euler, symplectic, exact",
+        ),
+        (
+            "fig7_tail_fraction=nan",
+            "fig7_tail_fraction = nan is not allowed: must be a number in (0, 1]",
+        ),
+    ];
+    for (k, (set, message)) in cases.iter().enumerate() {
+        let mut args = vec!["--quiet"];
+        for part in set.split(" --set ") {
+            args.push("--set");
+            args.push(part);
+        }
+        let out = tmp.path().join(format!("case{k}"));
+        Command::cargo_bin("larvamech")
+            .unwrap()
+            .arg("reproduce")
+            .arg("--out")
+            .arg(&out)
+            .args(&args)
+            .timeout(std::time::Duration::from_secs(30))
+            .assert()
+            .failure()
+            .code(2)
+            .stderr(predicate::str::contains(*message));
+        assert!(!out.exists(), "{set}: nothing is written before the check");
+    }
+}
+
+/// Two parameters set in an order where the first alone conflicts with the other's default
+/// are accepted: the parameters are checked against each other once all are set.
+#[test]
+fn set_values_are_checked_against_each_other_once_all_are_set() {
+    let tmp = tempfile::tempdir().unwrap();
+    Command::cargo_bin("larvamech")
+        .unwrap()
+        .arg("reproduce")
+        .arg("fig3b")
+        .arg("--quiet")
+        .arg("--out")
+        .arg(tmp.path().join("ok"))
+        .args([
+            "--set",
+            "fig5_omega_min=3",
+            "--set",
+            "fig5_omega_max=4",
+            "--set",
+            "fig3_t_end=5",
+        ])
+        .assert()
+        .success();
+}
+
+/// `convergence` names its flags, and the value given.
+#[test]
+fn convergence_errors_name_the_flag_and_the_value_given() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--dt-max", "1e-6"],
+            "--dt-max = 1e-6 is not allowed: must be at least --dt-min = 1e-5",
+        ),
+        (
+            &["--dt-min", "0"],
+            "--dt-min = 0.0 is not allowed: must be a number in (0, 1]",
+        ),
+        (
+            &["--t-end", "0.01"],
+            "--t-end = 0.01 is not allowed: must be at least --dt-max = 0.1",
+        ),
+    ];
+    for (k, (args, message)) in cases.iter().enumerate() {
+        let out = tmp.path().join(format!("c{k}"));
+        Command::cargo_bin("larvamech")
+            .unwrap()
+            .arg("convergence")
+            .arg("--out")
+            .arg(&out)
+            .args(*args)
+            .assert()
+            .failure()
+            .code(2)
+            .stderr(predicate::str::contains(*message))
+            .stderr(predicate::str::contains("convergence_").not());
+    }
 }

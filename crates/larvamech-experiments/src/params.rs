@@ -1,12 +1,150 @@
-//! Every choice the paper leaves open, as a named parameter with a documented default
-//! (docs/model.md §6, "Unstated amounts").
+//! Every choice the paper leaves open, as a named parameter with a documented default and a
+//! documented allowed range, declared together (docs/model.md §6, "Unstated amounts").
+//!
+//! A value is checked twice over, before any work starts: [`ReproduceParams::set`] against the
+//! parameter's own range, [`ReproduceParams::validate`] against the others (a grid's ends, the
+//! steps a duration implies, the runs a grid implies). The limits on size are those of the
+//! command line's `run` and `sweep`: at most 10¹² steps per run (the library's), at most 4 GiB
+//! of recorded trajectory, at most 10⁷ runs in one figure.
 
 use larvamech::{Field, ParamError, Scheme};
+use std::fmt;
+
+/// Most fixed steps one run may take (the library's limit, `RunSettings::validate`).
+pub const MAX_STEPS: f64 = 1e12;
+/// Most bytes of trajectory a figure may hold in memory (the limit of `larvamech run`).
+pub const MAX_RECORDING_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+/// Most runs one figure's grid may ask for (the limit of `larvamech sweep`).
+pub const MAX_RUNS: f64 = 1e7;
+
+/// What values a parameter allows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Allowed {
+    /// A number between `lo` and `hi`, each end included or not; an infinite end that is
+    /// included means infinity itself is allowed (e.g. `d = inf`, no saturation). NaN never is.
+    Number {
+        /// Lower end.
+        lo: f64,
+        /// Whether `lo` itself is allowed.
+        lo_included: bool,
+        /// Upper end.
+        hi: f64,
+        /// Whether `hi` itself is allowed.
+        hi_included: bool,
+    },
+    /// A whole number in `[lo, hi]`.
+    Count {
+        /// Smallest.
+        lo: usize,
+        /// Largest.
+        hi: usize,
+    },
+    /// One of the integration schemes.
+    Scheme,
+}
+
+/// `(lo, hi]`.
+const fn above(lo: f64, hi: f64) -> Allowed {
+    Allowed::Number {
+        lo,
+        lo_included: false,
+        hi,
+        hi_included: true,
+    }
+}
+
+/// `[lo, hi]`.
+const fn within(lo: f64, hi: f64) -> Allowed {
+    Allowed::Number {
+        lo,
+        lo_included: true,
+        hi,
+        hi_included: true,
+    }
+}
+
+/// `[lo, inf]`, infinity included.
+const fn at_least(lo: f64) -> Allowed {
+    within(lo, f64::INFINITY)
+}
+
+/// `[lo, hi]` whole numbers.
+const fn count(lo: usize, hi: usize) -> Allowed {
+    Allowed::Count { lo, hi }
+}
+
+impl Allowed {
+    /// Whether `v` (the parameter's value as a number; `None` for a scheme) is allowed.
+    fn admits(&self, v: Option<f64>) -> bool {
+        match (*self, v) {
+            (Allowed::Scheme, _) => true,
+            (_, None) => false,
+            (
+                Allowed::Number {
+                    lo,
+                    lo_included,
+                    hi,
+                    hi_included,
+                },
+                Some(v),
+            ) => {
+                let above_lo = if lo_included { v >= lo } else { v > lo };
+                let below_hi = if hi_included { v <= hi } else { v < hi };
+                !v.is_nan() && above_lo && below_hi
+            }
+            (Allowed::Count { lo, hi }, Some(v)) => v >= lo as f64 && v <= hi as f64,
+        }
+    }
+}
+
+impl fmt::Display for Allowed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Allowed::Number {
+                lo,
+                lo_included,
+                hi,
+                hi_included,
+            } => write!(
+                f,
+                "a number in {}{lo}, {hi}{}",
+                if lo_included { "[" } else { "(" },
+                if hi_included { "]" } else { ")" }
+            ),
+            Allowed::Count { lo, hi } => write!(f, "a whole number in [{lo}, {hi}]"),
+            Allowed::Scheme => f.write_str("one of euler, symplectic, exact"),
+        }
+    }
+}
+
+/// A parameter's value as a number, for its range check.
+trait AsNumber {
+    fn as_number(&self) -> Option<f64>;
+}
+
+impl AsNumber for f64 {
+    fn as_number(&self) -> Option<f64> {
+        Some(*self)
+    }
+}
+
+impl AsNumber for usize {
+    fn as_number(&self) -> Option<f64> {
+        Some(*self as f64)
+    }
+}
+
+impl AsNumber for Scheme {
+    fn as_number(&self) -> Option<f64> {
+        None
+    }
+}
 
 macro_rules! reproduce_params {
-    ($( $(#[doc = $doc:literal])* $name:ident : $ty:ty = $default:expr ),* $(,)?) => {
+    ($( $(#[doc = $doc:literal])* $name:ident : $ty:ty = $default:expr, in $allowed:expr ),* $(,)?) => {
         /// The open choices of the reproduction. Each can be overridden by name
-        /// ([`ReproduceParams::set`]); [`ReproduceParams::entries`] lists them for the report.
+        /// ([`ReproduceParams::set`]); [`ReproduceParams::entries`] lists them for the report,
+        /// [`ReproduceParams::allowed`] gives each one's range.
         #[derive(Debug, Clone, PartialEq)]
         pub struct ReproduceParams {
             $( $(#[doc = $doc])* pub $name: $ty, )*
@@ -24,20 +162,55 @@ macro_rules! reproduce_params {
                 vec![ $( (stringify!($name), self.$name.to_string(), concat!($($doc),*).trim()), )* ]
             }
 
-            /// Sets the parameter `name` from its text form.
+            /// The values parameter `name` allows, or `None` for an unknown name.
+            pub fn allowed(name: &str) -> Option<Allowed> {
+                match name {
+                    $( stringify!($name) => Some($allowed), )*
+                    _ => None,
+                }
+            }
+
+            /// Every parameter's name, in declaration order.
+            pub fn names() -> &'static [&'static str] {
+                &[$(stringify!($name)),*]
+            }
+
+            /// Sets the parameter `name` from its text form, checked against its own range
+            /// ([`ReproduceParams::allowed`]); [`ReproduceParams::validate`] checks the
+            /// parameters against each other once all are set.
             pub fn set(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
                 match name {
                     $( stringify!($name) => {
-                        self.$name = value.trim().parse::<$ty>().map_err(|_| {
-                            ParamError::new(Field::Other(stringify!($name)), value, concat!("must parse as ", stringify!($ty)))
-                        })?;
+                        let allowed: Allowed = $allowed;
+                        let refuse = || ParamError::new(Field::Other(stringify!($name)), value.trim(), format!("must be {allowed}"));
+                        let v = value.trim().parse::<$ty>().map_err(|_| refuse())?;
+                        if !allowed.admits(v.as_number()) {
+                            return Err(refuse());
+                        }
+                        self.$name = v;
+                        Ok(())
                     } )*
-                    _ => {
-                        let known: Vec<&str> = vec![$(stringify!($name)),*];
-                        return Err(ParamError::new(Field::Other("parameter"), name, format!("unknown parameter; known: {}", known.join(", "))));
-                    }
+                    _ => Err(ParamError::new(
+                        Field::Other("parameter"),
+                        name,
+                        format!("unknown parameter; known: {}", Self::names().join(", ")),
+                    )),
                 }
-                self.validate()
+            }
+
+            /// Checks every value against its own range.
+            fn check_ranges(&self) -> Result<(), ParamError> {
+                $(
+                    let allowed: Allowed = $allowed;
+                    if !allowed.admits(self.$name.as_number()) {
+                        return Err(ParamError::new(
+                            Field::Other(stringify!($name)),
+                            &self.$name,
+                            format!("must be {allowed}"),
+                        ));
+                    }
+                )*
+                Ok(())
             }
         }
     };
@@ -45,155 +218,222 @@ macro_rules! reproduce_params {
 
 reproduce_params! {
     /// Integration scheme of every figure's runs: symplectic, euler (the paper's) or exact (the convergence study always runs all three).
-    scheme: Scheme = Scheme::Symplectic,
+    scheme: Scheme = Scheme::Symplectic, in Allowed::Scheme,
     /// Time step of every fixed-step run except the resonance sweeps (with scheme = exact, the sample interval is dt × the figure's stride).
-    dt: f64 = 1e-3,
+    dt: f64 = 1e-3, in above(0.0, 0.1),
     /// Displacement of the free node at the start of Fig. 3 (released from ±this).
-    fig3_start: f64 = 2.0,
+    fig3_start: f64 = 2.0, in above(0.0, 100.0),
     /// Duration of the Fig. 3 runs.
-    fig3_t_end: f64 = 30.0,
+    fig3_t_end: f64 = 30.0, in above(0.0, 1e6),
     /// How far the head node is pushed back at the start of Figs. 4, 6 and 7 ("almost fully compressed").
-    compression: f64 = 2.0,
+    compression: f64 = 2.0, in above(0.0, 100.0),
     /// Duration of the Fig. 4A/4B and Fig. 6 runs.
-    fig4_t_end: f64 = 60.0,
+    fig4_t_end: f64 = 60.0, in above(0.0, 1e6),
     /// Step of the damping grid of Fig. 4C (from 0 to fig4c_zeta_max).
-    fig4c_zeta_step: f64 = 0.05,
+    fig4c_zeta_step: f64 = 0.05, in above(0.0, 100.0),
     /// Largest damping ratio of Fig. 4C.
-    fig4c_zeta_max: f64 = 2.0,
+    fig4c_zeta_max: f64 = 2.0, in within(0.0, 100.0),
     /// Longest a Fig. 4C wave may run before its movements are counted (overdamped waves never stop exactly).
-    fig4c_t_max: f64 = 100.0,
+    fig4c_t_max: f64 = 100.0, in above(0.0, 1e6),
     /// Lowest drive frequency of Fig. 5.
-    fig5_omega_min: f64 = 0.05,
+    fig5_omega_min: f64 = 0.05, in above(0.0, 100.0),
     /// Highest drive frequency of Fig. 5.
-    fig5_omega_max: f64 = 2.2,
+    fig5_omega_max: f64 = 2.2, in above(0.0, 100.0),
     /// Number of drive frequencies of Fig. 5.
-    fig5_points: usize = 120,
+    fig5_points: usize = 120, in count(2, 1_000_000),
     /// Drive cycles averaged over at each frequency (the paper: 100).
-    fig5_cycles: f64 = 100.0,
+    fig5_cycles: f64 = 100.0, in above(0.0, 1e6),
     /// Time step of the resonance sweeps.
-    fig5_dt: f64 = 5e-3,
+    fig5_dt: f64 = 5e-3, in above(0.0, 0.1),
     /// Drive amplitude F on the tail.
-    fig5_amplitude: f64 = 1.0,
+    fig5_amplitude: f64 = 1.0, in above(0.0, 1e6),
     /// Forward/backward friction ratio of Fig. 5B (with gamma = 0.9, gamma_ks = 0.1).
-    fig5b_gamma_fb: f64 = 0.4,
+    fig5b_gamma_fb: f64 = 0.4, in above(0.0, 100.0),
     /// Feedback gain of Fig. 6.
-    fig6_beta: f64 = 0.105,
+    fig6_beta: f64 = 0.105, in within(0.0, 100.0),
     /// Muscle limit d of Fig. 6 (the paper does not state it; inf = no saturation).
-    fig6_d: f64 = 0.1,
+    fig6_d: f64 = 0.1, in at_least(0.0),
     /// Forward/backward friction ratio of Fig. 6 ("as in Fig. 4A": the caption says 0.9, the text 0.4; with 0.9 and d = 0.1 the middle segments never move).
-    fig6_gamma_fb: f64 = 0.4,
+    fig6_gamma_fb: f64 = 0.4, in above(0.0, 100.0),
     /// Window over which Fig. 7 measures the change in total energy.
-    fig7_window: f64 = 40.0,
+    fig7_window: f64 = 40.0, in above(0.0, 1e6),
     /// Largest gain of the Fig. 7 sweeps.
-    fig7_beta_max: f64 = 0.4,
+    fig7_beta_max: f64 = 0.4, in above(0.0, 100.0),
     /// Number of gains on the Fig. 7A grid.
-    fig7_points: usize = 41,
+    fig7_points: usize = 41, in count(2, 1_000_000),
     /// Saturating muscle limit of Fig. 7A.
-    fig7_d: f64 = 0.1,
+    fig7_d: f64 = 0.1, in at_least(0.0),
     /// Muscle limit d of Fig. 7B (inf = no saturation).
-    fig7b_d: f64 = f64::INFINITY,
+    fig7b_d: f64 = f64::INFINITY, in at_least(0.0),
     /// Continuous locomotion (Figs. 6, 7B): in the last fig7_tail_fraction of the window every node slides and the centre of mass advances.
-    fig7_tail_fraction: f64 = 0.25,
+    fig7_tail_fraction: f64 = 0.25, in above(0.0, 1.0),
     /// Largest time step of the convergence study (steps run 1, 2, 5 per decade down to convergence_dt_min).
-    convergence_dt_max: f64 = 1e-1,
+    convergence_dt_max: f64 = 1e-1, in above(0.0, 1.0),
     /// Smallest time step of the convergence study.
-    convergence_dt_min: f64 = 1e-5,
+    convergence_dt_min: f64 = 1e-5, in above(0.0, 1.0),
     /// Observed orders are fitted over the steps at most this large (the asymptotic range).
-    convergence_fit_dt_max: f64 = 2e-4,
+    convergence_fit_dt_max: f64 = 2e-4, in above(0.0, 1.0),
     /// Duration of the convergence study's runs (its errors are of the state at this time).
-    convergence_t_end: f64 = 40.0,
+    convergence_t_end: f64 = 40.0, in above(0.0, 1e6),
 }
 
+/// Floats per recorded sample of an 11-node, 11-segment body (`t`, `x`, `v`, `u`).
+const SAMPLE_FLOATS: f64 = 1.0 + 11.0 + 11.0 + 11.0;
+/// Trajectories one figure records at once (Fig. 4A's four runs).
+const RECORDED_AT_ONCE: f64 = 4.0;
+/// Every recorded run samples every this many steps.
+const RECORD_STRIDE: f64 = 10.0;
+
 impl ReproduceParams {
-    /// Checks every value.
+    /// Checks every value against its range, then the parameters against each other, so that
+    /// nothing a figure builds from them can fail or run away. A conflict between two parameters
+    /// is blamed on the one that differs from its default (the one the caller set).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let positive = [
-            ("dt", self.dt),
-            ("fig3_start", self.fig3_start),
-            ("fig3_t_end", self.fig3_t_end),
-            ("compression", self.compression),
-            ("fig4_t_end", self.fig4_t_end),
-            ("fig4c_zeta_step", self.fig4c_zeta_step),
-            ("fig4c_t_max", self.fig4c_t_max),
-            ("fig5_omega_min", self.fig5_omega_min),
-            ("fig5_cycles", self.fig5_cycles),
-            ("fig5_dt", self.fig5_dt),
-            ("fig7_window", self.fig7_window),
-            ("fig7_beta_max", self.fig7_beta_max),
-            ("convergence_dt_max", self.convergence_dt_max),
-            ("convergence_dt_min", self.convergence_dt_min),
-            ("convergence_t_end", self.convergence_t_end),
-            ("convergence_fit_dt_max", self.convergence_fit_dt_max),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError::new(
-                    Field::Other(name),
-                    v,
-                    "must be finite and > 0",
-                ));
+        self.check_ranges()?;
+        let d = Self::default();
+        // `a` must not exceed `b`.
+        let ordered = |a: (&'static str, f64, f64), b: (&'static str, f64, f64), strict: bool| {
+            let bad = if strict { a.1 >= b.1 } else { a.1 > b.1 };
+            if !bad {
+                return Ok(());
             }
-        }
-        if self.fig5_omega_max <= self.fig5_omega_min {
-            return Err(ParamError::new(
-                Field::Other("fig5_omega_max"),
-                self.fig5_omega_max,
-                "must exceed fig5_omega_min",
-            ));
-        }
-        if self.fig5_points < 2 || self.fig7_points < 2 {
-            return Err(ParamError::new(
-                Field::Other("fig5_points/fig7_points"),
-                self.fig5_points.min(self.fig7_points),
-                "must be >= 2",
-            ));
-        }
-        for (name, d) in [
-            ("fig6_d", self.fig6_d),
-            ("fig7_d", self.fig7_d),
-            ("fig7b_d", self.fig7b_d),
-        ] {
-            if d.is_nan() || d < 0.0 {
-                return Err(ParamError::new(
-                    Field::Other(name),
-                    d,
-                    "must be >= 0 (inf allowed)",
-                ));
+            let relation = if strict { "exceed" } else { "be at least" };
+            // Blame the upper end only when it alone was changed.
+            if b.1 != b.2 && a.1 == a.2 {
+                Err(ParamError::new(
+                    Field::Other(b.0),
+                    shown(b.1),
+                    format!("must {relation} {} = {}", a.0, shown(a.1)),
+                ))
+            } else {
+                let relation = if strict { "be below" } else { "not exceed" };
+                Err(ParamError::new(
+                    Field::Other(a.0),
+                    shown(a.1),
+                    format!("must {relation} {} = {}", b.0, shown(b.1)),
+                ))
             }
-        }
-        if self.convergence_dt_min > self.convergence_dt_max {
-            return Err(ParamError::new(
-                Field::Other("convergence_dt_min"),
+        };
+        ordered(
+            ("fig5_omega_min", self.fig5_omega_min, d.fig5_omega_min),
+            ("fig5_omega_max", self.fig5_omega_max, d.fig5_omega_max),
+            true,
+        )?;
+        ordered(
+            (
+                "convergence_dt_min",
                 self.convergence_dt_min,
-                format!(
-                    "must not exceed convergence_dt_max = {}",
-                    self.convergence_dt_max
-                ),
-            ));
-        }
-        if self.convergence_dt_max > self.convergence_t_end {
-            return Err(ParamError::new(
-                Field::Other("convergence_dt_max"),
+                d.convergence_dt_min,
+            ),
+            (
+                "convergence_dt_max",
                 self.convergence_dt_max,
-                format!(
-                    "must not exceed convergence_t_end = {}",
-                    self.convergence_t_end
-                ),
-            ));
+                d.convergence_dt_max,
+            ),
+            false,
+        )?;
+        ordered(
+            (
+                "convergence_dt_max",
+                self.convergence_dt_max,
+                d.convergence_dt_max,
+            ),
+            (
+                "convergence_t_end",
+                self.convergence_t_end,
+                d.convergence_t_end,
+            ),
+            false,
+        )?;
+        // Steps per run: every run's duration over its step.
+        let durations = [
+            ("fig3_t_end", self.fig3_t_end, self.fig3_t_end, self.dt),
+            ("fig4_t_end", self.fig4_t_end, self.fig4_t_end, self.dt),
+            ("fig4c_t_max", self.fig4c_t_max, self.fig4c_t_max, self.dt),
+            ("fig7_window", self.fig7_window, self.fig7_window, self.dt),
+            (
+                "fig5_cycles",
+                self.fig5_cycles,
+                self.fig5_cycles * std::f64::consts::TAU / self.fig5_omega_min,
+                self.fig5_dt,
+            ),
+        ];
+        for (name, value, t, dt) in durations {
+            let steps = t / dt;
+            if steps > MAX_STEPS {
+                return Err(ParamError::new(
+                    Field::Other(name),
+                    shown(value),
+                    format!(
+                        "the longest run would take {steps:.3e} steps of {}; at most {MAX_STEPS:e} are allowed",
+                        shown(dt)
+                    ),
+                ));
+            }
+            if dt > t {
+                return Err(ParamError::new(
+                    Field::Other(name),
+                    shown(value),
+                    format!("a run would be shorter than one step of {}", shown(dt)),
+                ));
+            }
         }
-        if self.convergence_t_end / self.convergence_dt_min > 1e9 {
+        let steps = self.convergence_t_end / self.convergence_dt_min;
+        if steps > 1e9 {
             return Err(ParamError::new(
                 Field::Other("convergence_dt_min"),
-                self.convergence_dt_min,
+                shown(self.convergence_dt_min),
                 "convergence_t_end / convergence_dt_min must be at most 1e9 steps",
             ));
         }
-        if !(self.fig7_tail_fraction > 0.0 && self.fig7_tail_fraction <= 1.0) {
-            return Err(ParamError::new(
-                Field::Other("fig7_tail_fraction"),
-                self.fig7_tail_fraction,
-                "must lie in (0, 1]",
-            ));
+        // Recorded trajectories (a sample every 10 steps of 11 nodes).
+        for (name, t) in [
+            ("fig3_t_end", self.fig3_t_end),
+            ("fig4_t_end", self.fig4_t_end),
+            ("fig7_window", self.fig7_window),
+        ] {
+            let bytes = t / self.dt / RECORD_STRIDE * SAMPLE_FLOATS * 8.0 * RECORDED_AT_ONCE;
+            if bytes > MAX_RECORDING_BYTES {
+                return Err(ParamError::new(
+                    Field::Other(name),
+                    shown(t),
+                    format!(
+                        "with dt = {} its runs would record about {:.1} GiB; at most 4 GiB are allowed: raise dt or shorten it",
+                        shown(self.dt),
+                        bytes / 1024f64.powi(3)
+                    ),
+                ));
+            }
+        }
+        // Runs per figure grid.
+        let zeta_points = (self.fig4c_zeta_max / self.fig4c_zeta_step).round() + 1.0;
+        let grids = [
+            (
+                "fig4c_zeta_step",
+                shown(self.fig4c_zeta_step),
+                4.0 * zeta_points,
+            ),
+            (
+                "fig5_points",
+                self.fig5_points.to_string(),
+                7.0 * self.fig5_points as f64,
+            ),
+            (
+                "fig7_points",
+                self.fig7_points.to_string(),
+                20.0 * self.fig7_points as f64,
+            ),
+        ];
+        for (name, value, runs) in grids {
+            if runs > MAX_RUNS {
+                return Err(ParamError::new(
+                    Field::Other(name),
+                    value,
+                    format!(
+                        "the figure's grid would be {runs:.3e} runs; at most {MAX_RUNS:e} are allowed"
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -213,4 +453,9 @@ impl ReproduceParams {
             ..Self::default()
         }
     }
+}
+
+/// A value as it would be typed (`1e-5`, not `0.00001`).
+fn shown(v: f64) -> String {
+    format!("{v:?}")
 }

@@ -170,13 +170,16 @@ fn parameters_are_validated_and_listed() {
     assert_eq!(p.fig7_window, 60.0);
     let err = p.set("fig7_window", "-1").unwrap_err().to_string();
     assert!(
-        err.contains("fig7_window = -1 is not allowed: must be finite and > 0"),
+        err.contains("fig7_window = -1 is not allowed: must be a number in (0, 1000000]"),
         "{err}"
     );
     let err = p.set("fig7_windw", "1").unwrap_err().to_string();
     assert!(err.contains("unknown parameter"), "{err}");
     let err = p.set("fig5_points", "many").unwrap_err().to_string();
-    assert!(err.contains("must parse as usize"), "{err}");
+    assert!(
+        err.contains("must be a whole number in [2, 1000000]"),
+        "{err}"
+    );
     let names: Vec<&str> = p.entries().iter().map(|e| e.0).collect();
     assert!(names.contains(&"compression") && names.contains(&"fig7_tail_fraction"));
     assert!(
