@@ -7,8 +7,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -21,7 +20,6 @@ mkdirSync(shots, { recursive: true });
 let server;
 let url;
 let browser;
-let profile;
 
 before(async () => {
   server = spawn(binary, ['serve', '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
@@ -35,14 +33,14 @@ before(async () => {
     });
     server.on('exit', (code) => reject(new Error(`the server exited with ${code}`)));
   });
-  profile = mkdtempSync(path.join(tmpdir(), 'larvamech-chromium-'));
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
     headless: true,
     // The machine has no network but loopback: Chromium must not try to reach anything else.
+    // (playwright gives every launch a fresh, empty user data directory of its own.)
     args: [
       '--no-sandbox', '--disable-gpu', '--disable-quic', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run', `--user-data-dir=${profile}`,
+      '--disable-component-update', '--disable-sync', '--no-first-run',
     ],
   });
 });
@@ -50,7 +48,6 @@ before(async () => {
 after(async () => {
   if (browser) await browser.close();
   if (server) server.kill();
-  if (profile) rmSync(profile, { recursive: true, force: true });
 });
 
 async function openPage() {
@@ -145,7 +142,8 @@ test('a bad value: the server\'s message next to its control', async () => {
   await page.locator('.err[data-field="run.dt"]').waitFor({ state: 'visible' });
   assert.match(await page.textContent('.err[data-field="run.dt"]'), /invalid type/);
   assert.equal(await page.textContent('.err[data-field="friction.gamma"]'), '');
-  assert.deepEqual(problems, []);
+  // The browser logs each refused request (the two 400s asked for); nothing else went wrong.
+  assert.deepEqual(problems.filter((p) => !p.includes('status of 400')), []);
   await page.close();
 });
 

@@ -47,7 +47,7 @@ impl Limits {
                 "--max-jobs 0 is not allowed: at least one job must be able to run"
             ));
         }
-        if !(self.max_sweep_work > 0.0) {
+        if self.max_sweep_work.is_nan() || self.max_sweep_work <= 0.0 {
             return Err(miette::miette!(
                 "--max-sweep-work {} is not allowed: must be > 0",
                 self.max_sweep_work
