@@ -239,6 +239,8 @@ pub struct ConfigError {
     reason: String,
 }
 
+// Read by `larvamech serve` only.
+#[cfg_attr(not(feature = "serve"), allow(dead_code))]
 impl ConfigError {
     /// The offending key's config path, where known.
     pub fn field(&self) -> Option<&str> {
