@@ -433,6 +433,12 @@ fn key_path(field: &Field) -> Vec<Key> {
         Field::MaxEvents => vec![k("run"), k("max_events")],
         Field::Dimensional(name) => vec![k("dimensional"), k(name)],
         Field::Other(name) => name.split('.').map(k).collect(),
+        // A field of a later library version: its dotted name is its path.
+        other => other
+            .to_string()
+            .split('.')
+            .map(|s| Key::Name(s.into()))
+            .collect(),
     }
 }
 

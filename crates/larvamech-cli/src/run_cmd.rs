@@ -129,13 +129,13 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
                 "node": d.node,
                 "quantity": match d.quantity {
                     larvamech::Quantity::Position => "x",
-                    larvamech::Quantity::Velocity => "v",
+                    _ => "v",
                 },
                 "message": d.to_string(),
             }),
         ),
         Termination::TooManyEvents { .. } => ("too_many_events", serde_json::Value::Null),
-        Termination::Cancelled => ("cancelled", serde_json::Value::Null),
+        _ => ("cancelled", serde_json::Value::Null),
     };
     let event_limit = match &r.termination {
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),

@@ -334,7 +334,7 @@ fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
         Termination::AtRest => ("at_rest", "false", String::new()),
         Termination::Diverged(d) => ("diverged", "true", number(d.t)),
         Termination::TooManyEvents { .. } => ("too_many_events", "false", String::new()),
-        Termination::Cancelled => ("cancelled", "false", String::new()),
+        _ => ("cancelled", "false", String::new()),
     };
     f.push(status.into());
     f.push(number(r.state.t));

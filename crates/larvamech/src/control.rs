@@ -1,7 +1,7 @@
-//! Muscle controllers: what tension each segment's muscle develops (MODEL.md §2).
+//! Muscle controllers: what tension each segment's muscle develops (docs/model.md §2).
 //!
 //! A controller returns *raw* commands; the model clamps them into `[0, d]` before they act, so
-//! the saturation of MODEL.md §2 holds for every controller, including user-written ones.
+//! the saturation of docs/model.md §2 holds for every controller, including user-written ones.
 //!
 //! # Controllers with memory
 //!
@@ -32,6 +32,7 @@ use crate::model::Model;
 /// What an integrator may know about a controller's law. The fixed-step integrators only call
 /// [`Controller::tensions`]; the exact integrator needs the law to be piecewise linear.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum ControlLaw {
     /// No tension, ever.
     Passive,
@@ -127,7 +128,7 @@ impl PositiveFeedback {
 impl Controller for PositiveFeedback {
     fn tensions(&self, model: &Model, _: f64, _: &[f64], v: &[f64], _: &[f64], u: &mut [f64]) {
         for (uj, seg) in u.iter_mut().zip(model.segments()) {
-            *uj = -self.beta * (v[seg.head] - v[seg.tail]);
+            *uj = crate::laws::feedback_command(-self.beta, v[seg.head] - v[seg.tail]);
         }
     }
     fn law(&self) -> ControlLaw {

@@ -1,8 +1,9 @@
 //! Errors of the physics library.
 //!
-//! Two kinds only, by design (see `STYLE.md`): a [`ParamError`] when a model, an initial state,
-//! a controller or run settings are built from bad values — after which nothing can fail — and a
-//! [`Divergence`] when a run's state stops being finite.
+//! A [`ParamError`] when a model, an initial state, a controller or run settings are built from
+//! bad values — after which nothing can fail — and a [`Divergence`] when a run's state stops
+//! being finite (reported in the run's result, not as an error). [`Error`] is the umbrella every
+//! error of the crate converts into, for callers that want one type.
 
 use std::fmt;
 
@@ -11,6 +12,7 @@ use std::fmt;
 /// Each field has a stable dotted name (its [`Display`](fmt::Display)), the same as its key in a
 /// `larvamech` config file where one exists, so that front ends can point at the offending value.
 #[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Field {
     /// `body.nodes`, the node count `N`.
     Nodes,
@@ -121,6 +123,7 @@ impl ParamError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[non_exhaustive]
 pub enum Quantity {
     /// A displacement `x_i`.
     Position,
@@ -173,4 +176,16 @@ pub(crate) fn check(
     } else {
         Err(ParamError::new(field, value, allowed))
     }
+}
+
+/// Any error of this crate, for callers that want one type (`?` converts into it).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A value that a model, state, controller or run cannot be built from.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// Bodies that cannot be run as one batch.
+    #[error(transparent)]
+    Batch(#[from] crate::batch::BatchError),
 }

@@ -1,10 +1,9 @@
-//! The energy ledger (MODEL.md §3) and the other running counts of a run: movements (MODEL.md §5)
+//! The energy ledger (docs/model.md §3) and the other running counts of a run: movements (docs/model.md §5)
 //! and rest.
 
-use crate::model::Model;
-use crate::state::State;
+use crate::model::{Model, State};
 
-/// Energy that has left or entered the body since the start of a run (MODEL.md §3).
+/// Energy that has left or entered the body since the start of a run (docs/model.md §3).
 ///
 /// Losses are counted positive: `viscous = ∫ 2ζ ẋᵀ D2 ẋ dt`, `friction = ∫ -Gᵀ ẋ dt`; inputs are
 /// counted positive: `muscle_work = ∫ (B u)ᵀ ẋ dt`, `drive_work = ∫ f_driveᵀ ẋ dt`. The balance
@@ -109,7 +108,7 @@ impl Ledger {
 pub struct Tally {
     /// The energy ledger.
     pub ledger: Ledger,
-    /// Sliding episodes started by each node (MODEL.md §5).
+    /// Sliding episodes started by each node (docs/model.md §5).
     pub movements: Vec<u64>,
     /// Fixed steps taken (or, for an event-driven integrator, closed-form segments solved).
     pub steps: u64,
@@ -121,7 +120,7 @@ pub struct Tally {
 
 impl Tally {
     /// Opens the counts at the initial state: a node set moving at `t = 0` starts a movement
-    /// there (MODEL.md §5).
+    /// there (docs/model.md §5).
     pub fn open(model: &Model, state: &State) -> Tally {
         Tally {
             ledger: Ledger::open(model, state),

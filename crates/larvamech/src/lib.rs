@@ -4,12 +4,12 @@
 //! friction from the denticle bands, a head–tail link from the incompressible body fluid,
 //! saturating muscle tensions and an energy ledger: the model of Ross, Lagogiannis & Webb,
 //! *A model of larval biomechanics reveals exploitable passive properties for efficient
-//! locomotion*. `MODEL.md` (in the project's shared folder) is the contract this crate
-//! implements; doc comments cite its sections.
+//! locomotion*. `docs/model.md` (in the repository) is the contract this crate implements; doc
+//! comments cite its sections.
 //!
 //! The crate does no I/O. Its nouns are kept apart:
 //!
-//! * parameters — [`ModelParams`] (nondimensional, MODEL.md §2) and [`DimensionalParams`], plain
+//! * parameters — [`ModelParams`] (nondimensional, docs/model.md §2) and [`DimensionalParams`], plain
 //!   data, validated once by [`Model::new`] into a [`Model`];
 //! * state — [`State`], checked against the model by [`State::new`];
 //! * control — the [`Controller`] trait ([`Passive`], [`PositiveFeedback`], [`Prescribed`], or
@@ -20,8 +20,25 @@
 //! * observation — the [`Observer`] trait ([`Trajectory`], [`NoRecord`]) and the running
 //!   [`Tally`] (energy [`Ledger`], movements, rest).
 //!
-//! [`run`] ties them together; [`Simulation`] does the same step by step; [`batch::run_batch`]
-//! runs many bodies at once, bit for bit as [`run`] would.
+//! [`run`] ties them together; [`Simulation`] does the same step by step (and can own what it
+//! runs); [`batch::run_batch`] runs many bodies at once, bit for bit as [`run`] would. A
+//! [`Cancel`] token stops any of them from another thread. Errors: [`ParamError`] for bad
+//! values, [`batch::BatchError`] for bodies that cannot share a batch, and [`Error`], which
+//! either converts into.
+//!
+//! # Layout
+//!
+//! * `model/` — parameters, the validated [`Model`], [`State`], the friction table as a value,
+//!   normal modes;
+//! * `laws/` — each law of the model written once, generic over the lane type (segment force,
+//!   friction table, stick rule, movement start, muscle clamp);
+//! * `simd/` — the lane types the laws run on (`f64`, portable eight-lane arrays, AVX-512);
+//! * `integrators/` — the [`Integrator`] trait (in a module that names no implementor), the
+//!   fixed-step kernel, the compact one-body path, [`FixedStep`] and [`Exact`];
+//! * `batch/` — many bodies in vector lanes;
+//! * `run/` — settings, the driver ([`Simulation`], [`run`]), results and observers;
+//! * `control.rs`, `ledger.rs`, `cancel.rs`, `error.rs` — controllers, the energy ledger and
+//!   running counts, the cancel token, errors.
 //!
 //! ```
 //! use larvamech::*;
@@ -34,46 +51,35 @@
 //! # Ok::<(), ParamError>(())
 //! ```
 
+// The folders, each by concern (each module's doc says what lives there), in the order they
+// depend on one another: nothing imports a module below it in this list.
 pub mod batch;
 mod cancel;
-#[cfg_attr(not(target_arch = "x86_64"), path = "compact_none.rs")]
-mod compact;
 mod control;
 mod error;
-mod exact;
-mod friction;
-mod integrator;
-mod kernel;
-mod lanes;
+mod integrators;
+mod laws;
 mod ledger;
 mod model;
-mod modes;
-mod params;
 mod run;
 #[cfg(feature = "serde")]
 pub mod serde_float;
-mod state;
-#[cfg(target_arch = "x86_64")]
-mod zmm;
+mod simd;
 
 pub use cancel::Cancel;
 pub use control::{ControlLaw, Controller, Passive, PositiveFeedback, Prescribed};
-pub use error::{Divergence, Field, ParamError, Quantity};
-pub use exact::{Exact, first_root};
-pub use friction::{Friction, FrictionForce};
-pub use integrator::{Advance, FixedStep, Integrator, Scheme, System};
+pub use error::{Divergence, Error, Field, ParamError, Quantity};
+pub use integrators::{Advance, Exact, FixedStep, Integrator, Scheme, System, first_root};
 pub use ledger::{EnergyReport, Ledger, Tally};
-pub use model::{MAX_NODES, Model, Segment};
-pub use modes::{NormalModes, normal_modes};
-pub use params::{
-    BodyParams, DimensionalParams, Drive, FrictionParams, ModelParams, Nondimensional, Scales,
-    Topology,
+pub use model::{
+    BodyParams, DimensionalParams, Drive, Friction, FrictionForce, FrictionParams, MAX_NODES,
+    Model, ModelParams, Nondimensional, NormalModes, Scales, Segment, State, Topology,
+    normal_modes,
 };
 pub use run::{
     NoRecord, Observer, RunResult, RunSettings, Simulation, Termination, Trajectory, run,
     run_cancellable,
 };
-pub use state::State;
 
 /// The version of this library.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

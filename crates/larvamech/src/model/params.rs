@@ -1,16 +1,17 @@
-//! Plain-data parameters of a body (MODEL.md §1–2), in nondimensional and dimensional form.
+//! Plain-data parameters of a body (docs/model.md §1–2), in nondimensional and dimensional form.
 //!
 //! These structs hold unchecked values; [`Model::new`](crate::Model::new) validates them once.
-//! Every default is the one of MODEL.md §6 (the paper's Fig. 4A case).
+//! Every default is the one of docs/model.md §6 (the paper's Fig. 4A case).
 
 use crate::error::{Field, ParamError, check};
 use std::fmt;
 use std::str::FromStr;
 
-/// How the head `N-1` and the tail `0` are coupled (MODEL.md §1).
+/// How the head `N-1` and the tail `0` are coupled (docs/model.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+#[non_exhaustive]
 pub enum Topology {
     /// `N` segments: the `N-1` body segments and a spring-damper from head to tail (the paper's
     /// circulant Eq. 3). The default.
@@ -29,7 +30,7 @@ pub enum Topology {
 }
 
 impl Topology {
-    /// All topologies, in the order of MODEL.md §1.
+    /// All topologies, in the order of docs/model.md §1.
     pub const ALL: [Topology; 4] = [
         Topology::Ring,
         Topology::Rigid,
@@ -120,7 +121,7 @@ impl Default for BodyParams {
     }
 }
 
-/// Asymmetric Coulomb friction with stiction (paper Eq. 5, MODEL.md §2).
+/// Asymmetric Coulomb friction with stiction (paper Eq. 5, docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -153,7 +154,7 @@ impl FrictionParams {
         }
     }
 
-    /// Checks the ranges of MODEL.md §2.
+    /// Checks the ranges of docs/model.md §2.
     pub fn validate(&self) -> Result<(), ParamError> {
         let FrictionParams {
             gamma,
@@ -206,7 +207,7 @@ impl Drive {
     }
 }
 
-/// Everything that defines a body and its environment, nondimensional (MODEL.md §2).
+/// Everything that defines a body and its environment, nondimensional (docs/model.md §2).
 ///
 /// Build a validated [`Model`](crate::Model) from it with [`Model::new`](crate::Model::new).
 #[derive(Debug, Clone, PartialEq)]
@@ -265,7 +266,7 @@ pub struct DimensionalParams {
     pub d: f64,
 }
 
-/// The nondimensional numbers that [`DimensionalParams`] reduce to (MODEL.md §2).
+/// The nondimensional numbers that [`DimensionalParams`] reduce to (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -350,7 +351,7 @@ impl DimensionalParams {
         }
     }
 
-    /// Reduces to the nondimensional numbers of MODEL.md §2, checking every value.
+    /// Reduces to the nondimensional numbers of docs/model.md §2, checking every value.
     pub fn to_nondimensional(&self) -> Result<Nondimensional, ParamError> {
         self.scales().validate()?;
         let d = |name, value: f64, ok: bool, allowed: &str| {

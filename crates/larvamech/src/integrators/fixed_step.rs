@@ -1,160 +1,16 @@
-//! Integrators: how a state is advanced in time (MODEL.md §4).
-//!
-//! An [`Integrator`] advances a [`State`] it does not own towards a target time, updating the
-//! run's [`Tally`] (ledger, movements, rest) as it goes, and says why it stopped ([`Advance`]).
-//! The fixed-step schemes take steps of `dt` and land on targets that are whole multiples of it;
-//! an event-driven integrator will advance from event to event and land on any target time, so
-//! the trait speaks of target times, not of steps.
+//! The fixed-step schemes, `euler` and `symplectic` (docs/model.md §4), on one body.
 
-use crate::cancel::{Cancel, poll_interval};
-use crate::compact::{Compact, Ended};
-use crate::control::{ControlLaw, Controller};
-use crate::error::{Divergence, Field, ParamError, Quantity, check};
-use crate::exact::Exact;
-use crate::kernel::{self, Coefficients, Outcome, Rows, Shape, muscles};
+use super::api::{Advance, Integrator, System};
+use super::compact::{Compact, Ended};
+use super::kernel::{self, Coefficients, Outcome, Rows, Shape, muscles};
+use super::scheme::Scheme;
+use crate::cancel::poll_interval;
+use crate::control::ControlLaw;
+use crate::error::{Field, ParamError, check};
 use crate::ledger::{Ledger, Tally};
-use crate::model::Model;
-use crate::run::RunSettings;
-use crate::state::State;
-use std::fmt;
-use std::str::FromStr;
+use crate::model::{Model, State, first_non_finite};
 
-/// The integration schemes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
-pub enum Scheme {
-    /// Forward Euler, the paper's scheme: `x' = x + h ẋ`, `ẋ' = ẋ + h ẍ`.
-    Euler,
-    /// Semi-implicit (symplectic) Euler: `ẋ' = ẋ + h ẍ`, then `x' = x + h ẋ'`. The default: it
-    /// keeps the energy ledger balanced where forward Euler gains energy.
-    #[default]
-    Symplectic,
-    /// The exact event-driven solution of the piecewise-linear system ([`Exact`]): no time
-    /// step; `dt` only sets the sample grid.
-    Exact,
-}
-
-impl Scheme {
-    /// All schemes.
-    pub const ALL: [Scheme; 3] = [Scheme::Euler, Scheme::Symplectic, Scheme::Exact];
-    /// The fixed-step schemes ([`FixedStep`]).
-    pub const FIXED_STEP: [Scheme; 2] = [Scheme::Euler, Scheme::Symplectic];
-
-    /// The lower-case name used in configs.
-    pub fn name(self) -> &'static str {
-        match self {
-            Scheme::Euler => "euler",
-            Scheme::Symplectic => "symplectic",
-            Scheme::Exact => "exact",
-        }
-    }
-
-    /// Whether this is a fixed-step scheme (`euler`, `symplectic`).
-    pub fn is_fixed_step(self) -> bool {
-        self != Scheme::Exact
-    }
-
-    /// An integrator of this scheme for `model` under `controller` with `settings` (the time step
-    /// of the fixed-step schemes; the event limit of `exact`). `exact` refuses controllers that
-    /// are not piecewise linear.
-    pub fn integrator(
-        self,
-        model: &Model,
-        controller: &dyn Controller,
-        settings: &RunSettings,
-    ) -> Result<Box<dyn Integrator>, ParamError> {
-        Ok(match self {
-            Scheme::Euler | Scheme::Symplectic => {
-                Box::new(FixedStep::new(self, model, settings.dt)?)
-            }
-            Scheme::Exact => Box::new(Exact::with_max_events(
-                model,
-                controller,
-                settings.max_events,
-            )?),
-        })
-    }
-}
-
-impl fmt::Display for Scheme {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Scheme {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Scheme::ALL
-            .into_iter()
-            .find(|t| t.name() == s)
-            .ok_or_else(|| {
-                format!("unknown scheme `{s}`: expected one of euler, symplectic, exact")
-            })
-    }
-}
-
-/// The problem an integrator solves: a model and the controller acting on it, and the token
-/// that may ask it to stop.
-#[derive(Clone, Copy)]
-pub struct System<'a> {
-    /// The body.
-    pub model: &'a Model,
-    /// Its muscles' controller.
-    pub controller: &'a dyn Controller,
-    /// Polled while advancing, if given ([`Cancel`]).
-    pub cancel: Option<&'a Cancel>,
-}
-
-impl System<'_> {
-    /// Whether the run has been asked to stop.
-    #[inline]
-    pub fn cancelled(&self) -> bool {
-        self.cancel.is_some_and(Cancel::is_cancelled)
-    }
-}
-
-/// Why [`Integrator::advance`] returned.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Advance {
-    /// The state is at the target time.
-    Reached,
-    /// The body came to rest (and stopping at rest was asked for); the state is where it did.
-    AtRest,
-    /// The next state would not have been finite; the state is the last finite one.
-    Diverged(Divergence),
-    /// An event-driven integrator met more events than allowed (or chattered: events without
-    /// time advancing); the state is where it stopped.
-    TooManyEvents {
-        /// Time reached.
-        t: f64,
-        /// Events located so far.
-        events: u64,
-    },
-    /// The [`System`]'s cancel token was set; the state is the last one reached.
-    Cancelled,
-}
-
-/// Advances a state in time.
-pub trait Integrator: Send {
-    /// Which scheme this is.
-    fn scheme(&self) -> Scheme;
-
-    /// Advances `state` to `t_target` (or less, if the body comes to rest and `stop_at_rest` is
-    /// set, or the run diverges), accumulating the ledger, movements and rest into `tally`. The
-    /// integrator also notes in `tally` whether the state it stops at is at rest.
-    fn advance(
-        &mut self,
-        system: System<'_>,
-        state: &mut State,
-        tally: &mut Tally,
-        t_target: f64,
-        stop_at_rest: bool,
-    ) -> Advance;
-}
-
-/// Forward Euler or semi-implicit Euler with the stick rule of MODEL.md §4.
+/// Forward Euler or semi-implicit Euler with the stick rule of docs/model.md §4.
 ///
 /// One step: evaluate every force at the start of the step — spring, damper, muscle (clamped into
 /// `[0, d]`), drive, then friction from the table (for `rigid`, once for the head–tail pair on the
@@ -397,22 +253,6 @@ impl FixedStep {
     }
 }
 
-/// The first non-finite position, else the first non-finite velocity, of the state at time `t`
-/// (the first state that is not finite: a divergence is dated by it).
-pub(crate) fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
-    let bad = |xs: &[f64], quantity| {
-        xs.iter()
-            .position(|z| !z.is_finite())
-            .map(|node| Divergence {
-                t,
-                node,
-                quantity,
-                value: xs[node],
-            })
-    };
-    bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
-}
-
 impl Integrator for FixedStep {
     fn scheme(&self) -> Scheme {
         self.scheme
@@ -510,8 +350,8 @@ impl Integrator for FixedStep {
 mod tests {
     use super::*;
     use crate::{
-        BodyParams, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback, RunResult,
-        Simulation, Topology,
+        BodyParams, Controller, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback,
+        RunResult, RunSettings, Simulation, Topology,
     };
 
     /// Runs `model` from a compressed head, on the compact path if `compact`, else on the
@@ -590,10 +430,13 @@ mod tests {
                 }
             }
         }
-        // On a CPU without AVX-512 there is no compact path and nothing was compared.
-        if crate::compact::Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap()))
-            .is_some()
-        {
+        // On a CPU without AVX-512 there is no compact path and nothing was compared: say so.
+        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_none() {
+            eprintln!("AVX-512 is not available on this CPU: the compact path was not compared");
+        } else {
+            eprintln!("compact path (AVX-512) compared with the generic kernel: {compared} runs");
+        }
+        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_some() {
             // Every size with both topologies but the 2-node ring, 3 frictions, 2 controllers,
             // 2 schemes.
             assert_eq!(compared, (sizes.len() * 2 - 1) * 3 * 2 * 2);

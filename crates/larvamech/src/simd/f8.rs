@@ -1,4 +1,5 @@
-//! Eight `f64` lanes and their masks as plain arrays, for the batched engine.
+//! Eight `f64` lanes and their masks as plain arrays ([`F8`], [`M8`]), for the batched engine,
+//! and what the batch needs of an eight-lane type ([`Eight`]).
 //!
 //! Every operation is a lane-wise loop over a fixed-size array, marked `#[inline(always)]`, so
 //! that it compiles to whatever vector instructions the enclosing function is built for: the
@@ -8,6 +9,7 @@
 //! multiply–add), so results stay bit-identical to it. Comparisons follow Rust's: with a NaN,
 //! `==`, `<`, `>` are false and `!=` is true.
 
+use super::Lane;
 use std::ops::{
     Add, AddAssign, BitAnd, BitAndAssign, BitOr, BitXor, Mul, Neg, Not, Sub, SubAssign,
 };
@@ -17,7 +19,7 @@ pub(crate) const N: usize = 8;
 
 /// What the batched engine needs of an eight-lane type beyond the step's arithmetic: lane
 /// access, a few tests, and a way to run code compiled for the instructions it uses.
-pub(crate) trait Eight: crate::kernel::Lane {
+pub(crate) trait Eight: Lane {
     /// The context, if this CPU can run this lane type.
     fn available() -> Option<Self::Ctx>;
     /// The lanes as an array, and back.
@@ -122,6 +124,45 @@ impl F8 {
     #[inline(always)]
     pub fn is_finite(self) -> M8 {
         self.compare(self, |a, _| a.is_finite())
+    }
+}
+
+impl Lane for F8 {
+    type Mask = M8;
+    type Ctx = ();
+    #[inline(always)]
+    fn ctx(self) {}
+    #[inline(always)]
+    fn splat(_: (), v: f64) -> Self {
+        F8::splat(v)
+    }
+    #[inline(always)]
+    fn flag(_: (), b: bool) -> M8 {
+        M8::from_flags([b; N])
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> M8 {
+        self.simd_gt(o)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> M8 {
+        self.simd_lt(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> M8 {
+        self.simd_eq(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> M8 {
+        self.simd_ne(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> M8 {
+        self.compare(o, |a, b| a >= b)
+    }
+    #[inline(always)]
+    fn select(m: M8, t: Self, f: Self) -> Self {
+        m.select(t, f)
     }
 }
 

@@ -18,19 +18,20 @@
 use crate::cancel::{Cancel, poll_interval};
 use crate::control::{ControlLaw, Controller};
 use crate::error::ParamError;
-use crate::integrator::Scheme;
-use crate::kernel::{self, Accumulators, Coefficients, Rows, Shape, muscles};
-use crate::lanes::{Eight, F8};
+use crate::integrators::Scheme;
+use crate::integrators::kernel::{self, Accumulators, Coefficients, Rows, Shape, muscles};
+use crate::laws::Band;
 use crate::ledger::{Ledger, Tally};
-use crate::model::Model;
+use crate::model::{Model, State, first_non_finite};
 use crate::run::{NoRecord, RunResult, RunSettings, Simulation, Termination, check_state};
-use crate::state::State;
+use crate::simd::{Eight, F8};
 
 /// Bodies per chunk: eight `f64` lanes fill one AVX-512 register.
 pub const LANES: usize = 8;
 
 /// Why a set of bodies cannot be run as one batch.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum BatchError {
     /// The bodies differ in node count, topology, pinned nodes or drive layout.
     #[error("body {index} cannot share a batch with body 0: {what} differs")]
@@ -183,8 +184,10 @@ fn run_batch_inner(
         // portable eight-lane arrays under run-time dispatch otherwise. Both give the same
         // bits.
         #[cfg(target_arch = "x86_64")]
-        let done = match crate::zmm::Z8::available() {
-            Some(ctx) => run_chunk::<crate::zmm::Z8>(ctx, first, &m, &c, &s, settings, cancel),
+        let done = match crate::simd::zmm::Z8::available() {
+            Some(ctx) => {
+                run_chunk::<crate::simd::zmm::Z8>(ctx, first, &m, &c, &s, settings, cancel)
+            }
             None => run_chunk::<F8>((), first, &m, &c, &s, settings, cancel),
         };
         #[cfg(not(target_arch = "x86_64"))]
@@ -401,10 +404,12 @@ impl<'a, L: Eight> Chunk<'a, L> {
                 neg_beta: zero,
                 limit: zero,
                 feedback: no,
-                forward_static: zero,
-                neg_backward_static: zero,
-                neg_forward_kinetic: zero,
-                backward_kinetic: zero,
+                band: Band {
+                    forward_static: zero,
+                    neg_backward_static: zero,
+                    neg_forward_kinetic: zero,
+                    backward_kinetic: zero,
+                },
                 stick: no,
                 any_stick: false,
             },
@@ -433,10 +438,10 @@ impl<'a, L: Eight> Chunk<'a, L> {
             (&mut k.two_zeta, c.two_zeta),
             (&mut k.neg_beta, c.neg_beta),
             (&mut k.limit, c.limit),
-            (&mut k.forward_static, c.forward_static),
-            (&mut k.neg_backward_static, c.neg_backward_static),
-            (&mut k.neg_forward_kinetic, c.neg_forward_kinetic),
-            (&mut k.backward_kinetic, c.backward_kinetic),
+            (&mut k.band.forward_static, c.band.forward_static),
+            (&mut k.band.neg_backward_static, c.band.neg_backward_static),
+            (&mut k.band.neg_forward_kinetic, c.band.neg_forward_kinetic),
+            (&mut k.band.backward_kinetic, c.band.backward_kinetic),
         ] {
             put(lanes, ctx, l, value);
         }
@@ -602,7 +607,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
             } else if L::get(stop.suspect, l) {
                 // Positions first, then velocities, as the one-body path looks; dated by the
                 // state that is not finite, one step on.
-                crate::integrator::first_non_finite(
+                first_non_finite(
                     get(self.origin, l) + (get(self.steps, l) + 1.0) * h,
                     &lane(&self.next.x, l),
                     &lane(&self.next.v, l),
@@ -777,8 +782,14 @@ mod tests {
                     "{topology}, pinned {pinned:?}, drive {drive}"
                 );
                 #[cfg(target_arch = "x86_64")]
-                if let Some(ctx) = crate::zmm::Z8::available() {
-                    let zmm = run_chunk::<crate::zmm::Z8>(
+                if crate::simd::zmm::Z8::available().is_none() {
+                    eprintln!(
+                        "AVX-512 is not available on this CPU: the Z8 batch lanes were skipped"
+                    );
+                }
+                #[cfg(target_arch = "x86_64")]
+                if let Some(ctx) = crate::simd::zmm::Z8::available() {
+                    let zmm = run_chunk::<crate::simd::zmm::Z8>(
                         ctx,
                         refs[0],
                         &refs,

@@ -1,4 +1,4 @@
-//! Normal modes of the frictionless, undamped body (MODEL.md §5).
+//! Normal modes of the frictionless, undamped body (docs/model.md §5).
 //!
 //! The free nodes' motion obeys `M q̈ = -K q` with `K = Pᵀ D2 P` and `M = Pᵀ P`, where `P` maps
 //! the free coordinates to node displacements: one coordinate per free node, pinned nodes
@@ -8,7 +8,7 @@
 //! For the ring `ω_k = 2 sin(π k / N)`; for the open chain `ω_k = 2 sin(π k / (2N))`,
 //! `k = 0 … N-1`.
 
-use crate::model::Model;
+use super::Model;
 use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Angular frequencies and shapes of the normal modes, ascending in frequency.
@@ -111,7 +111,7 @@ pub fn normal_modes(model: &Model) -> NormalModes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{BodyParams, ModelParams, Topology};
+    use crate::model::{BodyParams, ModelParams, Topology};
     use approx::assert_abs_diff_eq;
     use std::f64::consts::PI;
 

@@ -18,25 +18,26 @@
 //! always in its own register or the next one (the last register's next is the first, since the
 //! head is in it), so each permutation is one two-register instruction per register.
 
-use crate::integrator::first_non_finite;
-use crate::kernel::{Coefficients, Lane, Rows, Shape, muscles};
-use crate::lanes::Eight;
+use super::kernel::{Coefficients, Rows, Shape, muscles};
+use crate::laws::{self, Band};
 use crate::ledger::Tally;
-use crate::zmm::{K8, Z8};
+use crate::model::first_non_finite;
+use crate::simd::zmm::{K8, Z8};
+use crate::simd::{Eight, Lane};
 use pulp::x86::V4;
-use std::arch::x86_64::{__m512i, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_NGT_UQ};
-use std::ops::{Add, BitAnd, BitOr, Mul, Not, Sub};
+use std::arch::x86_64::__m512i;
+use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
 /// The largest body this path takes (four registers).
 pub(crate) const MAX_NODES: usize = 32;
 
 /// `8R` lanes in `R` registers.
 #[derive(Clone, Copy)]
-struct Pair<const R: usize>([Z8; R]);
+pub(crate) struct Pair<const R: usize>([Z8; R]);
 
 /// `8R` lane flags in `R` mask registers.
 #[derive(Clone, Copy)]
-struct Flags<const R: usize>([K8; R]);
+pub(crate) struct Flags<const R: usize>([K8; R]);
 
 // Every register-wise operation is a plain loop, not `array::from_fn` or `map`: closures are
 // compiled apart from the vectorised function that runs them, without its instruction set, and
@@ -67,6 +68,78 @@ registerwise!(Pair, Sub, sub);
 registerwise!(Pair, Mul, mul);
 registerwise!(Flags, BitAnd, bitand);
 registerwise!(Flags, BitOr, bitor);
+registerwise!(Flags, BitXor, bitxor);
+
+impl<const R: usize> Neg for Pair<R> {
+    type Output = Pair<R>;
+    #[inline(always)]
+    fn neg(self) -> Pair<R> {
+        Pair(each!(self.0, |r| -self.0[r]))
+    }
+}
+
+/// `R` registers as one lane type of `8R` lanes, so that the laws (`crate::laws`) run on a
+/// body whose nodes are the lanes; the masked compares are `Z8`'s one-instruction ones.
+impl<const R: usize> Lane for Pair<R> {
+    type Mask = Flags<R>;
+    type Ctx = V4;
+    #[inline(always)]
+    fn ctx(self) -> V4 {
+        self.0[0].ctx()
+    }
+    #[inline(always)]
+    fn splat(s: V4, v: f64) -> Self {
+        Pair([Z8::splat(s, v); R])
+    }
+    #[inline(always)]
+    fn flag(s: V4, b: bool) -> Flags<R> {
+        Flags([Z8::flag(s, b); R])
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].gt(o.0[r])))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].lt(o.0[r])))
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].eq(o.0[r])))
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].ne(o.0[r])))
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> Flags<R> {
+        Flags(each!([K8::NONE; R], |r| self.0[r].ge(o.0[r])))
+    }
+    #[inline(always)]
+    fn select(m: Flags<R>, t: Self, f: Self) -> Self {
+        Pair(each!(t.0, |r| Z8::select(m.0[r], t.0[r], f.0[r])))
+    }
+    #[inline(always)]
+    fn and_gt(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].and_gt(m.0[r], o.0[r])))
+    }
+    #[inline(always)]
+    fn and_lt(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].and_lt(m.0[r], o.0[r])))
+    }
+    #[inline(always)]
+    fn and_ge(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].and_ge(m.0[r], o.0[r])))
+    }
+    #[inline(always)]
+    fn and_ne(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].and_ne(m.0[r], o.0[r])))
+    }
+    #[inline(always)]
+    fn and_not_gt(self, m: Flags<R>, o: Self) -> Flags<R> {
+        Flags(each!(m.0, |r| self.0[r].and_not_gt(m.0[r], o.0[r])))
+    }
+}
 
 impl<const R: usize> Not for Flags<R> {
     type Output = Flags<R>;
@@ -88,31 +161,6 @@ impl<const R: usize> Flags<R> {
 }
 
 impl<const R: usize> Pair<R> {
-    #[inline(always)]
-    fn splat(s: V4, v: f64) -> Self {
-        Pair([Z8::splat(s, v); R])
-    }
-    #[inline(always)]
-    fn gt(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].gt(o.0[r])))
-    }
-    #[inline(always)]
-    fn lt(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].lt(o.0[r])))
-    }
-    #[inline(always)]
-    fn eq(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].eq(o.0[r])))
-    }
-    /// `m & (self OP o)` (`Z8::masked`).
-    #[inline(always)]
-    fn masked<const OP: i32>(self, m: Flags<R>, o: Self) -> Flags<R> {
-        Flags(each!(m.0, |r| self.0[r].masked::<OP>(m.0[r], o.0[r])))
-    }
-    #[inline(always)]
-    fn select(m: Flags<R>, t: Self, f: Self) -> Self {
-        Pair(each!(t.0, |r| Z8::select(m.0[r], t.0[r], f.0[r])))
-    }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
     fn non_finite(self) -> Flags<R> {
@@ -208,10 +256,7 @@ struct Broadcast<const R: usize> {
     two_zeta: Pair<R>,
     neg_beta: Pair<R>,
     limit: Pair<R>,
-    forward_static: Pair<R>,
-    neg_backward_static: Pair<R>,
-    neg_forward_kinetic: Pair<R>,
-    backward_kinetic: Pair<R>,
+    band: Band<Pair<R>>,
     stick: bool,
 }
 
@@ -362,10 +407,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         two_zeta: Pair::<R>::splat(s, k.two_zeta),
         neg_beta: Pair::<R>::splat(s, k.neg_beta),
         limit: Pair::<R>::splat(s, k.limit),
-        forward_static: Pair::<R>::splat(s, k.forward_static),
-        neg_backward_static: Pair::<R>::splat(s, k.neg_backward_static),
-        neg_forward_kinetic: Pair::<R>::splat(s, k.neg_forward_kinetic),
-        backward_kinetic: Pair::<R>::splat(s, k.backward_kinetic),
+        band: Band::splat(s, &k.band),
         stick: k.stick,
     };
     let (next, prev) = (
@@ -390,7 +432,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
             // The rest test of the state reached: a sliding node settles it; else a pass
             // whose step is thrown away.
             let zero = Pair::<R>::splat(s, 0.0);
-            let sliding = (!body.v.eq(zero)).any();
+            let sliding = body.v.ne(zero).any();
             let at_rest = !sliding && step::<R, EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
             note(&mut rest_since, step_count, at_rest);
             break if stop_at_rest && at_rest {
@@ -427,7 +469,8 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
     ended
 }
 
-/// One step of the body in lanes: `kernel::step`'s operations, lane by lane.
+/// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being
+/// `crate::laws`'s on `R` registers.
 #[inline(always)]
 fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
     c: &Broadcast<R>,
@@ -439,41 +482,21 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
     let (x, v) = (body.x, body.v);
     // Segment j in lane j: tension, damper force and muscle tension (`kernel::segment`).
     let rate = v.permute(next) - v;
-    let damper = c.two_zeta * rate;
-    let mut tension = (x.permute(next) - x) + damper;
+    let (mut tension, damper) = laws::segment(x.permute(next) - x, rate, c.two_zeta);
     let mut u = zero;
     if MUSCLES == muscles::FEEDBACK {
-        let raw = c.neg_beta * rate;
-        u = Pair::select(
-            raw.lt(zero),
-            zero,
-            Pair::select(raw.gt(c.limit), c.limit, raw),
-        );
+        u = laws::clamp(laws::feedback_command(c.neg_beta, rate), c.limit);
         tension = tension + u;
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let f = tension - tension.permute(prev);
-    // Motion and friction table as `Z8`'s (`zmm.rs`): the state is finite, so `v` is 0 or of
-    // one sign, and the masks combine by masked compares.
-    let forward = v.gt(zero);
-    let backward = v.lt(zero);
-    let rest = v.eq(zero);
-    let fwd = forward | f.masked::<_CMP_GT_OQ>(rest, c.forward_static);
-    let bwd = backward | f.masked::<_CMP_LT_OQ>(rest, c.neg_backward_static);
-    let a = Pair::select(
-        fwd,
-        f + c.neg_forward_kinetic,
-        Pair::select(bwd, f + c.backward_kinetic, zero),
-    );
-    let at_rest = !(fwd | bwd).any();
-    let raw = v + c.h * a;
+    let m = laws::motion(v);
+    let fr = laws::friction(&c.band, &m, f);
+    let at_rest = !fr.sliding().any();
+    let raw = v + c.h * fr.a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
-        // The kernel's `raw == 0 || (raw > 0) != forward`: sliding forward and
-        // `!(raw > 0)` (a NaN stops), or backward and `raw >= 0` (a NaN does not).
-        let stops =
-            raw.masked::<_CMP_NGT_UQ>(forward, zero) | raw.masked::<_CMP_GE_OQ>(backward, zero);
-        Pair::select(stops, zero, raw)
+        Pair::select(laws::stops_sliding(&m, raw), zero, raw)
     } else {
         raw
     };
@@ -485,7 +508,7 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
         x_new.non_finite().any()
     };
     // Starts are rare: the counts are touched only on a step that has one.
-    let started = v_new.masked::<_CMP_NEQ_UQ>(rest, zero);
+    let started = laws::starts(&m, v_new);
     let movements = if started.any() {
         Pair::select(
             started,
@@ -517,5 +540,41 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
         },
         at_rest,
         suspect,
+    }
+}
+
+/// One register as an eight-lane type, for the test that pits every lane type against the laws
+/// (`crate::laws`).
+#[cfg(test)]
+pub(crate) type OneRegister = Pair<1>;
+
+#[cfg(test)]
+impl crate::simd::Eight for Pair<1> {
+    fn available() -> Option<V4> {
+        V4::try_new()
+    }
+    fn from_array(s: V4, lanes: [f64; 8]) -> Self {
+        Pair([Z8::from_array(s, lanes)])
+    }
+    fn to_array(self) -> [f64; 8] {
+        self.0[0].to_array()
+    }
+    fn is_nan(self) -> Flags<1> {
+        Flags([self.0[0].is_nan()])
+    }
+    fn non_finite(self) -> Flags<1> {
+        Flags([self.0[0].non_finite()])
+    }
+    fn any(m: Flags<1>) -> bool {
+        m.any()
+    }
+    fn get(m: Flags<1>, l: usize) -> bool {
+        Z8::get(m.0[0], l)
+    }
+    fn set(m: &mut Flags<1>, l: usize, flag: bool) {
+        Z8::set(&mut m.0[0], l, flag);
+    }
+    fn vectorize<T>(s: V4, f: impl FnOnce() -> T) -> T {
+        s.vectorize(f)
     }
 }

@@ -1,15 +1,33 @@
-//! A validated body: nodes, segments, friction, damping, muscle limit and drives.
+//! The model and its parameters (docs/model.md §1–2).
+//!
+//! * `params.rs` — plain-data parameters, nondimensional ([`ModelParams`]) and dimensional;
+//! * here — [`Model`], the body those parameters are validated into, and its [`Segment`]s;
+//! * `friction.rs` — the friction table of a validated model, as a value ([`Friction`]);
+//! * `state.rs` — [`State`], the time, displacements, velocities and controller memory;
+//! * `modes.rs` — the normal modes of a body ([`normal_modes`]).
+
+mod friction;
+mod modes;
+mod params;
+mod state;
+
+pub use friction::{Friction, FrictionForce};
+pub use modes::{NormalModes, normal_modes};
+pub use params::{
+    BodyParams, DimensionalParams, Drive, FrictionParams, ModelParams, Nondimensional, Scales,
+    Topology,
+};
+pub use state::State;
+pub(crate) use state::first_non_finite;
 
 use crate::error::{Field, ParamError, check};
-use crate::friction::Friction;
-use crate::params::{Drive, FrictionParams, ModelParams, Topology};
 use nalgebra::DMatrix;
 
 /// The largest node count a model may have (the state of a million nodes is 16 MB; larger
 /// counts are almost surely a typo).
 pub const MAX_NODES: usize = 1_000_000;
 
-/// A spring and a damper in parallel (and a muscle) between two nodes (MODEL.md §1).
+/// A spring and a damper in parallel (and a muscle) between two nodes (docs/model.md §1).
 ///
 /// Its strain is `s = x[head] - x[tail]` (negative = compressed). A muscle tension `u` pulls the
 /// tail node forward and the head node backward.
@@ -34,7 +52,7 @@ pub struct Model {
 }
 
 impl Model {
-    /// Validates `params` (MODEL.md §1–2) and builds the model.
+    /// Validates `params` (docs/model.md §1–2) and builds the model.
     ///
     /// Refused: NaN or infinite values where not allowed, `ζ < 0`, `γ < 0`, `γ_fb ≤ 0`,
     /// `γ_ks ∉ [0, 1]`, `d < 0`, fewer nodes than the topology needs
@@ -171,12 +189,12 @@ impl Model {
         s
     }
 
-    /// Kinetic energy `K = ½ Σ ẋ_i²` (unit masses; MODEL.md §3).
+    /// Kinetic energy `K = ½ Σ ẋ_i²` (unit masses; docs/model.md §3).
     pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
         0.5 * v.iter().map(|v| v * v).sum::<f64>()
     }
 
-    /// Elastic energy `U = ½ Σ s_j²` (MODEL.md §3).
+    /// Elastic energy `U = ½ Σ s_j²` (docs/model.md §3).
     pub fn elastic_energy(&self, x: &[f64]) -> f64 {
         0.5 * self
             .segments
@@ -188,7 +206,7 @@ impl Model {
             .sum::<f64>()
     }
 
-    /// Clamps raw muscle commands into `[0, d]` (MODEL.md §2). A NaN command stays NaN, so
+    /// Clamps raw muscle commands into `[0, d]` (docs/model.md §2). A NaN command stays NaN, so
     /// that a diverging controller is caught by the run's finiteness check. A segment without a
     /// muscle (the link of [`Topology::RingPassiveLink`]) gets `0` whatever its command.
     #[inline]
@@ -200,16 +218,11 @@ impl Model {
             *link = 0.0;
         }
         for uj in u {
-            // `max`/`min` would turn NaN into a bound and hide a divergence.
-            if *uj < 0.0 {
-                *uj = 0.0;
-            } else if *uj > d {
-                *uj = d;
-            }
+            *uj = crate::laws::clamp(*uj, d);
         }
     }
 
-    /// The stiffness matrix `D2 = Aᵀ A` (a graph Laplacian; MODEL.md §1), dense.
+    /// The stiffness matrix `D2 = Aᵀ A` (a graph Laplacian; docs/model.md §1), dense.
     pub fn stiffness_matrix(&self) -> DMatrix<f64> {
         let n = self.nodes();
         let mut d2 = DMatrix::zeros(n, n);
@@ -270,8 +283,8 @@ fn validate_drive(index: usize, drive: &Drive, n: usize) -> Result<(), ParamErro
 
 #[cfg(test)]
 mod tests {
+    use super::BodyParams;
     use super::*;
-    use crate::params::BodyParams;
 
     fn body(nodes: usize, topology: Topology) -> ModelParams {
         ModelParams {

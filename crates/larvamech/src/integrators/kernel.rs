@@ -1,4 +1,4 @@
-//! The fixed step of MODEL.md §4, written once for any lane type.
+//! The fixed step of docs/model.md §4, written once for any lane type.
 //!
 //! [`step`] is the whole of one `euler` or `symplectic` step — spring, damper and muscle
 //! tensions, the friction table, the stick rule, the update, the movement count and the energy
@@ -18,222 +18,30 @@
 //! **Order of the pass.** The interior nodes `1..N-1` are streamed in order: each new segment
 //! tension gives one node its force, and that node is advanced at once, so no force or tension
 //! is stored. The two end nodes are done last, because the `rigid` topology treats them as one
-//! body that needs both their forces (MODEL.md §1); the ring's head–tail link tension is formed
+//! body that needs both their forces (docs/model.md §1); the ring's head–tail link tension is formed
 //! first. The ledger is kept per node and per segment, as running sums of each one's power
 //! ([`Accumulators`]), and summed over the body only when it is read ([`Accumulators::ledger`]):
 //! no sum across nodes is needed in the step, which is what lets a vectorised step keep the nodes
 //! in lanes (`src/compact.rs`).
 
-use crate::lanes::{F8, M8};
-use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
+use crate::laws::{self, Band, Friction, Motion};
+use crate::simd::Lane;
 
-/// A number type the step can run on: `f64` (one body), [`F8`] (eight bodies, one per lane, in
-/// portable arrays) or an AVX-512 register of eight bodies (`batch`).
-///
-/// Every operation is the IEEE one, lane by lane; comparisons follow Rust's (with a NaN, `==`,
-/// `<`, `>` are false and `!=` is true). The friction table, the stick rule and the movement
-/// test are methods, so that each lane type can give them its best instructions; every lane type
-/// must take the same decisions and do the same arithmetic.
-pub(crate) trait Lane:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
-{
-    /// One flag per lane.
-    type Mask: Copy
-        + BitAnd<Output = Self::Mask>
-        + BitOr<Output = Self::Mask>
-        + BitXor<Output = Self::Mask>
-        + Not<Output = Self::Mask>;
-    /// What it takes to make a value (a CPU-feature token for intrinsics; nothing otherwise).
-    type Ctx: Copy;
-    /// Which way a node moves at the start of a step, as the lane type keeps it.
-    type Motion: Copy;
-    /// Every lane `v`.
-    fn splat(ctx: Self::Ctx, v: f64) -> Self;
-    /// Every flag `b`.
-    fn flag(ctx: Self::Ctx, b: bool) -> Self::Mask;
-    /// `self > o`.
-    fn gt(self, o: Self) -> Self::Mask;
-    /// `self < o`.
-    fn lt(self, o: Self) -> Self::Mask;
-    /// `self == o`.
-    fn eq(self, o: Self) -> Self::Mask;
-    /// `t` where `m` is set, else `f`.
-    fn select(m: Self::Mask, t: Self, f: Self) -> Self;
-
-    /// The motion of a node of velocity `v`. The state a step starts from is always finite (a
-    /// step whose result is not is never taken), so `v` is either `0` or of one sign.
-    fn motion(ctx: Self::Ctx, v: Self) -> Self::Motion;
-    /// The friction table (MODEL.md §2) on a node moving as `m` under non-friction force `f`:
-    /// `ẍ = f + G` with `G` the kinetic force of the way it goes, or `ẍ = 0` where it is held
-    /// (`G = -f`).
-    fn table(k: &Coefficients<Self>, m: Self::Motion, f: Self) -> Friction<Self>;
-    /// The stick rule (MODEL.md §4): whether a node moving as `m` whose velocity would become
-    /// `raw` is stopped — it was sliding, `raw` is zero or reversed (`raw == 0 || (raw > 0) !=
-    /// (ẋ > 0)`), and there is friction.
-    fn stops(k: &Coefficients<Self>, m: Self::Motion, raw: Self) -> Self::Mask;
-    /// Whether a node moving as `m` starts a movement: it was at rest and `v_new != 0`
-    /// (MODEL.md §5).
-    fn starts(k: &Coefficients<Self>, m: Self::Motion, v_new: Self) -> Self::Mask;
-}
-
-/// `v > 0` and `v != 0`: the motion of the portable lane types.
-#[derive(Clone, Copy)]
-pub(crate) struct Motion<L: Lane> {
-    forward: L::Mask,
-    moving: L::Mask,
-}
-
-/// The friction table branch-free, from compares and mask logic.
+/// A node the friction table does not see (pinned): no acceleration, not sliding.
 #[inline(always)]
-fn portable_table<L: Lane<Motion = Motion<L>>>(
-    k: &Coefficients<L>,
-    m: Motion<L>,
-    f: L,
-) -> Friction<L> {
-    let zero = L::splat(k.ctx, 0.0);
-    let rest = !m.moving;
-    let forward = m.forward | (rest & f.gt(k.forward_static));
-    // The two static limits bracket 0 (`-γ ≤ 0 ≤ γ_fb γ`), so a resting node cannot break away
-    // both ways.
-    let backward = (m.moving & !m.forward) | (rest & f.lt(k.neg_backward_static));
-    // ẍ = F + G with G the kinetic force of the way the node goes; 0 where it is held.
-    let a = L::select(
-        forward,
-        f + k.neg_forward_kinetic,
-        L::select(backward, f + k.backward_kinetic, zero),
-    );
+fn still<L: Lane>(k: &Coefficients<L>) -> Friction<L> {
+    let no = L::flag(k.ctx, false);
     Friction {
-        a,
-        sliding: forward | backward,
+        a: L::splat(k.ctx, 0.0),
+        forward: no,
+        backward: no,
     }
 }
 
-impl Lane for f64 {
-    type Mask = bool;
-    type Ctx = ();
-    type Motion = Motion<f64>;
-    #[inline(always)]
-    fn splat(_: (), v: f64) -> Self {
-        v
-    }
-    #[inline(always)]
-    fn flag(_: (), b: bool) -> bool {
-        b
-    }
-    #[inline(always)]
-    fn gt(self, o: Self) -> bool {
-        self > o
-    }
-    #[inline(always)]
-    fn lt(self, o: Self) -> bool {
-        self < o
-    }
-    #[inline(always)]
-    fn eq(self, o: Self) -> bool {
-        self == o
-    }
-    #[inline(always)]
-    fn select(m: bool, t: Self, f: Self) -> Self {
-        if m { t } else { f }
-    }
-    // One body: branches, which the predictor gets right almost always (a node keeps sliding
-    // or stays stuck for many steps), are cheaper than evaluating every case. Same decisions,
-    // same arithmetic as the branch-free default.
-    #[inline(always)]
-    fn table(k: &Coefficients<f64>, m: Motion<f64>, f: f64) -> Friction<f64> {
-        let slide = |g: f64| Friction {
-            a: f + g,
-            sliding: true,
-        };
-        if m.forward {
-            slide(k.neg_forward_kinetic)
-        } else if m.moving {
-            slide(k.backward_kinetic)
-        } else if f > k.forward_static {
-            slide(k.neg_forward_kinetic)
-        } else if f < k.neg_backward_static {
-            slide(k.backward_kinetic)
-        } else {
-            Friction {
-                a: 0.0,
-                sliding: false,
-            }
-        }
-    }
-    #[inline(always)]
-    fn motion(_: (), v: f64) -> Motion<f64> {
-        Motion {
-            forward: v > 0.0,
-            moving: v != 0.0,
-        }
-    }
-    #[inline(always)]
-    fn stops(k: &Coefficients<f64>, m: Motion<f64>, raw: f64) -> bool {
-        k.stick && m.moving && (raw == 0.0 || (raw > 0.0) != m.forward)
-    }
-    #[inline(always)]
-    fn starts(_: &Coefficients<f64>, m: Motion<f64>, v_new: f64) -> bool {
-        !m.moving && v_new != 0.0
-    }
-}
-
-impl Lane for F8 {
-    type Mask = M8;
-    type Ctx = ();
-    type Motion = Motion<F8>;
-    #[inline(always)]
-    fn splat(_: (), v: f64) -> Self {
-        F8::splat(v)
-    }
-    #[inline(always)]
-    fn flag(_: (), b: bool) -> M8 {
-        M8::from_flags([b; crate::lanes::N])
-    }
-    #[inline(always)]
-    fn motion(_: (), v: F8) -> Motion<F8> {
-        let zero = F8::splat(0.0);
-        Motion {
-            forward: v.simd_gt(zero),
-            moving: v.simd_ne(zero),
-        }
-    }
-    #[inline(always)]
-    fn table(k: &Coefficients<F8>, m: Motion<F8>, f: F8) -> Friction<F8> {
-        portable_table(k, m, f)
-    }
-    #[inline(always)]
-    fn stops(k: &Coefficients<F8>, m: Motion<F8>, raw: F8) -> M8 {
-        let zero = F8::splat(0.0);
-        k.stick & m.moving & (raw.simd_eq(zero) | (raw.simd_gt(zero) ^ m.forward))
-    }
-    #[inline(always)]
-    fn starts(_: &Coefficients<F8>, m: Motion<F8>, v_new: F8) -> M8 {
-        !m.moving & v_new.simd_ne(F8::splat(0.0))
-    }
-    #[inline(always)]
-    fn gt(self, o: Self) -> M8 {
-        self.simd_gt(o)
-    }
-    #[inline(always)]
-    fn lt(self, o: Self) -> M8 {
-        self.simd_lt(o)
-    }
-    #[inline(always)]
-    fn eq(self, o: Self) -> M8 {
-        self.simd_eq(o)
-    }
-    #[inline(always)]
-    fn select(m: M8, t: Self, f: Self) -> Self {
-        m.select(t, f)
-    }
-}
-
-/// How the muscle tensions of a step are found (a const parameter of [`step`], so that each
-/// case compiles to its own loop).
 pub(crate) mod muscles {
     /// No muscles: the passive body (`u = 0`, not even added).
     pub const NONE: u8 = 0;
-    /// `u_j = clamp(-β ṡ_j, 0, d)` formed in the pass (MODEL.md §2), on the lanes whose
+    /// `u_j = clamp(-β ṡ_j, 0, d)` formed in the pass (docs/model.md §2), on the lanes whose
     /// [`Coefficients::feedback`](super::Coefficients::feedback) flag is set (0 on the others).
     pub const FEEDBACK: u8 = 1;
     /// Tensions given per segment, already clamped (any other controller).
@@ -300,14 +108,8 @@ pub(crate) struct Coefficients<L: Lane> {
     pub limit: L,
     /// Lanes under strain-rate feedback ([`muscles::FEEDBACK`]).
     pub feedback: L::Mask,
-    /// Static limit against forward motion, `γ_fb γ`.
-    pub forward_static: L,
-    /// Minus the static limit against backward motion, `-γ`.
-    pub neg_backward_static: L,
-    /// Friction while sliding forward, `-γ_fb γ_ks γ`.
-    pub neg_forward_kinetic: L,
-    /// Friction while sliding backward, `γ_ks γ`.
-    pub backward_kinetic: L,
+    /// The friction table's four numbers.
+    pub band: Band<L>,
     /// Lanes with friction (`γ > 0`): only there does the stick rule stop a node.
     pub stick: L::Mask,
     /// Whether any lane has friction: if none has, the stick rule is skipped.
@@ -324,10 +126,12 @@ impl Coefficients<f64> {
             neg_beta: 0.0,
             limit: 0.0,
             feedback: false,
-            forward_static: 0.0,
-            neg_backward_static: 0.0,
-            neg_forward_kinetic: 0.0,
-            backward_kinetic: 0.0,
+            band: Band {
+                forward_static: 0.0,
+                neg_backward_static: 0.0,
+                neg_forward_kinetic: 0.0,
+                backward_kinetic: 0.0,
+            },
             stick: false,
             any_stick: false,
         }
@@ -336,7 +140,6 @@ impl Coefficients<f64> {
     /// The coefficients of `model` with step `h` and feedback gain `beta` (if any).
     pub fn of(model: &crate::Model, h: f64, beta: Option<f64>) -> Self {
         let f = model.friction();
-        let (neg_backward_static, forward_static) = f.static_band();
         Coefficients {
             ctx: (),
             h,
@@ -344,10 +147,7 @@ impl Coefficients<f64> {
             neg_beta: -beta.unwrap_or(0.0),
             limit: model.muscle_limit(),
             feedback: beta.is_some(),
-            forward_static,
-            neg_backward_static,
-            neg_forward_kinetic: f.kinetic(true),
-            backward_kinetic: f.kinetic(false),
+            band: *f.band(),
             stick: f.is_active(),
             any_stick: f.is_active(),
         }
@@ -368,7 +168,7 @@ pub(crate) struct Rows<L> {
     pub ledger: Accumulators<L>,
 }
 
-/// The energy ledger kept per node and per segment (MODEL.md §3): each entry is the running sum
+/// The energy ledger kept per node and per segment (docs/model.md §3): each entry is the running sum
 /// of one node's or segment's power over the steps, in the units [`Accumulators::terms`]
 /// explains.
 #[derive(Debug, Clone, PartialEq)]
@@ -451,22 +251,13 @@ impl Accumulators<f64> {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Outcome<L: Lane> {
     /// Whether the state at the start of the step is at rest: every node that the friction
-    /// table sees is stuck (MODEL.md §5).
+    /// table sees is stuck (docs/model.md §5).
     pub at_rest: L::Mask,
     /// A sum over the new state that is not finite whenever the state is not: `Σ x'` for
     /// semi-implicit Euler (its `x' = x + h ẋ'` is finite only if `ẋ'` is), `Σ (x' + ẋ')` for
     /// forward Euler. A non-finite term can never cancel, but a finite state may overflow the
     /// sum, so a non-finite probe is a reason to look, not a verdict.
     pub probe: L,
-}
-
-/// What the friction table says of one node.
-pub(crate) struct Friction<L: Lane> {
-    /// Acceleration `ẍ_i = F_i + G_i` (0 where stuck).
-    a: L,
-    /// Held by static friction.
-    /// Sliding or breaking away: not held by static friction.
-    sliding: L::Mask,
 }
 
 /// Views of the rows a step reads, cut to the node and segment counts once (so that the
@@ -498,7 +289,7 @@ fn advance_node<L: Lane, const EULER: bool>(
     old: &In<'_, L>,
     out: &mut Out<'_, L>,
     i: usize,
-    m: L::Motion,
+    m: Motion<L::Mask>,
     fr: &Friction<L>,
     f: L,
     drive: Option<L>,
@@ -509,7 +300,7 @@ fn advance_node<L: Lane, const EULER: bool>(
     let raw = v + k.h * fr.a;
     // Without friction anywhere nothing is ever stopped (a loop-invariant branch).
     let v_new = if k.any_stick {
-        L::select(L::stops(k, m, raw), zero, raw)
+        L::select(laws::stops(k.stick, &m, raw), zero, raw)
     } else {
         raw
     };
@@ -519,8 +310,8 @@ fn advance_node<L: Lane, const EULER: bool>(
     // Semi-implicit Euler's x' = x + h ẋ' is finite only if ẋ' is (x is finite, h > 0): one
     // term tells for both. Forward Euler's x' does not see ẋ'.
     *probe = *probe + if EULER { x_new + v_new } else { x_new };
-    // A movement starts when a node at rest begins to slide (MODEL.md §5).
-    let started = L::starts(k, m, v_new);
+    // A movement starts when a node at rest begins to slide (docs/model.md §5).
+    let started = laws::starts(&m, v_new);
     let count = old.movements[i];
     out.movements[i] = L::select(started, count + L::splat(k.ctx, 1.0), count);
     // Every power is integrated with the step's mean velocity (ẋ + ẋ')/2, the trapezoid rule
@@ -535,42 +326,26 @@ fn advance_node<L: Lane, const EULER: bool>(
     sum
 }
 
-impl<L: Lane> Friction<L> {
-    /// The acceleration `a` of a node, and whether it slides (is not held).
-    #[inline(always)]
-    pub fn new(a: L, sliding: L::Mask) -> Self {
-        Friction { a, sliding }
-    }
-    /// A pinned node: no friction, no acceleration, and not seen by the rest test.
-    #[inline(always)]
-    fn still(k: &Coefficients<L>) -> Self {
-        Friction {
-            a: L::splat(k.ctx, 0.0),
-            sliding: L::flag(k.ctx, false),
-        }
-    }
-}
-
 /// The friction of a node (none if it is pinned), or-ing whether it slides into `sliding`.
 #[inline(always)]
 fn node_friction<L: Lane>(
     k: &Coefficients<L>,
     pinned: bool,
-    m: L::Motion,
+    m: &Motion<L::Mask>,
     f: L,
     sliding: &mut L::Mask,
 ) -> Friction<L> {
     if pinned {
-        Friction::still(k)
+        still(k)
     } else {
-        let fr = L::table(k, m, f);
-        *sliding = *sliding | fr.sliding;
+        let fr = laws::friction(&k.band, m, f);
+        *sliding = *sliding | fr.sliding();
         fr
     }
 }
 
 /// Segment `j` from node `a` (its tail side) to node `b`: its tension `T = s + 2ζ ṡ + u`, its
-/// damper force `2ζ ṡ` and its muscle tension `u` (MODEL.md §2: the sum over segments is
+/// damper force `2ζ ṡ` and its muscle tension `u` (docs/model.md §2: the sum over segments is
 /// `-D2 x - 2ζ D2 ẋ + B u`, without forming `D2`).
 #[inline(always)]
 fn segment<L: Lane, const MUSCLES: u8>(
@@ -584,15 +359,11 @@ fn segment<L: Lane, const MUSCLES: u8>(
 ) -> (L, L, L) {
     let zero = L::splat(k.ctx, 0.0);
     let rate = v[b] - v[a];
-    let c = k.two_zeta * rate;
-    let t = (x[b] - x[a]) + c;
+    let (t, c) = laws::segment(x[b] - x[a], rate, k.two_zeta);
     match MUSCLES {
         muscles::NONE => (t, c, zero),
         muscles::FEEDBACK => {
-            // clamp(-β ṡ, 0, d) by comparisons, not min/max: those would turn a NaN into a
-            // bound and hide a divergence.
-            let raw = k.neg_beta * rate;
-            let clamped = L::select(raw.lt(zero), zero, L::select(raw.gt(k.limit), k.limit, raw));
+            let clamped = laws::clamp(laws::feedback_command(k.neg_beta, rate), k.limit);
             // Lanes without feedback keep the passive tension as it is (not `+ 0`, which would
             // turn a -0 into +0), so that they match a passive body to the bit.
             let u = L::select(k.feedback, clamped, zero);
@@ -626,7 +397,7 @@ impl<L: Lane> SegmentLedger<'_, L> {
     }
 }
 
-/// One fixed step of every lane, from `old` into `new` (MODEL.md §4): see the module
+/// One fixed step of every lane, from `old` into `new` (docs/model.md §4): see the module
 /// documentation for the order of the pass. `n` is `shape.n`, passed apart so that a caller can
 /// give it as a constant and have the loop unrolled. `tensions` are the clamped muscle tensions
 /// per segment for [`muscles::GIVEN`] (ignored otherwise); `drive` the drive force on each node
@@ -730,8 +501,8 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         if let Some(d) = d {
             f = f + d;
         }
-        let m = L::motion(k.ctx, v[i]);
-        let fr = node_friction(k, !PLAIN && pinned[i], m, f, &mut sliding);
+        let m = laws::motion(v[i]);
+        let fr = node_friction(k, !PLAIN && pinned[i], &m, f, &mut sliding);
         let mean = advance_node::<L, EULER>(k, &old, &mut out, i, m, &fr, f, d, &mut probe);
         if i == 1 {
             first_mean = mean;
@@ -758,28 +529,24 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     }
     // Each end's friction, and the force its table saw.
     let (fr0, fr_last, f0, f_last) = if shape.rigid {
-        // Head and tail are one body of mass 2 (MODEL.md §1): average their forces and apply
+        // Head and tail are one body of mass 2 (docs/model.md §1): average their forces and apply
         // the friction table once; each node contributes its own band, so the pair holds twice
         // the force of one node.
         let f = L::splat(k.ctx, 0.5) * (f0 + f_last);
         if pinned[0] {
-            (Friction::still(k), Friction::still(k), f, f)
+            (still(k), still(k), f, f)
         } else {
-            let fr = L::table(k, L::motion(k.ctx, v[0]), f);
-            sliding = sliding | fr.sliding;
-            let twin = Friction {
-                a: fr.a,
-                sliding: fr.sliding,
-            };
-            (fr, twin, f, f)
+            let fr = laws::friction(&k.band, &laws::motion(v[0]), f);
+            sliding = sliding | fr.sliding();
+            (fr, fr, f, f)
         }
     } else {
         (
-            node_friction(k, pinned[0], L::motion(k.ctx, v[0]), f0, &mut sliding),
+            node_friction(k, pinned[0], &laws::motion(v[0]), f0, &mut sliding),
             node_friction(
                 k,
                 pinned[last],
-                L::motion(k.ctx, v[last]),
+                &laws::motion(v[last]),
                 f_last,
                 &mut sliding,
             ),
@@ -787,7 +554,7 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
             f_last,
         )
     };
-    let (m0, m_last) = (L::motion(k.ctx, v[0]), L::motion(k.ctx, v[last]));
+    let (m0, m_last) = (laws::motion(v[0]), laws::motion(v[last]));
     let mean0 = advance_node::<L, EULER>(k, &old, &mut out, 0, m0, &fr0, f0, d0, &mut probe);
     let mean_last = advance_node::<L, EULER>(
         k, &old, &mut out, last, m_last, &fr_last, f_last, d_last, &mut probe,

@@ -1,22 +1,19 @@
-//! The friction table of MODEL.md §2 (paper Eq. 5): asymmetric Coulomb friction with stiction.
+//! The friction table of docs/model.md §2 (paper Eq. 5), asymmetric Coulomb friction with
+//! stiction, as a value of the model.
 
-use crate::params::FrictionParams;
+use super::FrictionParams;
+use crate::laws::{self, Band};
 
-/// Friction of the denticle bands with its four thresholds precomputed.
+/// Friction of the denticle bands with its four thresholds precomputed: the table of
+/// docs/model.md §2 as a value. The table itself is `crate::laws::friction`, which every
+/// integrator calls; [`Friction::force`] asks it too.
 ///
 /// Positive `x` is forward. Backward sliding is resisted by the static limit `γ` and the kinetic
 /// force `γ_ks γ`; forward sliding by `γ_fb γ` and `γ_fb γ_ks γ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
     params: FrictionParams,
-    /// Static limit against forward motion, `γ_fb γ`.
-    forward_static: f64,
-    /// Static limit against backward motion, `γ`.
-    backward_static: f64,
-    /// Kinetic friction while sliding forward, `γ_fb γ_ks γ` (acts backward).
-    forward_kinetic: f64,
-    /// Kinetic friction while sliding backward, `γ_ks γ` (acts forward).
-    backward_kinetic: f64,
+    band: Band<f64>,
 }
 
 /// What the friction table says of one node.
@@ -32,18 +29,15 @@ pub struct FrictionForce {
 impl Friction {
     /// Friction with the given (already validated) parameters.
     pub(crate) fn new(params: FrictionParams) -> Self {
-        let FrictionParams {
-            gamma,
-            gamma_fb,
-            gamma_ks,
-        } = params;
         Friction {
             params,
-            forward_static: gamma_fb * gamma,
-            backward_static: gamma,
-            forward_kinetic: gamma_fb * gamma_ks * gamma,
-            backward_kinetic: gamma_ks * gamma,
+            band: Band::of(params),
         }
+    }
+
+    /// The four numbers of the table, for the laws.
+    pub(crate) fn band(&self) -> &Band<f64> {
+        &self.band
     }
 
     /// The parameters `γ, γ_fb, γ_ks`.
@@ -58,16 +52,16 @@ impl Friction {
 
     /// The band of non-friction forces a resting node withstands: `[-γ, γ_fb γ]`.
     pub fn static_band(&self) -> (f64, f64) {
-        (-self.backward_static, self.forward_static)
+        (self.band.neg_backward_static, self.band.forward_static)
     }
 
     /// Kinetic friction while sliding with velocity sign `forward` (`true`: `ẋ > 0`).
     #[inline]
     pub fn kinetic(&self, forward: bool) -> f64 {
         if forward {
-            -self.forward_kinetic
+            self.band.neg_forward_kinetic
         } else {
-            self.backward_kinetic
+            self.band.backward_kinetic
         }
     }
 
@@ -80,18 +74,15 @@ impl Friction {
     /// | `v = 0` and `-γ ≤ f ≤ γ_fb γ` | `-f` (stuck) |
     #[inline]
     pub fn force(&self, v: f64, f: f64) -> FrictionForce {
+        let fr = laws::friction(&self.band, &laws::motion(v), f);
         let slide = |force| FrictionForce {
             force,
             stuck: false,
         };
-        if v > 0.0 {
-            slide(-self.forward_kinetic)
-        } else if v < 0.0 {
-            slide(self.backward_kinetic)
-        } else if f > self.forward_static {
-            slide(-self.forward_kinetic)
-        } else if f < -self.backward_static {
-            slide(self.backward_kinetic)
+        if fr.forward {
+            slide(self.kinetic(true))
+        } else if fr.backward {
+            slide(self.kinetic(false))
         } else {
             FrictionForce {
                 force: -f,

@@ -1,7 +1,7 @@
 //! The compact one-body path needs AVX-512 (`src/compact.rs`); elsewhere there is none, and
 //! every body takes the generic kernel.
 
-use crate::kernel::{Coefficients, Rows, Shape};
+use super::kernel::{Coefficients, Rows, Shape};
 use crate::ledger::Tally;
 
 /// Never built on this architecture.

@@ -1,12 +1,16 @@
-//! Running a simulation: settings, the driver, observers and the result.
+//! Running a simulation: the settings, the driver ([`Simulation`], [`run`]), the result, and
+//! the observers that see its samples (`observe.rs`).
+
+mod observe;
+
+pub use observe::{NoRecord, Observer, Trajectory};
 
 use crate::cancel::Cancel;
 use crate::control::Controller;
 use crate::error::{Divergence, Field, ParamError, check};
-use crate::integrator::{Advance, Integrator, Scheme, System};
+use crate::integrators::{Advance, Integrator, Scheme, System};
 use crate::ledger::{EnergyReport, Tally};
-use crate::model::Model;
-use crate::state::State;
+use crate::model::{Model, State};
 
 /// How to run: scheme, time step, duration, recording and stopping.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,7 +25,7 @@ pub struct RunSettings {
     pub t_end: f64,
     /// Record a sample every this many steps (samples are `dt × record_every` apart). Default 10.
     pub record_every: u64,
-    /// End the run as soon as the body is at rest (MODEL.md §5). Default `false`.
+    /// End the run as soon as the body is at rest (docs/model.md §5). Default `false`.
     pub stop_at_rest: bool,
     /// `exact` only: stop with [`Termination::TooManyEvents`] after this many events. Default
     /// 10⁷.
@@ -36,7 +40,7 @@ impl Default for RunSettings {
             t_end: 40.0,
             record_every: 10,
             stop_at_rest: false,
-            max_events: 10_000_000,
+            max_events: crate::integrators::DEFAULT_MAX_EVENTS,
         }
     }
 }
@@ -129,85 +133,11 @@ impl RunSettings {
     }
 }
 
-/// Sees the state at every recorded sample. Observers do all the recording a run does; the
-/// integrators themselves keep nothing but the running counts.
-pub trait Observer {
-    /// A sample at time `t`: displacements, velocities and the (clamped) muscle tensions acting
-    /// at that state.
-    fn record(&mut self, t: f64, x: &[f64], v: &[f64], u: &[f64]);
-}
-
-/// An observer that keeps nothing.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoRecord;
-
-impl Observer for NoRecord {
-    fn record(&mut self, _: f64, _: &[f64], _: &[f64], _: &[f64]) {}
-}
-
-/// An observer that keeps every sample in memory, row-major.
-#[derive(Debug, Clone, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-pub struct Trajectory {
-    /// Node count.
-    pub nodes: usize,
-    /// Segment count.
-    pub segments: usize,
-    /// Sample times (`T`).
-    pub t: Vec<f64>,
-    /// Displacements, `T × N`, row-major.
-    pub x: Vec<f64>,
-    /// Velocities, `T × N`, row-major.
-    pub v: Vec<f64>,
-    /// Muscle tensions, `T × segments`, row-major.
-    pub u: Vec<f64>,
-}
-
-impl Trajectory {
-    /// An empty trajectory for `model`.
-    pub fn new(model: &Model) -> Self {
-        Trajectory {
-            nodes: model.nodes(),
-            segments: model.segments().len(),
-            ..Self::default()
-        }
-    }
-    /// Number of samples `T`.
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-    /// Whether no sample was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-    /// Displacements of sample `k`.
-    pub fn x_at(&self, k: usize) -> &[f64] {
-        &self.x[k * self.nodes..(k + 1) * self.nodes]
-    }
-    /// Velocities of sample `k`.
-    pub fn v_at(&self, k: usize) -> &[f64] {
-        &self.v[k * self.nodes..(k + 1) * self.nodes]
-    }
-    /// Tensions of sample `k`.
-    pub fn u_at(&self, k: usize) -> &[f64] {
-        &self.u[k * self.segments..(k + 1) * self.segments]
-    }
-}
-
-impl Observer for Trajectory {
-    fn record(&mut self, t: f64, x: &[f64], v: &[f64], u: &[f64]) {
-        self.t.push(t);
-        self.x.extend_from_slice(x);
-        self.v.extend_from_slice(v);
-        self.u.extend_from_slice(u);
-    }
-}
-
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[non_exhaustive]
 pub enum Termination {
     /// It reached `t_end`.
     Completed,
@@ -215,7 +145,7 @@ pub enum Termination {
     AtRest,
     /// The state stopped being finite.
     Diverged(Divergence),
-    /// The exact integrator met more than `max_events` events, or chattered (MODEL.md §4).
+    /// The exact integrator met more than `max_events` events, or chattered (docs/model.md §4).
     TooManyEvents {
         /// Time reached.
         t: f64,
@@ -227,7 +157,7 @@ pub enum Termination {
     Cancelled,
 }
 
-/// What a run produced: the final state and every count of MODEL.md §3 and §5.
+/// What a run produced: the final state and every count of docs/model.md §3 and §5.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -342,9 +272,10 @@ impl<'a> Simulation<'a> {
         settings.validate()?;
         check_state(&model, &initial)?;
         let initial = with_memory(&model, &*controller, initial)?;
-        let integrator = settings
-            .scheme
-            .integrator(&model, &*controller, &settings)?;
+        let integrator =
+            settings
+                .scheme
+                .integrator(&model, &*controller, settings.dt, settings.max_events)?;
         Ok(Simulation {
             initial_com: initial.centre_of_mass(),
             tally: Tally::open(&model, &initial),

@@ -1,8 +1,8 @@
-//! The exact event-driven integrator, `scheme = "exact"` (MODEL.md §4).
+//! The exact event-driven integrator, `scheme = "exact"` (docs/model.md §4).
 //!
 //! # Why it is exact
 //!
-//! Between events the model is linear (MODEL.md §4): every node is pinned, stuck (held by static
+//! Between events the model is linear (docs/model.md §4): every node is pinned, stuck (held by static
 //! friction, `ẋ = 0`) or sliding (a constant kinetic friction), and every muscle is off, linear in
 //! the strain rate (`u = -β ṡ`) or saturated (`u = d`). With the mode of every node and muscle
 //! fixed, the state `z = (x, ẋ, 1, cos(ωt+φ), sin(ωt+φ), …)` obeys `ż = A z` — the constant
@@ -20,7 +20,7 @@
 //! * every event function — a sliding node's velocity, a stuck node's distance to the edges of its
 //!   static band `[-γ, γ_fb γ]`, a muscle's raw command against `0` and `d` — whose first root in
 //!   the span is located without ever stepping over one (see [`first_root`]);
-//! * the powers of the energy ledger (MODEL.md §3), integrated exactly: friction and saturated
+//! * the powers of the energy ledger (docs/model.md §3), integrated exactly: friction and saturated
 //!   muscles do work linear in the displacement, the dampers, linear muscles and drives a product
 //!   of two polynomials, integrated coefficient by coefficient.
 //!
@@ -40,14 +40,16 @@
 //! A run that produces more than `max_events` events, or a thousand events without time
 //! advancing (chattering), stops with [`Advance::TooManyEvents`] rather than hang.
 
+use super::api::{Advance, Integrator, System};
+use super::scheme::Scheme;
 use crate::control::{ControlLaw, Controller};
 use crate::error::{Field, ParamError, check};
-use crate::integrator::{Advance, Integrator, Scheme, System, first_non_finite};
+use crate::laws::{self, Band};
 use crate::ledger::Tally;
-use crate::model::Model;
-use crate::params::Drive;
-use crate::state::State;
+use crate::model::{Drive, Model, State, first_non_finite};
 
+/// The event limit of [`Exact::new`] (that of the default run settings).
+pub(crate) const DEFAULT_MAX_EVENTS: u64 = 10_000_000;
 /// `h‖A‖∞` of a span: the Taylor terms then shrink like `2^k / k!`, so about 25 terms reach the
 /// unit roundoff and rounding is amplified by at most `e² ≈ 7`.
 const THETA: f64 = 2.0;
@@ -70,7 +72,7 @@ const MAX_ROOT_ITERATIONS: usize = 400;
 /// What a node is doing between events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum NodeMode {
-    /// Held at rest by the model (MODEL.md §2, pinned).
+    /// Held at rest by the model (docs/model.md §2, pinned).
     Pinned,
     /// At rest, held by static friction.
     Stuck,
@@ -94,7 +96,7 @@ impl NodeMode {
     }
 }
 
-/// What a muscle's clamp is doing between events (MODEL.md §2, `u = clamp(-β ṡ, 0, d)`).
+/// What a muscle's clamp is doing between events (docs/model.md §2, `u = clamp(-β ṡ, 0, d)`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum MuscleMode {
     /// Raw command `≤ 0`: `u = 0`.
@@ -124,7 +126,7 @@ enum EventFn {
     MuscleRelease(usize),
 }
 
-/// The exact event-driven integrator (module docs; MODEL.md §4 `exact`).
+/// The exact event-driven integrator (module docs; docs/model.md §4 `exact`).
 ///
 /// Built for one model and a piecewise-linear controller ([`ControlLaw::Passive`] or
 /// [`ControlLaw::StrainRateFeedback`]). It lands on any target time: the run's samples every
@@ -148,6 +150,8 @@ pub struct Exact {
     /// The static band `[-γ, γ_fb γ]`.
     band_low: f64,
     band_high: f64,
+    /// The friction table's numbers (`crate::laws`).
+    band: Band<f64>,
     friction: bool,
     pair: Option<(usize, usize)>,
     /// Whether each segment has a muscle (not the `ring-passive-link` link): a segment without
@@ -196,7 +200,7 @@ impl Exact {
     /// An exact integrator for `model` under `controller`; refused for controllers whose law is
     /// not piecewise linear ([`ControlLaw::General`]).
     pub fn new(model: &Model, controller: &dyn Controller) -> Result<Self, ParamError> {
-        Self::with_max_events(model, controller, crate::RunSettings::default().max_events)
+        Self::with_max_events(model, controller, DEFAULT_MAX_EVENTS)
     }
 
     /// As [`Exact::new`], stopping a run after `max_events` events.
@@ -227,7 +231,8 @@ impl Exact {
         let drives = model.drives().to_vec();
         let dim = 2 * n + 1 + 2 * drives.len();
         let fr = model.friction();
-        let (band_low, band_high) = fr.static_band();
+        let band = *fr.band();
+        let (band_low, band_high) = (band.neg_backward_static, band.forward_static);
         let limit = model.muscle_limit();
         let muscles = beta > 0.0 && limit > 0.0;
         let two_zeta = 2.0 * model.zeta();
@@ -249,6 +254,7 @@ impl Exact {
             kinetic_backward: fr.kinetic(false),
             band_low,
             band_high,
+            band,
             friction: fr.is_active(),
             pair: model.rigid_pair(),
             has_muscle: (0..segments)
@@ -289,7 +295,7 @@ impl Exact {
     }
 
     /// Non-friction force on every node of the augmented vector `w` (spring, damper, muscle,
-    /// drive), as in `FixedStep` (MODEL.md §2), into `f`.
+    /// drive), as in `FixedStep` (docs/model.md §2), into `f`.
     fn force_of(&self, w: &[f64], f: &mut [f64], tension: &mut [f64]) {
         let n = self.n;
         let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
@@ -298,10 +304,10 @@ impl Exact {
             let rate = v[h] - v[t];
             let u = match self.muscle[j] {
                 MuscleMode::Off => 0.0,
-                MuscleMode::Linear => -self.beta * rate,
+                MuscleMode::Linear => laws::feedback_command(-self.beta, rate),
                 MuscleMode::Saturated => self.limit * c,
             };
-            tension[j] = (x[h] - x[t]) + self.two_zeta * rate + u;
+            tension[j] = laws::segment(x[h] - x[t], rate, self.two_zeta).0 + u;
         }
         f.fill(0.0);
         for j in 0..self.segments {
@@ -327,7 +333,7 @@ impl Exact {
     }
 
     /// The force the friction table compares with the band: the node's own, or for the rigid
-    /// pair the average of head and tail (MODEL.md §1).
+    /// pair the average of head and tail (docs/model.md §1).
     fn table_force(&self, f: &[f64], i: usize) -> f64 {
         match self.pair {
             Some((p, q)) if i == p || i == q => 0.5 * (f[p] + f[q]),
@@ -469,7 +475,7 @@ impl Exact {
                 };
                 for (k, o) in out.iter_mut().enumerate() {
                     let w = &self.w[k * dim..(k + 1) * dim];
-                    let command = -self.beta * (w[n + h] - w[n + j]);
+                    let command = laws::feedback_command(-self.beta, w[n + h] - w[n + j]);
                     *o = sign * command + if edge != 0.0 { edge * w[c0] } else { 0.0 };
                 }
             }
@@ -561,13 +567,15 @@ impl Exact {
         if self.muscles {
             for j in 0..self.segments {
                 let h = (j + 1) % n;
-                let c = -self.beta * (state.v[h] - state.v[j]);
-                self.muscle[j] = if c <= 0.0 || !self.has_muscle[j] {
+                let c = laws::feedback_command(-self.beta, state.v[h] - state.v[j]);
+                // The clamp (Eq. 7) says which region the command is in.
+                let u = laws::clamp(c, self.limit);
+                self.muscle[j] = if u == 0.0 || !self.has_muscle[j] {
                     MuscleMode::Off
-                } else if c < self.limit {
-                    MuscleMode::Linear
-                } else {
+                } else if u == self.limit {
                     MuscleMode::Saturated
+                } else {
+                    MuscleMode::Linear
                 };
             }
         }
@@ -595,11 +603,12 @@ impl Exact {
         }
     }
 
-    /// The friction table for a node at rest under force `f` (MODEL.md §2).
+    /// The friction table for a node at rest under force `f` (docs/model.md §2).
     fn rest_mode(&self, f: f64) -> NodeMode {
-        if f > self.band_high {
+        let fr = laws::friction(&self.band, &laws::motion(0.0), f);
+        if fr.forward {
             NodeMode::Forward
-        } else if f < self.band_low {
+        } else if fr.backward {
             NodeMode::Backward
         } else {
             NodeMode::Stuck
@@ -722,7 +731,7 @@ impl Exact {
         }
     }
 
-    /// Whether every node is stuck or pinned (MODEL.md §5); a frictionless node only when it has
+    /// Whether every node is stuck or pinned (docs/model.md §5); a frictionless node only when it has
     /// no velocity and no force.
     fn at_rest(&self, state: &State) -> bool {
         let n = self.n;
@@ -733,7 +742,7 @@ impl Exact {
         })
     }
 
-    /// The ledger over `σ ∈ [0, s]` of the current span of length `h` (MODEL.md §3).
+    /// The ledger over `σ ∈ [0, s]` of the current span of length `h` (docs/model.md §3).
     fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
         let (n, dim, terms) = (self.n, self.dim, self.terms);
         let mut owned = std::mem::take(&mut self.powers);
@@ -845,7 +854,7 @@ impl Exact {
         let (w, f) = (&self.w[..self.dim], &self.f[..n]);
         let command = |j: usize| {
             let h = if j + 1 == n { 0 } else { j + 1 };
-            -self.beta * (w[n + h] - w[n + j])
+            laws::feedback_command(-self.beta, w[n + h] - w[n + j])
         };
         let muscle_reach = 2.0 * self.beta * tail_v;
         match e {

@@ -1,11 +1,11 @@
 //! The state of a body: time, displacements and velocities.
 
-use crate::error::{Field, ParamError, check};
-use crate::model::Model;
+use super::Model;
+use crate::error::{Divergence, Field, ParamError, Quantity, check};
 
 /// Time `t`, displacements `x` (from each node's rest position, `+x` forward) and velocities
 /// `v = ẋ` of every node. A node is at rest when its velocity is exactly `0.0`: the stick rule
-/// (MODEL.md §4) sets it so, which is what makes stuck nodes detectable.
+/// (docs/model.md §4) sets it so, which is what makes stuck nodes detectable.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -100,4 +100,19 @@ impl State {
     pub fn centre_of_mass(&self) -> f64 {
         self.x.iter().sum::<f64>() / self.x.len() as f64
     }
+}
+/// The first non-finite position, else the first non-finite velocity, of the state at time `t`
+/// (the first state that is not finite: a divergence is dated by it).
+pub(crate) fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergence> {
+    let bad = |xs: &[f64], quantity| {
+        xs.iter()
+            .position(|z| !z.is_finite())
+            .map(|node| Divergence {
+                t,
+                node,
+                quantity,
+                value: xs[node],
+            })
+    };
+    bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
 }

@@ -1,15 +1,13 @@
 //! Eight `f64` lanes in an AVX-512 register, through `pulp`'s safe intrinsics: the batched
 //! engine's lane type on a CPU that has AVX-512.
 //!
-//! Unlike the portable [`F8`](crate::lanes::F8), whose masks are vector bit patterns that the
+//! Unlike the portable [`F8`](super::F8), whose masks are vector bit patterns that the
 //! compiler converts to and from mask registers, [`Z8`]'s masks are the `k` registers the
-//! compares write, and the friction table, the stick rule and the movement test are written as
-//! masked compares (one instruction for `m & (a op b)`), as in the one-body lanes path
-//! (`src/compact.rs`). Every lane does the IEEE operation of the portable types, so results stay
-//! bit-identical.
+//! compares write, and its masked compares are one instruction for `m & (a op b)`: the laws
+//! (`crate::laws`) that use them compile to those instructions. Every lane does the IEEE
+//! operation of the portable types, so results stay bit-identical.
 
-use crate::kernel::{Coefficients, Friction, Lane};
-use crate::lanes::Eight;
+use super::{Eight, Lane};
 use pulp::x86::V4;
 use pulp::{Simd, b8, cast, f64x8};
 use std::arch::x86_64::{
@@ -33,14 +31,6 @@ pub(crate) struct K8(b8);
 impl K8 {
     /// No flag set.
     pub(crate) const NONE: K8 = K8(b8(0));
-}
-
-/// A node's motion: `v > 0`, `v < 0`, `v == 0` (the state is finite, so exactly one holds).
-#[derive(Clone, Copy)]
-pub(crate) struct Motion {
-    forward: K8,
-    backward: K8,
-    rest: K8,
 }
 
 impl Z8 {
@@ -124,7 +114,10 @@ impl Not for K8 {
 impl Lane for Z8 {
     type Mask = K8;
     type Ctx = V4;
-    type Motion = Motion;
+    #[inline(always)]
+    fn ctx(self) -> V4 {
+        self.s
+    }
     #[inline(always)]
     fn splat(s: V4, v: f64) -> Z8 {
         Z8 {
@@ -153,40 +146,34 @@ impl Lane for Z8 {
         t.with(t.s.select_f64x8(m.0, t.v, f.v))
     }
     #[inline(always)]
-    fn motion(s: V4, v: Z8) -> Motion {
-        let zero = Z8::splat(s, 0.0);
-        Motion {
-            forward: v.gt(zero),
-            backward: v.lt(zero),
-            rest: v.eq(zero),
-        }
+    fn ne(self, o: Z8) -> K8 {
+        self.cmp::<_CMP_NEQ_UQ>(o)
     }
     #[inline(always)]
-    fn table(k: &Coefficients<Z8>, m: Motion, f: Z8) -> Friction<Z8> {
-        let zero = Z8::splat(k.ctx, 0.0);
-        // As `portable_table`: a resting node breaks away forward past `γ_fb γ`, backward past
-        // `-γ`; a sliding one keeps its direction.
-        let forward = m.forward | f.masked::<_CMP_GT_OQ>(m.rest, k.forward_static);
-        let backward = m.backward | f.masked::<_CMP_LT_OQ>(m.rest, k.neg_backward_static);
-        let a = Z8::select(
-            forward,
-            f + k.neg_forward_kinetic,
-            Z8::select(backward, f + k.backward_kinetic, zero),
-        );
-        Friction::new(a, forward | backward)
+    fn ge(self, o: Z8) -> K8 {
+        self.cmp::<_CMP_GE_OQ>(o)
+    }
+    // Each `m & (a op b)` is one masked compare.
+    #[inline(always)]
+    fn and_gt(self, m: K8, o: Z8) -> K8 {
+        self.masked::<_CMP_GT_OQ>(m, o)
     }
     #[inline(always)]
-    fn stops(k: &Coefficients<Z8>, m: Motion, raw: Z8) -> K8 {
-        let zero = Z8::splat(k.ctx, 0.0);
-        // `raw == 0 || (raw > 0) != forward` for a sliding node: forward and `!(raw > 0)` (a
-        // NaN stops), or backward and `raw >= 0` (a NaN does not).
-        k.stick
-            & (raw.masked::<_CMP_NGT_UQ>(m.forward, zero)
-                | raw.masked::<_CMP_GE_OQ>(m.backward, zero))
+    fn and_lt(self, m: K8, o: Z8) -> K8 {
+        self.masked::<_CMP_LT_OQ>(m, o)
     }
     #[inline(always)]
-    fn starts(k: &Coefficients<Z8>, m: Motion, v_new: Z8) -> K8 {
-        v_new.masked::<_CMP_NEQ_UQ>(m.rest, Z8::splat(k.ctx, 0.0))
+    fn and_ge(self, m: K8, o: Z8) -> K8 {
+        self.masked::<_CMP_GE_OQ>(m, o)
+    }
+    #[inline(always)]
+    fn and_ne(self, m: K8, o: Z8) -> K8 {
+        self.masked::<_CMP_NEQ_UQ>(m, o)
+    }
+    /// `!(a > b)` is the unordered "not greater than": true with a NaN.
+    #[inline(always)]
+    fn and_not_gt(self, m: K8, o: Z8) -> K8 {
+        self.masked::<_CMP_NGT_UQ>(m, o)
     }
 }
 
