@@ -150,13 +150,13 @@ pub fn summary(config: &Config, r: &RunResult, samples: usize) -> serde_json::Va
                 "node": d.node,
                 "quantity": match d.quantity {
                     larvamech::Quantity::Position => "x",
-                    larvamech::Quantity::Velocity => "v",
+                    _ => "v",
                 },
                 "message": d.to_string(),
             }),
         ),
         Termination::TooManyEvents { .. } => ("too_many_events", serde_json::Value::Null),
-        Termination::Cancelled => ("cancelled", serde_json::Value::Null),
+        _ => ("cancelled", serde_json::Value::Null),
     };
     let event_limit = match &r.termination {
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),
