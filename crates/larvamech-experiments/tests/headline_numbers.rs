@@ -88,7 +88,10 @@ fn readme_text(figures: &[Figure]) -> String {
         ),
         format!(
             "Fig. 7A largest ΔE at d = inf: {:.2e}",
-            v("delta_e_exponential_unsaturated_saturating_with_d", "largest_delta_e_d_inf")
+            v(
+                "delta_e_exponential_unsaturated_saturating_with_d",
+                "largest_delta_e_d_inf"
+            )
         ),
         format!(
             "Fig. 5B lowest-mode width: {:.4} without friction, {:.4} with, ratio {:.2}",
