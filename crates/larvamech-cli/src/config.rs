@@ -243,15 +243,20 @@ impl Config {
             .map_err(|e| miette::miette!("cannot read the config file {}: {e}", path.display()))?;
         let config = toml::from_str::<Config>(&text).map_err(|e| {
             let (line, col) = e.span().map(|s| line_col(&text, s.start)).unwrap_or((1, 1));
+            let excerpt = crate::excerpt::source(
+                &path.display().to_string(),
+                &text,
+                e.span().map(SourceSpan::from),
+            );
             ConfigError {
                 message: format!(
                     "{}:{line}:{col}: {}",
                     path.display(),
                     e.message().trim_end()
                 ),
-                span: e.span().map(SourceSpan::from),
+                span: excerpt.1,
                 label: "here".into(),
-                source_code: NamedSource::new(path.display().to_string(), text.clone()),
+                source_code: excerpt.0,
                 help: Some("see examples/ for commented configs".into()),
             }
         })?;
@@ -262,12 +267,19 @@ impl Config {
     pub fn resolve(mut self, path: &Path, text: &str) -> miette::Result<Resolved> {
         let fail = |e: ParamError| locate(path, text, &e);
         self.check_combinations()
-            .map_err(|(path_in_file, message, help)| ConfigError {
-                span: span_of(text, &path_in_file),
-                message: format!("{}: {message}", path.display()),
-                label: "here".into(),
-                source_code: NamedSource::new(path.display().to_string(), text.to_string()),
-                help: Some(help),
+            .map_err(|(path_in_file, message, help)| {
+                let (source_code, span) = crate::excerpt::source(
+                    &path.display().to_string(),
+                    text,
+                    span_of(text, &path_in_file),
+                );
+                ConfigError {
+                    span,
+                    message: format!("{}: {message}", path.display()),
+                    label: "here".into(),
+                    source_code,
+                    help: Some(help),
+                }
             })?;
 
         let (friction, zeta, muscle_limit) = match &self.dimensional {
@@ -464,11 +476,12 @@ fn locate(path: &Path, text: &str, e: &ParamError) -> miette::Report {
         let (line, col) = line_col(text, s.offset());
         format!(":{line}:{col}")
     });
+    let (source_code, span) = crate::excerpt::source(&path.display().to_string(), text, span);
     ConfigError {
         message: format!("{}{}: {e}", path.display(), at.unwrap_or_default()),
         span,
         label: e.allowed.clone(),
-        source_code: NamedSource::new(path.display().to_string(), text.to_string()),
+        source_code,
         help: None,
     }
     .into()

@@ -5,13 +5,16 @@
 //! `larvamech` crate.
 
 mod config;
+mod excerpt;
 mod modes_cmd;
 mod output;
 mod parquet_out;
 mod plot;
 mod reproduce_cmd;
 mod run_cmd;
+mod signal;
 mod sweep_cmd;
+mod sweep_identity;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -130,6 +133,7 @@ fn main() -> ExitCode {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
     }));
     let cli = Cli::parse();
+    signal::install();
     let outcome = match cli.command {
         Command::Run {
             config,
@@ -198,8 +202,18 @@ fn main() -> ExitCode {
     match outcome {
         Ok(code) => code,
         Err(report) => {
-            eprintln!("{report:?}");
-            ExitCode::from(2)
+            let interrupted = report.downcast_ref::<signal::Interrupted>().is_some()
+                || report
+                    .chain()
+                    .any(|e| e.downcast_ref::<signal::Interrupted>().is_some());
+            if interrupted {
+                // A plain line, not a diagnostic: stopping on request is not a failure of input.
+                eprintln!("{report}");
+                ExitCode::from(signal::EXIT_INTERRUPTED)
+            } else {
+                eprintln!("{report:?}");
+                ExitCode::from(2)
+            }
         }
     }
 }

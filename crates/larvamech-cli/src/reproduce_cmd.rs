@@ -90,6 +90,10 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     };
     let params = resolve_params(&opts)?;
     let dir = OutDir::prepare(opts.out, opts.force)?;
+    // The report and claims come last and describe every figure beside them: old ones go first.
+    for old in ["report.html", "report.md", "claims.json"] {
+        dir.remove(old)?;
+    }
 
     let bar = ProgressBar::new(selected.len() as u64);
     if opts.quiet {
@@ -105,6 +109,10 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     let mut figures = Vec::new();
     let mut timings = Vec::new();
     for id in &selected {
+        if crate::signal::interrupted() {
+            bar.finish_and_clear();
+            return Err(interrupted_after(&figures, dir.path()).into());
+        }
         bar.set_message(format!("computing {id}"));
         let t0 = Instant::now();
         let fig = run_figure(id, &params).expect("id was checked");
@@ -120,6 +128,9 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
         bar.inc(1);
     }
     bar.finish_and_clear();
+    if crate::signal::interrupted() {
+        return Err(interrupted_after(&figures, dir.path()).into());
+    }
     let elapsed = started.elapsed().as_secs_f64();
 
     write_claims(&dir, &figures)?;
@@ -149,6 +160,25 @@ pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// What an interrupted reproduction keeps: the figures finished (each directory whole), but no
+/// report or claims, which would describe a reproduction that did not happen.
+fn interrupted_after(figures: &[Figure], dir: &Path) -> crate::signal::Interrupted {
+    let kept = if figures.is_empty() {
+        "no figure was finished".to_string()
+    } else {
+        format!(
+            "finished figures kept in {}: {} (no report or claims.json: run again for them)",
+            dir.display(),
+            figures
+                .iter()
+                .map(|f| f.id.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    crate::signal::Interrupted { kept }
+}
+
 fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
     let sub = dir.path().join(&fig.id);
     std::fs::create_dir_all(&sub)
@@ -159,8 +189,9 @@ fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
         write_table(&sub_dir, table)?;
     }
     // Draw into temporary names, then rename: a figure appears whole or not at all.
-    let svg_tmp = sub.join(format!(".{}.tmp.svg", fig.id));
-    let png_tmp = sub.join(format!(".{}.tmp.png", fig.id));
+    let tmp = crate::output::temp_prefix();
+    let svg_tmp = sub.join(format!("{tmp}{}.svg", fig.id));
+    let png_tmp = sub.join(format!("{tmp}{}.png", fig.id));
     let drawn = plot::draw(fig, &svg_tmp, &png_tmp);
     if let Err(e) = drawn {
         let _ = std::fs::remove_file(&svg_tmp);

@@ -30,10 +30,16 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         .map_err(|e| miette::miette!("{e}"))?
         .run(&mut trajectory);
 
-    write_summary(&dir, &config, &result, trajectory.len())?;
+    // Stopped by a signal: nothing of this run is complete, so nothing is written.
+    crate::signal::check()?;
+    // Each file is atomic; the set is made recognisable instead: an old summary.json goes
+    // first and the new one comes last, so a directory with a summary.json holds one run's
+    // files, and one without it (a write failed, or a signal came) holds no complete run.
+    dir.remove("summary.json")?;
     write_trajectory_csv(&dir, &trajectory)?;
     write_tensions_csv(&dir, &trajectory)?;
     write_npz(&dir, &trajectory)?;
+    write_summary(&dir, &config, &result, trajectory.len())?;
 
     match &result.termination {
         Termination::Diverged(d) => {

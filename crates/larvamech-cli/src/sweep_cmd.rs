@@ -10,12 +10,10 @@ use crate::config::{Config, Resolved};
 use crate::output::{OutDir, number};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larvamech::{NoRecord, RunResult, Simulation, Termination, Trajectory};
-use miette::{IntoDiagnostic, Result, WrapErr, miette};
+use miette::{Result, WrapErr, miette};
 use rayon::prelude::*;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Options of `sweep`.
 pub struct Options<'a> {
@@ -51,6 +49,7 @@ struct Axis {
 
 /// The runs of a sweep: one list of `(path, value)` per run.
 struct Plan {
+    mode: Mode,
     axes: Vec<Axis>,
     runs: Vec<Vec<usize>>,
 }
@@ -69,7 +68,8 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
                     Some(toml::Value::Float(v)) => Ok(*v),
                     Some(toml::Value::Integer(v)) => Ok(*v as f64),
                     Some(other) => Err(miette!(
-                        "sweep.\"{path}\".{key} = {other} is not allowed: must be a number"
+                        "sweep.\"{path}\".{key} = {} is not allowed: must be a number",
+                        crate::excerpt::shorten(&other.to_string(), 80)
                     )),
                     None => Err(miette!(
                         "sweep.\"{path}\" is a range and needs `{key}`: write {{ start = .., stop = .., num = .. }}"
@@ -88,7 +88,8 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
                 Some(toml::Value::Integer(n)) if (1..=10_000_000).contains(n) => *n as usize,
                 Some(other) => {
                     return Err(miette!(
-                        "sweep.\"{path}\".num = {other} is not allowed: must be an integer from 1 to 10000000"
+                        "sweep.\"{path}\".num = {} is not allowed: must be an integer from 1 to 10000000",
+                        crate::excerpt::shorten(&other.to_string(), 80)
                     ));
                 }
                 None => return Err(miette!("sweep.\"{path}\" is a range and needs `num`")),
@@ -98,7 +99,8 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
                 Some(toml::Value::String(s)) if s == "linear" || s == "log" => s.as_str(),
                 Some(other) => {
                     return Err(miette!(
-                        "sweep.\"{path}\".scale = {other} is not allowed: expected \"linear\" or \"log\""
+                        "sweep.\"{path}\".scale = {} is not allowed: expected \"linear\" or \"log\"",
+                        crate::excerpt::shorten(&other.to_string(), 80)
                     ));
                 }
             };
@@ -136,7 +138,8 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
         }
         other => {
             return Err(miette!(
-                "sweep.\"{path}\" = {other} is not allowed: give a list of values or a range table"
+                "sweep.\"{path}\" = {} is not allowed: give a list of values or a range table",
+                crate::excerpt::shorten(&other.to_string(), 80)
             ));
         }
     };
@@ -146,9 +149,58 @@ fn parse_axis(path: &str, spec: &toml::Value) -> Result<Axis> {
     })
 }
 
+/// The most runs one sweep may have.
+const MAX_RUNS: usize = 10_000_000;
+
+/// The number of runs of axes of these lengths, as text: exact when it fits in 128 bits,
+/// otherwise as a power of ten (a grid's size, not a wrapped or saturated integer).
+fn grid_size(mode: Mode, lengths: &[usize]) -> String {
+    if mode == Mode::Zip {
+        return lengths.first().copied().unwrap_or(0).to_string();
+    }
+    match lengths
+        .iter()
+        .try_fold(1u128, |n, &l| n.checked_mul(l as u128))
+    {
+        Some(n) => n.to_string(),
+        None => {
+            let log10: f64 = lengths.iter().map(|&l| (l as f64).log10()).sum();
+            format!("about 1e{}", log10.floor())
+        }
+    }
+}
+
 fn plan(sweep: &toml::Table) -> Result<Plan> {
     let mut mode = Mode::Grid;
     let mut axes = Vec::new();
+    // The size first, from the lists' lengths and the ranges' `num`, so that a runaway grid is
+    // refused before its values are built.
+    let lengths: Vec<usize> = sweep
+        .iter()
+        .filter(|(key, _)| key.as_str() != "mode")
+        .map(|(_, spec)| match spec {
+            toml::Value::Array(values) => values.len(),
+            toml::Value::Table(range) => match range.get("num") {
+                Some(toml::Value::Integer(n)) => usize::try_from(*n).unwrap_or(0),
+                _ => 0,
+            },
+            _ => 0,
+        })
+        .collect();
+    let zip = sweep.get("mode").and_then(|m| m.as_str()) == Some("zip");
+    let early = if zip { Mode::Zip } else { Mode::Grid };
+    if lengths.iter().all(|&n| n > 0) && !lengths.is_empty() {
+        let size = lengths
+            .iter()
+            .try_fold(1usize, |n, &l| n.checked_mul(l))
+            .unwrap_or(usize::MAX);
+        if early == Mode::Grid && size > MAX_RUNS {
+            return Err(miette!(
+                "the sweep has {} runs; at most {MAX_RUNS} are allowed: split it into several sweeps",
+                grid_size(early, &lengths)
+            ));
+        }
+    }
     for (key, value) in sweep {
         if key == "mode" {
             mode = match value.as_str() {
@@ -169,7 +221,6 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
             "the [sweep] table names no parameter: add e.g. \"damping.zeta\" = [0.0, 0.5]"
         ));
     }
-    const MAX_RUNS: usize = 10_000_000;
     let count = match mode {
         Mode::Zip => axes[0].values.len(),
         Mode::Grid => axes
@@ -179,7 +230,11 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
     };
     if count > MAX_RUNS {
         return Err(miette!(
-            "the sweep has {count} runs; at most {MAX_RUNS} are allowed: split it into several sweeps"
+            "the sweep has {} runs; at most {MAX_RUNS} are allowed: split it into several sweeps",
+            grid_size(
+                mode,
+                &axes.iter().map(|a| a.values.len()).collect::<Vec<_>>()
+            )
         ));
     }
     let runs = match mode {
@@ -210,7 +265,7 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
             runs
         }
     };
-    Ok(Plan { axes, runs })
+    Ok(Plan { mode, axes, runs })
 }
 
 /// The config of run `k`.
@@ -229,7 +284,10 @@ fn run_config(
         plan.axes
             .iter()
             .zip(&plan.runs[k])
-            .map(|(a, &i)| format!("{} = {}", a.path, a.values[i]))
+            .map(|(a, &i)| {
+                let value = crate::excerpt::shorten(&a.values[i].to_string(), 80);
+                format!("{} = {value}", a.path)
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -377,57 +435,198 @@ fn header(plan: &Plan) -> Vec<String> {
 }
 
 /// Rewrites `runs.csv`; with `parquet`, `runs.parquet` too (once per invocation: rewriting it
-/// after every chunk would make a long sweep quadratic; `--resume` reads only the CSV).
-fn write_table(dir: &OutDir, header: &[String], rows: &[Vec<String>], parquet: bool) -> Result<()> {
-    dir.write_csv("runs.csv", header, rows)?;
+/// after every chunk would make a long sweep quadratic; `--resume` reads only the CSV). Never
+/// stopped by a signal: this is what keeps the finished runs.
+fn write_table(
+    dir: &OutDir,
+    header: &[String],
+    plan: &Plan,
+    rows: &[Vec<String>],
+    parquet: bool,
+) -> Result<()> {
+    dir.write_csv_always("runs.csv", header, rows)?;
     if parquet {
-        crate::parquet_out::write_runs(dir, header, rows)?;
+        let text_axes: Vec<bool> = plan
+            .axes
+            .iter()
+            .map(|a| !a.values.iter().all(|v| v.is_float() || v.is_integer()))
+            .collect();
+        crate::parquet_out::write_runs(dir, header, &text_axes, rows)?;
     }
     Ok(())
 }
 
-/// Rows already in `DIR/runs.csv`, checked against the plan.
+/// The identity of this sweep (`crate::sweep_identity`).
+fn identity_of(plan: &Plan, mode: Mode, first: &Resolved) -> serde_json::Value {
+    let axes = plan
+        .axes
+        .iter()
+        .map(|a| {
+            serde_json::json!({
+                "path": a.path,
+                "values": a.values.iter().map(value_text).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let mode = match mode {
+        Mode::Grid => "grid",
+        Mode::Zip => "zip",
+    };
+    crate::sweep_identity::identity(&first.config, mode, serde_json::Value::Array(axes))
+}
+
+/// Rows already in `DIR/runs.csv`, checked against the plan: the header, the run number and
+/// swept values of every row, and every result field (it parses, is written as this program
+/// writes it, and is in range), so that an edited or damaged table is refused, not continued.
 fn existing_rows(dir: &Path, header: &[String], plan: &Plan) -> Result<Vec<Vec<String>>> {
     let path = dir.join("runs.csv");
     if !path.exists() {
         return Ok(Vec::new());
     }
-    let mut reader = csv::Reader::from_path(&path)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot read {}", path.display()))?;
+    let bad = |what: String| {
+        miette!(
+            help = "start the sweep again with --force and without --resume",
+            "cannot resume from {}: {what}",
+            path.display()
+        )
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(&path)
+        .map_err(|e| miette!("cannot read {}: {e}", path.display()))?;
     let found: Vec<String> = reader
         .headers()
-        .into_diagnostic()?
+        .map_err(|e| bad(format!("its header cannot be read ({e})")))?
         .iter()
         .map(String::from)
         .collect();
     if found != header {
-        return Err(miette!(
-            "{} has columns {found:?}, but this sweep writes {header:?}: it comes from another sweep",
-            path.display()
-        ));
+        return Err(bad(format!(
+            "it has columns {}, but this sweep writes {}: it comes from another sweep",
+            crate::excerpt::shorten(&found.join(","), 200),
+            crate::excerpt::shorten(&header.join(","), 200)
+        )));
     }
     let mut rows = Vec::new();
     for (k, record) in reader.records().enumerate() {
-        let record = record.into_diagnostic()?;
+        let record = record.map_err(|e| bad(format!("row {k} cannot be read ({e})")))?;
         let fields: Vec<String> = record.iter().map(String::from).collect();
+        if fields.len() != header.len() {
+            return Err(bad(format!(
+                "row {k} has {} fields, {} expected",
+                fields.len(),
+                header.len()
+            )));
+        }
+        if k >= plan.runs.len() {
+            return Err(bad(format!(
+                "it has more rows than this sweep has runs ({})",
+                plan.runs.len()
+            )));
+        }
         let expected: Vec<String> = std::iter::once(k.to_string())
             .chain(
                 plan.axes
                     .iter()
-                    .zip(plan.runs.get(k).into_iter().flatten())
+                    .zip(&plan.runs[k])
                     .map(|(a, &i)| value_text(&a.values[i])),
             )
             .collect();
-        if k >= plan.runs.len() || fields[..expected.len()] != expected[..] {
-            return Err(miette!(
-                "row {k} of {} does not match run {k} of this sweep: it comes from another sweep",
-                path.display()
-            ));
+        if fields[..expected.len()] != expected[..] {
+            return Err(bad(format!(
+                "row {k} does not match run {k} of this sweep ({} where this sweep has {}): it comes from another sweep",
+                crate::excerpt::shorten(&fields[..expected.len()].join(","), 200),
+                crate::excerpt::shorten(&expected.join(","), 200)
+            )));
         }
+        check_result_fields(&fields[expected.len()..])
+            .map_err(|(column, why)| bad(format!("row {k}, column {column}: {why}")))?;
         rows.push(fields);
     }
     Ok(rows)
+}
+
+/// Checks the summary fields of a row (in [`SUMMARY_COLUMNS`] order) as [`row_fields`] writes
+/// them; the error names the column.
+fn check_result_fields(f: &[String]) -> std::result::Result<(), (&'static str, String)> {
+    let col = |name: &'static str| {
+        let i = SUMMARY_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("a summary column");
+        (name, f[i].as_str())
+    };
+    let fail = |name: &'static str, v: &str, why: &str| {
+        Err((
+            name,
+            format!("{} {why}", crate::excerpt::shorten(&format!("{v:?}"), 60)),
+        ))
+    };
+    let (name, status) = col("status");
+    if !["completed", "at_rest", "diverged", "too_many_events"].contains(&status) {
+        return fail(
+            name,
+            status,
+            "is not a status (completed, at_rest, diverged, too_many_events)",
+        );
+    }
+    let diverged = status == "diverged";
+    // A number exactly as `number` writes it: editing a cell by hand rarely keeps that form.
+    let canonical = |name: &'static str,
+                     v: &str,
+                     finite: bool|
+     -> std::result::Result<(), (&'static str, String)> {
+        match v.parse::<f64>() {
+            Ok(x) if number(x) == v && (!finite || x.is_finite()) => Ok(()),
+            Ok(_) if finite => fail(name, v, "is not a finite number as this program writes it"),
+            _ => fail(name, v, "is not a number as this program writes it"),
+        }
+    };
+    for name in ["steps", "events", "movements"] {
+        let (name, v) = col(name);
+        if v.parse::<u64>().map(|n| n.to_string()) != Ok(v.to_string()) {
+            return fail(name, v, "is not a count (a non-negative integer)");
+        }
+    }
+    let (name, t_end) = col("t_end");
+    canonical(name, t_end, true)?;
+    if t_end.starts_with('-') {
+        return fail(name, t_end, "is negative");
+    }
+    let (name, rest) = col("rest_time");
+    if !rest.is_empty() {
+        canonical(name, rest, true)?;
+    }
+    for name in [
+        "centre_of_mass_displacement",
+        "kinetic",
+        "elastic",
+        "viscous",
+        "friction",
+        "muscle_work",
+        "drive_work",
+        "initial_energy",
+        "balance_error",
+    ] {
+        let (name, v) = col(name);
+        canonical(name, v, !diverged)?;
+        // Kinetic energy and a relative error cannot be negative.
+        if ["kinetic", "balance_error"].contains(&name) && v.starts_with('-') {
+            return fail(name, v, "is negative");
+        }
+    }
+    let (name, flag) = col("diverged");
+    if flag != if diverged { "true" } else { "false" } {
+        return fail(name, flag, &format!("does not agree with status {status}"));
+    }
+    let (name, when) = col("divergence_time");
+    match (diverged, when.is_empty()) {
+        (true, false) => canonical(name, when, true)?,
+        (false, true) => {}
+        (true, true) => return fail(name, when, "is empty in a diverged row"),
+        (false, false) => return fail(name, when, "is given in a row that did not diverge"),
+    }
+    Ok(())
 }
 
 /// Runs a group on the batched engine, if it can share it.
@@ -456,7 +655,8 @@ fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Resu
     let result = if keep {
         let mut tr = Trajectory::new(&r.model);
         let result = sim.run(&mut tr);
-        let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
+        // The directory was prepared (and cleared of stale temporaries) before the runs.
+        let traj_dir = OutDir::at(&dir.path().join("trajectories"));
         crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
         result
     } else {
@@ -493,27 +693,36 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
         }
     }
     let header = header(&plan);
+    let identity = identity_of(&plan, plan.mode, &resolved[0]);
     let dir = OutDir::prepare(opts.out, opts.force || opts.resume)?;
     let mut rows = if opts.resume {
+        let recorded = crate::sweep_identity::verify(dir.path(), &identity)?;
+        if !recorded && dir.path().join("runs.csv").exists() {
+            return Err(miette!(
+                help = "start the sweep again with --force and without --resume",
+                "cannot resume into {}: runs.csv is there but {} is not, so nothing says which sweep the table belongs to",
+                dir.path().display(),
+                crate::sweep_identity::FILE
+            ));
+        }
         existing_rows(dir.path(), &header, &plan)?
     } else {
+        // A fresh sweep: an old table goes before the new identity is written, so that the
+        // identity beside a table is always that table's.
+        for old in ["runs.csv", "runs.parquet"] {
+            dir.remove(old)?;
+        }
         Vec::new()
     };
+    crate::sweep_identity::write(&dir, &identity)?;
     let start = rows.len();
     let end = opts
         .limit
         .map_or(plan.runs.len(), |l| (start + l).min(plan.runs.len()));
     if opts.keep_trajectories {
-        std::fs::create_dir_all(dir.path().join("trajectories")).into_diagnostic()?;
+        OutDir::prepare(&dir.path().join("trajectories"), true)?;
     }
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed; then Ctrl-C simply ends the process, and the
-        // table on disk is still the last complete one.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
     let bar = ProgressBar::new((end - start) as u64);
     if opts.quiet {
         bar.set_draw_target(ProgressDrawTarget::hidden());
@@ -532,7 +741,14 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     let lanes = 4 * larvamech::batch::LANES;
     let chunk = 2 * lanes * rayon::current_num_threads().max(1);
     let mut next = start;
-    while next < end && !interrupted.load(Ordering::SeqCst) {
+    // The first error of a run (a signal, a trajectory that could not be written): the rows
+    // before it are kept, the table is written, and then it is reported.
+    let mut stopped: Option<miette::Report> = None;
+    while next < end && stopped.is_none() {
+        if let Err(e) = crate::signal::check() {
+            stopped = Some(e.into());
+            break;
+        }
         let upto = (next + chunk).min(end);
         let groups: Vec<(usize, usize)> = if opts.keep_trajectories {
             (next..upto).map(|k| (k, k + 1)).collect()
@@ -562,31 +778,49 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
                 Ok(rows)
             })
             .collect();
+        // Rows are kept in run order up to the first failed group: a resumed table is a prefix.
         for r in results {
-            rows.extend(r?);
+            match r {
+                Ok(group_rows) if stopped.is_none() => rows.extend(group_rows),
+                Ok(_) => {}
+                Err(e) => {
+                    stopped.get_or_insert(e);
+                }
+            }
         }
         next = upto;
-        write_table(&dir, &header, &rows, false)?;
+        if let Err(e) = write_table(&dir, &header, &plan, &rows, false) {
+            // The first error is the one to report (a full disk fails every write after it).
+            stopped.get_or_insert(e);
+            break;
+        }
     }
     bar.finish_and_clear();
-    write_table(&dir, &header, &rows, true)?;
+    if let Some(e) = stopped {
+        let interrupted = e.downcast_ref::<crate::signal::Interrupted>().is_some();
+        let kept = write_table(&dir, &header, &plan, &rows, true).is_ok();
+        if interrupted && kept {
+            return Err(crate::signal::Interrupted {
+                kept: format!(
+                    "the table in {} holds the {} finished runs of {}; continue with --resume",
+                    dir.path().display(),
+                    rows.len(),
+                    plan.runs.len()
+                ),
+            }
+            .into());
+        }
+        return Err(e);
+    }
+    write_table(&dir, &header, &plan, &rows, true)?;
     let done = rows.len();
     let total = plan.runs.len();
     if done < total {
-        let why = if interrupted.load(Ordering::SeqCst) {
-            "interrupted"
-        } else {
-            "stopped at --limit"
-        };
         eprintln!(
-            "{why} after {done} of {total} runs; the table in {} holds them; continue with --resume",
+            "stopped at --limit after {done} of {total} runs; the table in {} holds them; continue with --resume",
             dir.path().display()
         );
-        return Ok(if interrupted.load(Ordering::SeqCst) {
-            ExitCode::from(130)
-        } else {
-            ExitCode::SUCCESS
-        });
+        return Ok(ExitCode::SUCCESS);
     }
     if !opts.quiet {
         let diverged = rows
