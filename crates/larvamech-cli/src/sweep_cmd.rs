@@ -189,7 +189,8 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
         .collect();
     let zip = sweep.get("mode").and_then(|m| m.as_str()) == Some("zip");
     let early = if zip { Mode::Zip } else { Mode::Grid };
-    if lengths.iter().all(|&n| n > 0) && !lengths.is_empty() {
+    // (An axis too long by itself is reported by its own check below, naming it.)
+    if !lengths.is_empty() && lengths.iter().all(|&n| (1..=MAX_RUNS).contains(&n)) {
         let size = lengths
             .iter()
             .try_fold(1usize, |n, &l| n.checked_mul(l))

@@ -183,7 +183,7 @@ fn resumed_sweep_equals_an_uninterrupted_one_whatever_the_threads() {
     sweep(&other, &parts, &["--resume"], "2")
         .failure()
         .code(2)
-        .stderr(predicate::str::contains("comes from another sweep"));
+        .stderr(predicate::str::contains("the [sweep] table differs"));
 }
 
 #[test]
