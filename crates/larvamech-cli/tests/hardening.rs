@@ -322,7 +322,10 @@ fn an_overflowing_grid_is_reported_with_its_size() {
         .assert()
         .code(2);
     let stderr = stderr_of(&a);
-    assert!(stderr.contains("has 100000000000000000000000000000000000 runs"), "{stderr}");
+    assert!(
+        stderr.contains("has 100000000000000000000000000000000000 runs"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("18446744073709551615"), "{stderr}");
 }
 
