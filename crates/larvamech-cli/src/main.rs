@@ -5,6 +5,7 @@
 //! `larvamech` crate.
 
 mod config;
+mod excerpt;
 mod modes_cmd;
 mod output;
 mod parquet_out;
@@ -13,7 +14,9 @@ mod reproduce_cmd;
 mod run_cmd;
 #[cfg(feature = "serve")]
 mod serve;
+mod signal;
 mod sweep_cmd;
+mod sweep_identity;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -136,6 +139,15 @@ fn main() -> ExitCode {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
     }));
     let cli = Cli::parse();
+    // The server handles Ctrl-C itself (graceful shutdown on its async runtime); every other
+    // command polls the flag of `signal`.
+    #[cfg(feature = "serve")]
+    let serving = matches!(cli.command, Command::Serve(_));
+    #[cfg(not(feature = "serve"))]
+    let serving = false;
+    if !serving {
+        signal::install();
+    }
     let outcome = match cli.command {
         Command::Run {
             config,
@@ -195,8 +207,18 @@ fn main() -> ExitCode {
     match outcome {
         Ok(code) => code,
         Err(report) => {
-            eprintln!("{report:?}");
-            ExitCode::from(2)
+            let interrupted = report.downcast_ref::<signal::Interrupted>().is_some()
+                || report
+                    .chain()
+                    .any(|e| e.downcast_ref::<signal::Interrupted>().is_some());
+            if interrupted {
+                // A plain line, not a diagnostic: stopping on request is not a failure of input.
+                eprintln!("{report}");
+                ExitCode::from(signal::EXIT_INTERRUPTED)
+            } else {
+                eprintln!("{report:?}");
+                ExitCode::from(2)
+            }
         }
     }
 }

@@ -17,12 +17,6 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// The flag of a run nobody cancels.
-static NEVER: AtomicBool = AtomicBool::new(false);
-
-/// The exit code of a run stopped by a signal (128 + SIGINT), as a shell reports it.
-pub const CANCELLED: u8 = 130;
-
 /// Options of `reproduce`.
 pub struct Options<'a> {
     /// Figures to regenerate (all if empty).
@@ -87,7 +81,7 @@ pub fn convergence(
     quiet: bool,
     flags: (f64, f64, f64),
 ) -> Result<ExitCode> {
-    convergence_cancellable(out, force, quiet, flags, &NEVER)
+    convergence_cancellable(out, force, quiet, flags, crate::signal::flag())
 }
 
 /// [`convergence`], stopping once `cancel` is set, as [`reproduce_cancellable`] does.
@@ -118,14 +112,14 @@ pub fn convergence_cancellable(
     produce(&["convergence"], &params, out, force, quiet, cancel)
 }
 
-/// Runs the reproduction.
+/// Runs the reproduction, stopped by SIGINT/SIGTERM (`crate::signal`).
 pub fn reproduce(opts: Options<'_>) -> Result<ExitCode> {
-    reproduce_cancellable(opts, &NEVER)
+    reproduce_cancellable(opts, crate::signal::flag())
 }
 
 /// Runs the reproduction, stopping within about a second once `cancel` is set (e.g. by a
 /// SIGINT handler): the figures finished so far stay written, each whole; no claims or report
-/// are written, and the exit code is [`CANCELLED`].
+/// are written, and the command exits 130 (`crate::signal::EXIT_INTERRUPTED`).
 pub fn reproduce_cancellable(opts: Options<'_>, cancel: &AtomicBool) -> Result<ExitCode> {
     let known = figure_ids();
     for f in opts.figures {
@@ -159,6 +153,10 @@ fn produce(
     cancel: &AtomicBool,
 ) -> Result<ExitCode> {
     let dir = OutDir::prepare(out, force)?;
+    // The report and claims come last and describe every figure beside them: old ones go first.
+    for old in ["report.html", "report.md", "claims.json"] {
+        dir.remove(old)?;
+    }
 
     let bar = ProgressBar::new(selected.len() as u64);
     if quiet {
@@ -173,22 +171,18 @@ fn produce(
     let started = Instant::now();
     let mut figures = Vec::new();
     let mut timings = Vec::new();
-    let interrupted = |done: usize| {
-        eprintln!(
-            "interrupted: {done} of {} figure(s) written into {}; no claims or report",
-            selected.len(),
-            dir.path().display()
-        );
-        Ok(ExitCode::from(CANCELLED))
-    };
     for id in selected {
+        if cancel.load(Ordering::Relaxed) {
+            bar.finish_and_clear();
+            return Err(interrupted_after(&figures, dir.path()).into());
+        }
         bar.set_message(format!("computing {id}"));
         let t0 = Instant::now();
         let fig = match run_figure_cancellable(id, params, cancel) {
             Ok(fig) => fig,
             Err(Error::Cancelled) => {
                 bar.finish_and_clear();
-                return interrupted(figures.len());
+                return Err(interrupted_after(&figures, dir.path()).into());
             }
             Err(e) => return Err(miette!("{id}: {e}")),
         };
@@ -204,10 +198,10 @@ fn produce(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let elapsed = started.elapsed().as_secs_f64();
     if cancel.load(Ordering::Relaxed) {
-        return interrupted(figures.len());
+        return Err(interrupted_after(&figures, dir.path()).into());
     }
+    let elapsed = started.elapsed().as_secs_f64();
 
     write_claims(&dir, &figures)?;
     write_report(&dir, &figures, params, &timings, elapsed)?;
@@ -236,6 +230,25 @@ fn produce(
     Ok(ExitCode::SUCCESS)
 }
 
+/// What an interrupted reproduction keeps: the figures finished (each directory whole), but no
+/// report or claims, which would describe a reproduction that did not happen.
+fn interrupted_after(figures: &[Figure], dir: &Path) -> crate::signal::Interrupted {
+    let kept = if figures.is_empty() {
+        "no figure was finished".to_string()
+    } else {
+        format!(
+            "finished figures kept in {}: {} (no report or claims.json: run again for them)",
+            dir.display(),
+            figures
+                .iter()
+                .map(|f| f.id.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    crate::signal::Interrupted { kept }
+}
+
 fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
     let sub = dir.path().join(&fig.id);
     std::fs::create_dir_all(&sub)
@@ -246,8 +259,9 @@ fn write_figure(dir: &OutDir, fig: &Figure) -> Result<()> {
         write_table(&sub_dir, table)?;
     }
     // Draw into temporary names, then rename: a figure appears whole or not at all.
-    let svg_tmp = sub.join(format!(".{}.tmp.svg", fig.id));
-    let png_tmp = sub.join(format!(".{}.tmp.png", fig.id));
+    let tmp = crate::output::temp_prefix();
+    let svg_tmp = sub.join(format!("{tmp}{}.svg", fig.id));
+    let png_tmp = sub.join(format!("{tmp}{}.png", fig.id));
     let drawn = plot::draw(fig, &svg_tmp, &png_tmp);
     if let Err(e) = drawn {
         let _ = std::fs::remove_file(&svg_tmp);

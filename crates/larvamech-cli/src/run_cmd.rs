@@ -30,6 +30,13 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         .map_err(|e| miette::miette!("{e}"))?
         .run(&mut trajectory);
 
+    // Stopped by a signal: nothing of this run is complete, so nothing is written.
+    crate::signal::check()?;
+    // Each file is atomic; the set is made recognisable instead: an old summary.json goes
+    // first and the new one comes last (`write_outputs`), so a directory with a summary.json
+    // holds one run's files, and one without it (a write failed, or a signal came) holds no
+    // complete run.
+    dir.remove("summary.json")?;
     write_outputs(&dir, &config, &result, &trajectory)?;
 
     match &result.termination {
@@ -122,10 +129,11 @@ pub fn write_outputs(
     result: &RunResult,
     trajectory: &Trajectory,
 ) -> Result<()> {
-    write_summary(dir, config, result, trajectory.len())?;
     write_trajectory_csv(dir, trajectory)?;
     write_tensions_csv(dir, trajectory)?;
-    write_npz(dir, trajectory)
+    write_npz(dir, trajectory)?;
+    // Last: its presence says the directory holds one whole run.
+    write_summary(dir, config, result, trajectory.len())
 }
 
 fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -> Result<()> {
