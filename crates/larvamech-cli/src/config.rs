@@ -234,6 +234,23 @@ pub struct ConfigError {
     label: String,
     #[help]
     help: Option<String>,
+    /// The offending key's config path (`friction.gamma`, `drive[0].omega`), where known.
+    field: Option<String>,
+    /// The message without the file and position in front (what `larvamech serve` returns).
+    reason: String,
+}
+
+// Read by `larvamech serve` only.
+#[cfg_attr(not(feature = "serve"), allow(dead_code))]
+impl ConfigError {
+    /// The offending key's config path, where known.
+    pub fn field(&self) -> Option<&str> {
+        self.field.as_deref()
+    }
+    /// The message without the file name and position in front.
+    pub fn reason(&self) -> &str {
+        &self.reason
+    }
 }
 
 impl Config {
@@ -244,16 +261,23 @@ impl Config {
             .map_err(|e| miette::miette!("cannot read the config file {}: {e}", path.display()))?;
         let config = toml::from_str::<Config>(&text).map_err(|e| {
             let (line, col) = e.span().map(|s| line_col(&text, s.start)).unwrap_or((1, 1));
+            let excerpt = crate::excerpt::source(
+                &path.display().to_string(),
+                &text,
+                e.span().map(SourceSpan::from),
+            );
             ConfigError {
                 message: format!(
                     "{}:{line}:{col}: {}",
                     path.display(),
                     e.message().trim_end()
                 ),
-                span: e.span().map(SourceSpan::from),
+                span: excerpt.1,
                 label: "here".into(),
-                source_code: NamedSource::new(path.display().to_string(), text.clone()),
+                source_code: excerpt.0,
                 help: Some("see examples/ for commented configs".into()),
+                field: None,
+                reason: e.message().trim_end().to_string(),
             }
         })?;
         Ok((config, text))
@@ -263,12 +287,21 @@ impl Config {
     pub fn resolve(mut self, path: &Path, text: &str) -> miette::Result<Resolved> {
         let fail = |e: ParamError| locate(path, text, &e);
         self.check_combinations()
-            .map_err(|(path_in_file, message, help)| ConfigError {
-                span: span_of(text, &path_in_file),
-                message: format!("{}: {message}", path.display()),
-                label: "here".into(),
-                source_code: NamedSource::new(path.display().to_string(), text.to_string()),
-                help: Some(help),
+            .map_err(|(path_in_file, message, help)| {
+                let (source_code, span) = crate::excerpt::source(
+                    &path.display().to_string(),
+                    text,
+                    span_of(text, &path_in_file),
+                );
+                ConfigError {
+                    span,
+                    message: format!("{}: {message}", path.display()),
+                    label: "here".into(),
+                    source_code,
+                    help: Some(help),
+                    field: Some(dotted(&path_in_file)),
+                    reason: message,
+                }
             })?;
 
         let (friction, zeta, muscle_limit) = match &self.dimensional {
@@ -434,6 +467,12 @@ fn key_path(field: &Field) -> Vec<Key> {
         Field::MaxEvents => vec![k("run"), k("max_events")],
         Field::Dimensional(name) => vec![k("dimensional"), k(name)],
         Field::Other(name) => name.split('.').map(k).collect(),
+        // A field of a later library version: its dotted name is its path.
+        other => other
+            .to_string()
+            .split('.')
+            .map(|s| Key::Name(s.into()))
+            .collect(),
     }
 }
 
@@ -465,14 +504,33 @@ fn locate(path: &Path, text: &str, e: &ParamError) -> miette::Report {
         let (line, col) = line_col(text, s.offset());
         format!(":{line}:{col}")
     });
+    let (source_code, span) = crate::excerpt::source(&path.display().to_string(), text, span);
     ConfigError {
         message: format!("{}{}: {e}", path.display(), at.unwrap_or_default()),
         span,
         label: e.allowed.clone(),
-        source_code: NamedSource::new(path.display().to_string(), text.to_string()),
+        source_code,
         help: None,
+        field: Some(e.field.to_string()),
+        reason: e.to_string(),
     }
     .into()
+}
+
+/// A key path written as in messages: `control.kind`, `drive[0]`.
+fn dotted(path: &[Key]) -> String {
+    let mut out = String::new();
+    for key in path {
+        match key {
+            Key::Name(name) if out.is_empty() => out.push_str(name),
+            Key::Name(name) => {
+                out.push('.');
+                out.push_str(name);
+            }
+            Key::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
 }
 
 /// 1-based line and column of a byte offset.

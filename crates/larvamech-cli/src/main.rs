@@ -5,6 +5,7 @@
 //! `larvamech` crate.
 
 mod config;
+mod excerpt;
 mod modes_cmd;
 mod output;
 mod parquet_out;
@@ -12,7 +13,11 @@ mod plot;
 mod readings_view;
 mod reproduce_cmd;
 mod run_cmd;
+#[cfg(feature = "serve")]
+mod serve;
+mod signal;
 mod sweep_cmd;
+mod sweep_identity;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -123,6 +128,10 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Serve the explorer: a page to watch a run, change the body and sweep parameters, and its
+    /// JSON API (loopback only unless --bind says otherwise).
+    #[cfg(feature = "serve")]
+    Serve(serve::Options),
 }
 
 fn main() -> ExitCode {
@@ -131,6 +140,15 @@ fn main() -> ExitCode {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
     }));
     let cli = Cli::parse();
+    // The server handles Ctrl-C itself (graceful shutdown on its async runtime); every other
+    // command polls the flag of `signal`.
+    #[cfg(feature = "serve")]
+    let serving = matches!(cli.command, Command::Serve(_));
+    #[cfg(not(feature = "serve"))]
+    let serving = false;
+    if !serving {
+        signal::install();
+    }
     let outcome = match cli.command {
         Command::Run {
             config,
@@ -177,30 +195,31 @@ fn main() -> ExitCode {
             dt_max,
             dt_min,
             t_end,
-        } => reproduce_cmd::reproduce(reproduce_cmd::Options {
-            figures: &["convergence".to_string()],
-            out: &out,
-            force,
-            quiet,
-            set: &[
-                format!("convergence_dt_max={dt_max}"),
-                format!("convergence_dt_min={dt_min}"),
-                format!("convergence_t_end={t_end}"),
-            ],
-            params_file: None,
-        }),
+        } => reproduce_cmd::convergence(&out, force, quiet, (dt_max, dt_min, t_end)),
         Command::Modes {
             nodes,
             topology,
             pinned,
             json,
         } => modes_cmd::modes(nodes, topology, pinned, json),
+        #[cfg(feature = "serve")]
+        Command::Serve(opts) => serve::serve(opts),
     };
     match outcome {
         Ok(code) => code,
         Err(report) => {
-            eprintln!("{report:?}");
-            ExitCode::from(2)
+            let interrupted = report.downcast_ref::<signal::Interrupted>().is_some()
+                || report
+                    .chain()
+                    .any(|e| e.downcast_ref::<signal::Interrupted>().is_some());
+            if interrupted {
+                // A plain line, not a diagnostic: stopping on request is not a failure of input.
+                eprintln!("{report}");
+                ExitCode::from(signal::EXIT_INTERRUPTED)
+            } else {
+                eprintln!("{report:?}");
+                ExitCode::from(2)
+            }
         }
     }
 }

@@ -30,10 +30,14 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         .map_err(|e| miette::miette!("{e}"))?
         .run(&mut trajectory);
 
-    write_summary(&dir, &config, &result, trajectory.len())?;
-    write_trajectory_csv(&dir, &trajectory)?;
-    write_tensions_csv(&dir, &trajectory)?;
-    write_npz(&dir, &trajectory)?;
+    // Stopped by a signal: nothing of this run is complete, so nothing is written.
+    crate::signal::check()?;
+    // Each file is atomic; the set is made recognisable instead: an old summary.json goes
+    // first and the new one comes last (`write_outputs`), so a directory with a summary.json
+    // holds one run's files, and one without it (a write failed, or a signal came) holds no
+    // complete run.
+    dir.remove("summary.json")?;
+    write_outputs(&dir, &config, &result, &trajectory)?;
 
     match &result.termination {
         Termination::Diverged(d) => {
@@ -117,7 +121,32 @@ fn print_report(r: &RunResult, dir: &Path) {
     println!("results in {}", dir.display());
 }
 
+/// Writes a run's files into `dir`: `summary.json`, `trajectory.csv`, `tensions.csv` and
+/// `trajectory.npz` (also what `larvamech serve` offers for download).
+pub fn write_outputs(
+    dir: &OutDir,
+    config: &Config,
+    result: &RunResult,
+    trajectory: &Trajectory,
+) -> Result<()> {
+    write_trajectory_csv(dir, trajectory)?;
+    write_tensions_csv(dir, trajectory)?;
+    write_npz(dir, trajectory)?;
+    // Last: its presence says the directory holds one whole run.
+    write_summary(dir, config, result, trajectory.len())
+}
+
 fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -> Result<()> {
+    let summary = summary(config, r, samples);
+    dir.write_atomic("summary.json", |f| {
+        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
+        writeln!(f).into_diagnostic()
+    })?;
+    Ok(())
+}
+
+/// The contents of `summary.json`.
+pub fn summary(config: &Config, r: &RunResult, samples: usize) -> serde_json::Value {
     let e = &r.energy;
     let (status, divergence) = match &r.termination {
         Termination::Completed => ("completed", serde_json::Value::Null),
@@ -129,19 +158,19 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
                 "node": d.node,
                 "quantity": match d.quantity {
                     larvamech::Quantity::Position => "x",
-                    larvamech::Quantity::Velocity => "v",
+                    _ => "v",
                 },
                 "message": d.to_string(),
             }),
         ),
         Termination::TooManyEvents { .. } => ("too_many_events", serde_json::Value::Null),
-        Termination::Cancelled => ("cancelled", serde_json::Value::Null),
+        _ => ("cancelled", serde_json::Value::Null),
     };
     let event_limit = match &r.termination {
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),
         _ => serde_json::Value::Null,
     };
-    let summary = json!({
+    json!({
         "program": "larvamech",
         "version": larvamech::VERSION,
         "status": status,
@@ -170,12 +199,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
             "balance_error": e.balance_error,
         },
         "config": config,
-    });
-    dir.write_atomic("summary.json", |f| {
-        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
-        writeln!(f).into_diagnostic()
-    })?;
-    Ok(())
+    })
 }
 
 fn write_trajectory_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {

@@ -8,10 +8,12 @@
 //! body's result bit for bit what the one-body path gives, collected in input order — so every
 //! table is byte-identical whatever the thread count.
 
-use larvamech::batch::{LANES, run_batch};
+use crate::Error;
+use crate::common::{Ctx, run_many, run_one};
+use larvamech::batch::LANES;
 use larvamech::{
-    Controller, Model, ModelParams, NoRecord, Observer, Passive, PositiveFeedback, RunResult,
-    RunSettings, Scheme, State, Termination, Topology, run,
+    Controller, Model, ModelParams, Observer, Passive, PositiveFeedback, RunResult, RunSettings,
+    Scheme, State, Termination, Topology,
 };
 use rayon::prelude::*;
 use std::fmt;
@@ -270,7 +272,11 @@ const CHUNK: usize = 2 * LANES;
 ///
 /// Fixed-step runs go through the batched engine (a chunk per [`CHUNK`] bodies of one layout);
 /// exact runs one body at a time.
-pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
+pub(crate) fn run_jobs(
+    ctx: &Ctx<'_>,
+    jobs: &[Job],
+    settings: RunSettings,
+) -> Result<Vec<RunResult>, Error> {
     // Nothing is recorded; a stride past the end (asking for the ends only) is the run's length.
     let settings = RunSettings {
         record_every: settings.record_every.min(settings.steps().max(1)),
@@ -278,31 +284,20 @@ pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
     };
     let feedback: Vec<Option<PositiveFeedback>> = jobs
         .iter()
-        .map(|j| {
-            j.beta
-                .map(|b| PositiveFeedback::new(b).expect("gain is valid"))
-        })
-        .collect();
+        .map(|j| j.beta.map(PositiveFeedback::new).transpose())
+        .collect::<Result<_, _>>()?;
     let controller = |k: usize| -> &dyn Controller {
         match &feedback[k] {
             Some(f) => f,
             None => &Passive,
         }
     };
+    let models: Vec<&Model> = jobs.iter().map(|j| &j.model).collect();
+    let controllers: Vec<&dyn Controller> = (0..jobs.len()).map(controller).collect();
+    let states: Vec<State> = jobs.iter().map(|j| j.start.clone()).collect();
     if !settings.scheme.is_fixed_step() {
-        return (0..jobs.len())
-            .into_par_iter()
-            .map(|k| {
-                run(
-                    &jobs[k].model,
-                    controller(k),
-                    jobs[k].start.clone(),
-                    settings,
-                    &mut NoRecord,
-                )
-                .expect("valid settings")
-            })
-            .collect();
+        // One body at a time (the exact scheme's events are each body's own), cancellable.
+        return run_many(ctx, &models, &controllers, &states, settings);
     }
     // Group by layout (the batched engine runs one layout per chunk), keeping input order
     // within each group.
@@ -315,22 +310,22 @@ pub(crate) fn run_jobs(jobs: &[Job], settings: RunSettings) -> Vec<RunResult> {
         }
     }
     let chunks: Vec<&[usize]> = groups.iter().flat_map(|g| g.2.chunks(CHUNK)).collect();
+    // Each chunk looks at the cancellation flag before it starts (`run_many`).
     let done: Vec<Vec<(usize, RunResult)>> = chunks
         .par_iter()
         .map(|idx| {
-            let models: Vec<&Model> = idx.iter().map(|&k| &jobs[k].model).collect();
-            let controllers: Vec<&dyn Controller> = idx.iter().map(|&k| controller(k)).collect();
-            let states: Vec<State> = idx.iter().map(|&k| jobs[k].start.clone()).collect();
-            let results =
-                run_batch(&models, &controllers, &states, settings).expect("one body layout");
-            idx.iter().copied().zip(results).collect()
+            let m: Vec<&Model> = idx.iter().map(|&k| models[k]).collect();
+            let c: Vec<&dyn Controller> = idx.iter().map(|&k| controllers[k]).collect();
+            let st: Vec<State> = idx.iter().map(|&k| states[k].clone()).collect();
+            let results = run_many(ctx, &m, &c, &st, settings)?;
+            Ok(idx.iter().copied().zip(results).collect())
         })
-        .collect();
+        .collect::<Result<_, Error>>()?;
     let mut out: Vec<Option<RunResult>> = vec![None; jobs.len()];
     for (k, r) in done.into_iter().flatten() {
         out[k] = Some(r);
     }
-    out.into_iter().map(|r| r.expect("every job ran")).collect()
+    Ok(out.into_iter().map(|r| r.expect("every job ran")).collect())
 }
 
 /// `E(T) − E(0)` of a run (`E = K + U`), or NaN if it diverged.
@@ -351,7 +346,7 @@ pub(crate) fn first_upward_bracket(grid: &[f64], values: &[f64]) -> Option<(f64,
 }
 
 /// Evaluates `g` at `(index, midpoint)` pairs, all at once.
-pub(crate) type Midpoints<'a> = dyn Fn(&[(usize, f64)]) -> Vec<f64> + 'a;
+pub(crate) type Midpoints<'a> = dyn Fn(&[(usize, f64)]) -> Result<Vec<f64>, Error> + 'a;
 
 /// Bisects every bracket `(a, b)` of `brackets` (`g(a) < 0 ≤ g(b)`) until it is at most `tol`
 /// wide and returns its midpoint. `evaluate` takes the midpoints of every open bracket at once
@@ -360,7 +355,7 @@ pub(crate) fn bisect_all(
     brackets: &[Option<(f64, f64)>],
     tol: f64,
     evaluate: &Midpoints<'_>,
-) -> Vec<Option<f64>> {
+) -> Result<Vec<Option<f64>>, Error> {
     let mut open: Vec<Option<(f64, f64)>> = brackets.to_vec();
     loop {
         let mids: Vec<(usize, f64)> = open
@@ -374,16 +369,17 @@ pub(crate) fn bisect_all(
         if mids.is_empty() {
             break;
         }
-        let values = evaluate(&mids);
+        let values = evaluate(&mids)?;
         for (&(k, m), g) in mids.iter().zip(values) {
             let (a, b) = open[k].expect("an open bracket");
             // A diverged midpoint (NaN) counts as ΔE ≥ 0: divergence means energy grew.
             open[k] = Some(if g < 0.0 { (m, b) } else { (a, m) });
         }
     }
-    open.into_iter()
+    Ok(open
+        .into_iter()
         .map(|b| b.map(|(a, b)| 0.5 * (a + b)))
-        .collect()
+        .collect())
 }
 
 /// Grid `0, step, 2·step, …` up to `max` (within rounding), each point `k · step`.
@@ -438,7 +434,11 @@ pub(crate) fn cell(v: Option<f64>) -> String {
 
 /// Runs jobs that each have their own duration (`t_end`): those of one duration share
 /// batches ([`run_jobs`]); results in input order.
-pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunResult> {
+pub(crate) fn run_jobs_timed(
+    ctx: &Ctx<'_>,
+    jobs: &[(Job, f64)],
+    base: RunSettings,
+) -> Result<Vec<RunResult>, Error> {
     let mut spans: Vec<u64> = jobs.iter().map(|(_, t)| t.to_bits()).collect();
     spans.sort_unstable();
     spans.dedup();
@@ -460,6 +460,7 @@ pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunR
         .map(|(s, idx)| {
             let js: Vec<Job> = idx.iter().map(|&k| jobs[k].0.clone()).collect();
             run_jobs(
+                ctx,
                 &js,
                 RunSettings {
                     t_end: f64::from_bits(*s),
@@ -467,13 +468,13 @@ pub(crate) fn run_jobs_timed(jobs: &[(Job, f64)], base: RunSettings) -> Vec<RunR
                 },
             )
         })
-        .collect();
+        .collect::<Result<_, Error>>()?;
     for ((_, idx), rs) in groups.iter().zip(done) {
         for (&k, r) in idx.iter().zip(rs) {
             out[k] = Some(r);
         }
     }
-    out.into_iter().map(|r| r.expect("every job ran")).collect()
+    Ok(out.into_iter().map(|r| r.expect("every job ran")).collect())
 }
 
 /// Whether a run sustains locomotion over its last part (`fig6b`): every node slides at some
@@ -530,7 +531,9 @@ impl Observer for SustainWatch {
 /// `u = 0` when no segment moves) and is not sustained. The last part runs on the one-body path
 /// from the state the batch reached, with [`SustainWatch`] looking at every sample: the model
 /// is autonomous (no drive), so the trajectory is bit for bit that of one uninterrupted run.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn sustained_runs(
+    ctx: &Ctx<'_>,
     jobs: &[Job],
     scheme: Scheme,
     dt: f64,
@@ -538,7 +541,7 @@ pub(crate) fn sustained_runs(
     fraction: f64,
     sample: f64,
     advance: f64,
-) -> Vec<(bool, f64)> {
+) -> Result<Vec<(bool, f64)>, Error> {
     let record_every = ((sample / dt).round() as u64).max(1);
     let lead = t_end * (1.0 - fraction);
     let first: Vec<Option<State>> = if lead > 0.0 {
@@ -550,7 +553,7 @@ pub(crate) fn sustained_runs(
             stop_at_rest: true,
             ..RunSettings::default()
         };
-        run_jobs(jobs, s)
+        run_jobs(ctx, jobs, s)?
             .into_iter()
             .map(|r| (r.termination == Termination::Completed).then_some(r.state))
             .collect()
@@ -569,22 +572,20 @@ pub(crate) fn sustained_runs(
         .into_par_iter()
         .map(|k| {
             let Some(state) = &first[k] else {
-                return (false, f64::NAN);
+                return Ok((false, f64::NAN));
             };
             let job = &jobs[k];
-            let start = State::new(&job.model, state.x.clone(), state.v.clone())
-                .expect("a state the engine reached");
-            let feedback = job
-                .beta
-                .map(|b| PositiveFeedback::new(b).expect("gain is valid"));
+            let start = State::new(&job.model, state.x.clone(), state.v.clone())?;
+            let feedback = job.beta.map(PositiveFeedback::new).transpose()?;
             let controller: &dyn Controller = match &feedback {
                 Some(f) => f,
                 None => &Passive,
             };
             let mut watch = SustainWatch::new(job.model.nodes());
-            let r = run(&job.model, controller, start, tail, &mut watch).expect("valid settings");
+            // Sliced, so the cancellation flag is looked at throughout the run.
+            let r = run_one(ctx, &job.model, controller, start, tail, &mut watch)?;
             let ok = r.termination == Termination::Completed && watch.sustained(advance);
-            (ok, watch.advance())
+            Ok((ok, watch.advance()))
         })
         .collect()
 }
@@ -714,61 +715,56 @@ fn plan(id: &str, p: &crate::ReproduceParams) -> (Vec<Vec<(&'static str, String)
 }
 
 /// Computes a figure's claims under some parameters.
-type ClaimsFn<'a> = dyn Fn(&crate::ReproduceParams) -> Vec<crate::figures::Claim> + 'a;
+type ClaimsFn<'a> = dyn Fn(&Ctx<'_>) -> Result<Vec<crate::Claim>, Error> + Sync + 'a;
 
-/// Regenerates a figure with `f` and evaluates its claims under every reading of its plan.
+/// Regenerates a figure with `f` and evaluates its claims under every reading of its plan,
+/// honouring the cancellation flag of `ctx` throughout.
 pub(crate) fn with_readings(
-    f: fn(&crate::ReproduceParams) -> crate::Figure,
-    p: &crate::ReproduceParams,
-) -> crate::Figure {
-    let mut fig = f(p);
+    f: crate::registry::FigureFn,
+    ctx: &Ctx<'_>,
+) -> Result<crate::Figure, Error> {
+    let mut fig = f(ctx)?;
     // Fig. 5B's claim needs only its ζ = 0.05 curves, not the figure's six.
     let claims: Box<ClaimsFn<'_>> = match fig.id.as_str() {
-        "fig5b" => Box::new(crate::figures::fig5b_claims),
-        _ => Box::new(move |q: &crate::ReproduceParams| f(q).claims),
+        "fig5b" => Box::new(crate::figures::fig5::fig5b_claims),
+        _ => Box::new(move |c: &Ctx<'_>| Ok(f(c)?.claims)),
     };
-    attach(&mut fig, p, &*claims);
-    fig
+    attach(&mut fig, ctx, &*claims)?;
+    Ok(fig)
 }
 
-/// The figure's claims recomputed under `p` (remembered: readings of different claims, and a
-/// reading equal to another, share one run).
-fn claims_under(
-    id: &str,
-    f: &ClaimsFn<'_>,
-    p: &crate::ReproduceParams,
-) -> Vec<crate::figures::Claim> {
-    let key = format!("claims {id} {p:?}");
-    if let Some(c) = recall::<Vec<crate::figures::Claim>>(&key) {
-        return c;
+/// The figure's claims recomputed under `ctx.p` (remembered: readings of different claims, and
+/// a reading equal to another, share one run; a cancelled computation is not remembered).
+fn claims_under(id: &str, f: &ClaimsFn<'_>, ctx: &Ctx<'_>) -> Result<Vec<crate::Claim>, Error> {
+    let key = format!("claims {id} {:?}", ctx.p);
+    if let Some(c) = recall::<Vec<crate::Claim>>(&key) {
+        return Ok(c);
     }
-    let claims = f(p);
+    let claims = f(ctx)?;
     remember(key, claims.clone());
-    claims
+    Ok(claims)
 }
 
 /// Work that lets many readings share batches, done before they are evaluated one by one.
-fn prefetch(id: &str, p: &crate::ReproduceParams, readings: &[crate::ReproduceParams]) {
+fn prefetch(id: &str, ctx: &Ctx<'_>, readings: &[crate::ReproduceParams]) -> Result<(), Error> {
+    use crate::figures::{fig5, fig6, fig7, fig7c};
     match id {
         "fig7a" => {
-            let search = crate::fig7c::RootSearch::of(p);
-            let all: Vec<crate::fig7c::EnergyReading> = readings
-                .iter()
-                .flat_map(crate::figures::fig7a_readings)
-                .collect();
-            crate::fig7c::energy_change_roots(&search, &all);
+            let search = fig7c::RootSearch::of(ctx.p);
+            let all: Vec<fig7c::EnergyReading> =
+                readings.iter().flat_map(fig7::fig7a_readings).collect();
+            fig7c::energy_change_roots(ctx, &search, &all)?;
         }
         "fig6" => {
-            let search = crate::fig7c::RootSearch::of(p);
-            let all: Vec<crate::fig7c::EnergyReading> = readings
-                .iter()
-                .map(crate::figures::fig6_tuning_reading)
-                .collect();
-            crate::fig7c::energy_change_roots(&search, &all);
+            let search = fig7c::RootSearch::of(ctx.p);
+            let all: Vec<fig7c::EnergyReading> =
+                readings.iter().map(fig6::fig6_tuning_reading).collect();
+            fig7c::energy_change_roots(ctx, &search, &all)?;
         }
-        "fig5b" => crate::figures::fig5b_prefetch(readings),
+        "fig5b" => fig5::fig5b_prefetch(ctx, readings)?,
         _ => {}
     }
+    Ok(())
 }
 
 /// One reading: its overrides, the parameters it is computed with, and whether those are an
@@ -776,10 +772,11 @@ fn prefetch(id: &str, p: &crate::ReproduceParams, readings: &[crate::ReproducePa
 type Case = (Vec<(&'static str, String)>, crate::ReproduceParams, bool);
 
 /// Evaluates every claim of `fig` under every reading of its plan and attaches the verdicts.
-fn attach(fig: &mut crate::Figure, p: &crate::ReproduceParams, f: &ClaimsFn<'_>) {
+fn attach(fig: &mut crate::Figure, ctx: &Ctx<'_>, f: &ClaimsFn<'_>) -> Result<(), Error> {
     if fig.claims.is_empty() {
-        return;
+        return Ok(());
     }
+    let p = ctx.p;
     let (grid, passive) = plan(&fig.id, p);
     // Each reading's parameters, and those it is computed with (ring-passive-link is the ring
     // in a passive figure).
@@ -794,18 +791,21 @@ fn attach(fig: &mut crate::Figure, p: &crate::ReproduceParams, f: &ClaimsFn<'_>)
             } else {
                 value.as_str()
             };
-            q.set(name, value).expect("a reading's values are valid");
+            q.set(name, value)?;
         }
+        // A reading built from valid parameters can still clash with them (a list value
+        // against another parameter): refuse it as the parameter error it is.
+        q.validate()?;
         cases.push((overrides, q, alias));
     }
     let distinct: Vec<crate::ReproduceParams> = cases.iter().map(|c| c.1.clone()).collect();
-    prefetch(&fig.id, p, &distinct);
+    prefetch(&fig.id, ctx, &distinct)?;
     let default_claims = fig.claims.clone();
     remember(format!("claims {} {p:?}", fig.id), default_claims);
-    let under: Vec<Vec<crate::figures::Claim>> = cases
+    let under: Vec<Vec<crate::Claim>> = cases
         .iter()
-        .map(|(_, q, _)| claims_under(&fig.id, f, q))
-        .collect();
+        .map(|(_, q, _)| claims_under(&fig.id, f, &ctx.with_params(q)))
+        .collect::<Result<_, Error>>()?;
     for claim in &mut fig.claims {
         claim.readings = cases
             .iter()
@@ -838,6 +838,7 @@ fn attach(fig: &mut crate::Figure, p: &crate::ReproduceParams, f: &ClaimsFn<'_>)
             })
             .collect();
     }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -866,8 +867,9 @@ mod tests {
         let values: Vec<f64> = grid.iter().map(|&b| g(b)).collect();
         let bracket = first_upward_bracket(&grid, &values);
         let roots = bisect_all(&[bracket, None], 1e-4, &|mids| {
-            mids.iter().map(|&(_, m)| g(m)).collect()
-        });
+            Ok(mids.iter().map(|&(_, m)| g(m)).collect())
+        })
+        .unwrap();
         assert!((roots[0].unwrap() - 0.02_f64.sqrt()).abs() <= 0.5e-4);
         assert_eq!(roots[1], None);
     }
@@ -892,7 +894,7 @@ mod tests {
             record_every: 10,
             ..RunSettings::default()
         };
-        run(&job.model, controller, job.start.clone(), s, &mut tr).unwrap();
+        larvamech::run(&job.model, controller, job.start.clone(), s, &mut tr).unwrap();
         tr
     }
 
@@ -901,17 +903,17 @@ mod tests {
         let p = crate::ReproduceParams::default();
         let jobs = [
             // Fig. 5C (and 5B's claim): driven on the tail alone.
-            crate::fig5c::driven(
+            crate::figures::fig5c::driven(
                 Topology::Rigid,
-                crate::figures::friction(0.4, 0.1),
+                crate::common::friction(0.4, 0.1),
                 0.05,
                 5.0,
-                crate::fig5c::lowest_mode(Topology::Rigid),
+                crate::figures::fig5c::lowest_mode(Topology::Rigid).unwrap(),
             ),
             // Fig. 6B.
-            crate::fig6b::fig6b_job(&p, Topology::Rigid, 2.0, 0.1),
+            crate::figures::fig6b::fig6b_job(&p, Topology::Rigid, 2.0, 0.1),
             // Figs. 6, 7A and 7C.
-            crate::fig7c::EnergyReading {
+            crate::figures::fig7c::EnergyReading {
                 link: Topology::Rigid,
                 d: f64::INFINITY,
                 gamma_fb: 0.9,

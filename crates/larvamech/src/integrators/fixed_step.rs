@@ -1,0 +1,445 @@
+//! The fixed-step schemes, `euler` and `symplectic` (docs/model.md §4), on one body.
+
+use super::api::{Advance, Integrator, System};
+use super::compact::{Compact, Ended};
+use super::kernel::{self, Coefficients, Outcome, Rows, Shape, muscles};
+use super::scheme::Scheme;
+use crate::cancel::poll_interval;
+use crate::control::ControlLaw;
+use crate::error::{Field, ParamError, check};
+use crate::ledger::{Ledger, Tally};
+use crate::model::{Model, State, first_non_finite};
+
+/// Forward Euler or semi-implicit Euler with the stick rule of docs/model.md §4.
+///
+/// One step: evaluate every force at the start of the step — spring, damper, muscle (clamped into
+/// `[0, d]`), drive, then friction from the table (for `rigid`, once for the head–tail pair on the
+/// average of their forces); form `ẋ' = ẋ + h ẍ`; stop every node that was sliding and whose
+/// velocity would be zero or reversed (only when `γ > 0`: without friction there is nothing to
+/// stop it, and the table gives `G = 0`); then form `x'`. The step itself is the crate's one
+/// fixed-step kernel (`src/kernel.rs`), which the batched engine runs on eight bodies at once.
+///
+/// Time is kept as `t0 + n·dt` from the integer step count, so long runs do not drift.
+///
+/// The ledger integrates each power with the step's average velocity `(ẋ + ẋ')/2` (the
+/// trapezoid rule); the velocity removed by the stick rule is the stiction impulse and is
+/// charged to friction. What is left unbalanced is then only the integrator's own error. Each
+/// node and segment keeps its own running sum, and the [`Tally`]'s ledger is their total, brought
+/// up to date whenever [`Integrator::advance`] returns; a `FixedStep` therefore integrates one run
+/// (one tally) from its first `advance` on.
+#[derive(Debug, Clone)]
+pub struct FixedStep {
+    scheme: Scheme,
+    dt: f64,
+    origin: Option<f64>,
+    n: u64,
+    /// The controller's law, read once per [`Integrator::advance`].
+    law: ControlLaw,
+    shape: Shape,
+    coefficients: Coefficients<f64>,
+    /// The tally's ledger and movements when this integrator first advanced it.
+    base: Option<(Ledger, Vec<u64>)>,
+    /// The state and running counts at the current step (`x`, `v` lent by the state while
+    /// advancing), and the next step's, written by the kernel.
+    now: Rows<f64>,
+    next: Rows<f64>,
+    /// Clamped muscle tension of each segment, for controllers the kernel does not know.
+    u: Vec<f64>,
+    /// Drive force on each node at the start of the step.
+    drive: Vec<f64>,
+    /// The body with its nodes in vector lanes, where the shape and the CPU allow
+    /// (`src/compact.rs`); the generic kernel otherwise.
+    compact: Option<Compact>,
+}
+
+impl FixedStep {
+    /// A fixed-step integrator for `model` with step `dt`, finite and `> 0`.
+    pub fn new(scheme: Scheme, model: &Model, dt: f64) -> Result<Self, ParamError> {
+        check(
+            scheme.is_fixed_step(),
+            Field::Scheme,
+            scheme,
+            "a fixed-step integrator is euler or symplectic",
+        )?;
+        check(
+            dt.is_finite() && dt > 0.0,
+            Field::Dt,
+            dt,
+            "must be finite and > 0",
+        )?;
+        let shape = Shape::of(model);
+        Ok(FixedStep {
+            scheme,
+            dt,
+            origin: None,
+            n: 0,
+            law: ControlLaw::General,
+            coefficients: Coefficients::of(model, dt, None),
+            base: None,
+            now: Rows::zeros(&shape, ()),
+            next: Rows::zeros(&shape, ()),
+            u: vec![0.0; shape.segments()],
+            drive: vec![0.0; shape.n],
+            compact: Compact::new(&shape),
+            shape,
+        })
+    }
+
+    /// The time step.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// One pass of the kernel from `now` into `next` at time `t`, the controller's memory being
+    /// `memory`.
+    fn pass(&mut self, sys: System<'_>, t: f64, memory: &[f64]) -> Outcome<f64> {
+        let model = sys.model;
+        if self.law == ControlLaw::General {
+            sys.controller
+                .tensions(model, t, &self.now.x, &self.now.v, memory, &mut self.u);
+            model.clamp_tensions(&mut self.u);
+        }
+        if !model.drives().is_empty() {
+            for (i, f) in self.drive.iter_mut().enumerate() {
+                if self.shape.driven[i] {
+                    *f = 0.0;
+                }
+            }
+            for drive in model.drives() {
+                let f = drive.force(t);
+                for &i in &drive.nodes {
+                    self.drive[i] += f;
+                }
+            }
+        }
+        let euler = self.scheme == Scheme::Euler;
+        match (euler, self.law) {
+            (true, ControlLaw::Passive) => self.kernel::<true, { muscles::NONE }>(),
+            (false, ControlLaw::Passive) => self.kernel::<false, { muscles::NONE }>(),
+            (true, ControlLaw::StrainRateFeedback { .. }) => {
+                self.kernel::<true, { muscles::FEEDBACK }>()
+            }
+            (false, ControlLaw::StrainRateFeedback { .. }) => {
+                self.kernel::<false, { muscles::FEEDBACK }>()
+            }
+            (true, ControlLaw::General) => self.kernel::<true, { muscles::GIVEN }>(),
+            (false, ControlLaw::General) => self.kernel::<false, { muscles::GIVEN }>(),
+        }
+    }
+
+    #[inline(always)]
+    fn kernel<const EULER: bool, const MUSCLES: u8>(&mut self) -> Outcome<f64> {
+        let (shape, k) = (&self.shape, &self.coefficients);
+        let (u, drive, now) = (&self.u, &self.drive, &self.now);
+        // The paper's body has 11 nodes: with the count known at compile time the compiler
+        // unrolls the pass (same operations, same bits).
+        match shape.n {
+            11 => kernel::step::<f64, EULER, MUSCLES>(shape, 11, k, u, drive, now, &mut self.next),
+            n => kernel::step::<f64, EULER, MUSCLES>(shape, n, k, u, drive, now, &mut self.next),
+        }
+    }
+
+    /// Whether the current state is at rest. A node the friction table sees that is sliding
+    /// settles it at once; otherwise a pass of the kernel is made and its step thrown away.
+    fn at_rest_now(&mut self, sys: System<'_>, t: f64, memory: &[f64]) -> bool {
+        let shape = &self.shape;
+        let sliding = (0..shape.n).any(|i| {
+            let seen = !(shape.pinned[i] || (shape.rigid && i == shape.n - 1));
+            let v = self.now.v[i];
+            seen && v != 0.0
+        });
+        !sliding && self.pass(sys, t, memory).at_rest
+    }
+
+    /// Advances on the compact path, if this body and controller have one.
+    fn advance_compact(
+        &mut self,
+        origin: f64,
+        target: u64,
+        stop_at_rest: bool,
+        tally: &mut Tally,
+    ) -> Option<Advance> {
+        let compact = self.compact.as_ref()?;
+        let euler = self.scheme == Scheme::Euler;
+        let (k, rows, n) = (&self.coefficients, &mut self.now, &mut self.n);
+        let ended = match (euler, self.law) {
+            (true, ControlLaw::Passive) => compact.run::<true, { muscles::NONE }>(
+                k,
+                rows,
+                origin,
+                n,
+                target,
+                stop_at_rest,
+                tally,
+            ),
+            (false, ControlLaw::Passive) => compact.run::<false, { muscles::NONE }>(
+                k,
+                rows,
+                origin,
+                n,
+                target,
+                stop_at_rest,
+                tally,
+            ),
+            (true, ControlLaw::StrainRateFeedback { .. }) => compact
+                .run::<true, { muscles::FEEDBACK }>(
+                    k,
+                    rows,
+                    origin,
+                    n,
+                    target,
+                    stop_at_rest,
+                    tally,
+                ),
+            (false, ControlLaw::StrainRateFeedback { .. }) => compact
+                .run::<false, { muscles::FEEDBACK }>(
+                    k,
+                    rows,
+                    origin,
+                    n,
+                    target,
+                    stop_at_rest,
+                    tally,
+                ),
+            (_, ControlLaw::General) => return None,
+        };
+        Some(match ended {
+            Ended::Reached => Advance::Reached,
+            Ended::AtRest => Advance::AtRest,
+            Ended::Diverged(d) => Advance::Diverged(d),
+        })
+    }
+
+    /// [`advance_compact`](Self::advance_compact) in pieces of a few thousand steps when a
+    /// cancel token is given, looking at it between them. Each piece ends with the rest test of
+    /// the state it reached, which the next piece's first step repeats: the same results.
+    fn advance_compact_polling(
+        &mut self,
+        system: System<'_>,
+        origin: f64,
+        target: u64,
+        stop_at_rest: bool,
+        tally: &mut Tally,
+    ) -> Option<Advance> {
+        if system.cancel.is_none() {
+            return self.advance_compact(origin, target, stop_at_rest, tally);
+        }
+        self.compact.as_ref()?;
+        let every = poll_interval(self.shape.n);
+        loop {
+            if system.cancelled() {
+                return Some(Advance::Cancelled);
+            }
+            let piece = target.min(self.n.saturating_add(every));
+            let outcome = self.advance_compact(origin, piece, stop_at_rest, tally)?;
+            if piece == target || outcome != Advance::Reached {
+                return Some(outcome);
+            }
+        }
+    }
+
+    /// Brings `tally` up to date with the running counts.
+    fn report(&self, tally: &mut Tally) {
+        let (ledger, movements) = self.base.as_ref().expect("set by advance");
+        tally.ledger = self.now.ledger.ledger(*ledger, self.dt);
+        for ((total, &base), &count) in tally
+            .movements
+            .iter_mut()
+            .zip(movements)
+            .zip(&self.now.movements)
+        {
+            *total = base + count as u64;
+        }
+    }
+}
+
+impl Integrator for FixedStep {
+    fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    fn advance(
+        &mut self,
+        system: System<'_>,
+        state: &mut State,
+        tally: &mut Tally,
+        t_target: f64,
+        stop_at_rest: bool,
+    ) -> Advance {
+        let origin = *self.origin.get_or_insert(state.t);
+        let target = ((t_target - origin) / self.dt).round().max(0.0) as u64;
+        self.law = system.controller.law();
+        let beta = match self.law {
+            ControlLaw::StrainRateFeedback { beta } => Some(beta),
+            _ => None,
+        };
+        self.coefficients = Coefficients::of(system.model, self.dt, beta);
+        self.base
+            .get_or_insert_with(|| (tally.ledger, tally.movements.clone()));
+        // The state lends its vectors to the kernel's rows while the steps are taken.
+        std::mem::swap(&mut state.x, &mut self.now.x);
+        std::mem::swap(&mut state.v, &mut self.now.v);
+        if let Some(outcome) =
+            self.advance_compact_polling(system, origin, target, stop_at_rest, tally)
+        {
+            state.t = origin + self.n as f64 * self.dt;
+            std::mem::swap(&mut state.x, &mut self.now.x);
+            std::mem::swap(&mut state.v, &mut self.now.v);
+            self.report(tally);
+            return outcome;
+        }
+        let every = poll_interval(self.shape.n);
+        let mut until_poll = every;
+        let outcome = loop {
+            if system.cancel.is_some() {
+                until_poll -= 1;
+                if until_poll == 0 {
+                    until_poll = every;
+                    if system.cancelled() {
+                        break Advance::Cancelled;
+                    }
+                }
+            }
+            if self.n >= target {
+                let at_rest = self.at_rest_now(system, state.t, &state.memory);
+                tally.note_rest(state.t, at_rest);
+                break if stop_at_rest && at_rest {
+                    Advance::AtRest
+                } else {
+                    Advance::Reached
+                };
+            }
+            let out = self.pass(system, state.t, &state.memory);
+            tally.note_rest(state.t, out.at_rest);
+            if stop_at_rest && out.at_rest {
+                break Advance::AtRest;
+            }
+            if !out.probe.is_finite()
+                && let Some(d) = first_non_finite(
+                    origin + (self.n + 1) as f64 * self.dt,
+                    &self.next.x,
+                    &self.next.v,
+                )
+            {
+                break Advance::Diverged(d);
+            }
+            // The step is taken: the controller's memory follows it, once (`control.rs`).
+            if !state.memory.is_empty() {
+                system.controller.advance(
+                    system.model,
+                    state.t,
+                    self.dt,
+                    &self.now.x,
+                    &self.now.v,
+                    &mut state.memory,
+                );
+            }
+            std::mem::swap(&mut self.now, &mut self.next);
+            self.n += 1;
+            state.t = origin + self.n as f64 * self.dt;
+            tally.steps += 1;
+        };
+        std::mem::swap(&mut state.x, &mut self.now.x);
+        std::mem::swap(&mut state.v, &mut self.now.v);
+        self.report(tally);
+        outcome
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        BodyParams, Controller, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback,
+        RunResult, RunSettings, Simulation, Topology,
+    };
+
+    /// Runs `model` from a compressed head, on the compact path if `compact`, else on the
+    /// generic kernel.
+    fn run_with(
+        model: &Model,
+        controller: &dyn Controller,
+        scheme: Scheme,
+        compact: bool,
+    ) -> (RunResult, bool) {
+        let n = model.nodes();
+        let mut x = vec![0.0; n];
+        x[n - 1] = -1.3;
+        x[n / 2] = 0.4;
+        let mut v = vec![0.0; n];
+        v[1] = 0.7;
+        let initial = State::new(model, x, v).unwrap();
+        let settings = RunSettings {
+            scheme,
+            dt: 1e-3,
+            t_end: 12.0,
+            record_every: 37,
+            stop_at_rest: true,
+            ..RunSettings::default()
+        };
+        let mut sim = Simulation::new(model, controller, initial, settings).unwrap();
+        let mut integrator = FixedStep::new(scheme, model, settings.dt).unwrap();
+        let had = integrator.compact.is_some();
+        if !compact {
+            integrator.compact = None;
+        }
+        sim.replace_integrator(Box::new(integrator));
+        (sim.run(&mut NoRecord), had)
+    }
+
+    #[test]
+    fn compact_path_gives_the_generic_kernels_bits() {
+        let feedback = PositiveFeedback::new(0.2).unwrap();
+        let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
+        let mut compared = 0;
+        let sizes = [2, 3, 5, 8, 9, 11, 16, 17, 21, 24, 25, 32];
+        for n in sizes {
+            for topology in [Topology::Ring, Topology::Open] {
+                if n < topology.min_nodes() {
+                    continue;
+                }
+                for (gamma, zeta) in [(0.9, 0.0), (0.5, 0.3), (0.0, 0.1)] {
+                    let model = Model::new(ModelParams {
+                        body: BodyParams {
+                            nodes: n,
+                            topology,
+                            pinned: vec![],
+                        },
+                        friction: FrictionParams {
+                            gamma,
+                            gamma_fb: 0.4,
+                            gamma_ks: 0.1,
+                        },
+                        zeta,
+                        muscle_limit: 0.3,
+                        ..ModelParams::default()
+                    })
+                    .unwrap();
+                    for controller in controllers {
+                        for scheme in Scheme::FIXED_STEP {
+                            let (fast, had) = run_with(&model, controller, scheme, true);
+                            let (slow, _) = run_with(&model, controller, scheme, false);
+                            assert_eq!(
+                                format!("{fast:?}"),
+                                format!("{slow:?}"),
+                                "n = {n}, {topology}, γ = {gamma}, ζ = {zeta}, {scheme}"
+                            );
+                            compared += usize::from(had);
+                        }
+                    }
+                }
+            }
+        }
+        // On a CPU without AVX-512 there is no compact path and nothing was compared: say so.
+        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_none() {
+            eprintln!("AVX-512 is not available on this CPU: the compact path was not compared");
+        } else {
+            eprintln!("compact path (AVX-512) compared with the generic kernel: {compared} runs");
+        }
+        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_some() {
+            // Every size with both topologies but the 2-node ring, 3 frictions, 2 controllers,
+            // 2 schemes.
+            assert_eq!(compared, (sizes.len() * 2 - 1) * 3 * 2 * 2);
+        }
+    }
+}
