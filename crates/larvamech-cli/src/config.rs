@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A whole config file. Every table is optional; omitted values take the defaults of the
-/// paper's Fig. 4A case (MODEL.md §6).
+/// paper's Fig. 4A case (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
@@ -27,7 +27,7 @@ pub struct Config {
     /// `[damping]` (nondimensional; exclusive with `[dimensional]`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping: Option<DampingConfig>,
-    /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (MODEL.md §2).
+    /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (docs/model.md §2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dimensional: Option<DimensionalConfig>,
     /// `[initial]`

@@ -1,4 +1,4 @@
-//! `larvamech modes`: normal modes of a body (MODEL.md §5).
+//! `larvamech modes`: normal modes of a body (docs/model.md §5).
 
 use larvamech::{BodyParams, Model, ModelParams, Topology, normal_modes};
 use miette::{Result, miette};

@@ -1,5 +1,5 @@
 //! The exact scheme against closed-form solutions, invariants, and the fixed-step schemes it is
-//! the limit of (MODEL.md §4).
+//! the limit of (docs/model.md §4).
 
 mod common;
 use common::*;
@@ -16,7 +16,7 @@ fn exact(t_end: f64) -> RunSettings {
     }
 }
 
-/// One node on a spring-damper to a pinned node (MODEL.md §6, the single segment of Fig. 3):
+/// One node on a spring-damper to a pinned node (docs/model.md §6, the single segment of Fig. 3):
 /// `ẍ = -x - 2ζẋ + G`.
 fn single_spring(friction: FrictionParams, zeta: f64) -> ModelParams {
     params(2, Topology::Open, vec![0], friction, zeta)
@@ -283,7 +283,7 @@ fn fixed_step_schemes_converge_to_exact_at_first_order() {
     }
 }
 
-/// Non-friction force on every node (MODEL.md §2) from a recorded sample.
+/// Non-friction force on every node (docs/model.md §2) from a recorded sample.
 fn forces(model: &Model, x: &[f64], v: &[f64], u: &[f64]) -> Vec<f64> {
     let mut f = vec![0.0; x.len()];
     for (j, seg) in model.segments().iter().enumerate() {
@@ -486,7 +486,7 @@ fn pinned_nodes_and_exact_output_grid() {
         assert_eq!(traj.x_at(k)[2], 0.0);
     }
     // Stiffness 2, damping 4ζ: it slides back and turns after half a damped period π/ω_d,
-    // ω_d = √(2 - 4ζ²) — beyond the band there (MODEL.md §6), so it sets off forward at once.
+    // ω_d = √(2 - 4ζ²) — beyond the band there (docs/model.md §6), so it sets off forward at once.
     let wd = (2.0 - 4.0 * 0.25f64 * 0.25).sqrt();
     let t_turn = PI / wd;
     assert!(result.movements() >= 2);

@@ -34,7 +34,7 @@ fn ledger_balances_to_1e_4_in_a_passive_wave_with_symplectic_euler() {
 #[test]
 fn forward_euler_gains_energy_where_symplectic_euler_does_not() {
     // Undamped and frictionless: the exact energy is constant. Forward Euler multiplies each
-    // mode's energy by (1 + h²ω²) per step (MODEL.md, known ambiguities).
+    // mode's energy by (1 + h²ω²) per step (docs/model.md §6).
     let p = params(11, Topology::Ring, vec![], FrictionParams::none(), 0.0);
     let run_with = |scheme| {
         simulate(
@@ -145,7 +145,7 @@ fn rigid_head_and_tail_move_as_one() {
             "the link's length changed"
         );
     }
-    // Head and tail count separately (MODEL.md §5).
+    // Head and tail count separately (docs/model.md §5).
     assert_eq!(result.movements_per_node[0], result.movements_per_node[10]);
     assert!(result.movements_per_node[0] > 0);
 }

@@ -200,7 +200,7 @@ fn node_inside_its_static_band_stays_and_outside_it_slides() {
     };
     let (lower, upper) = (-0.4 * 0.9, 0.9);
     let eps = 1e-9;
-    // One spring to a fixed point: band -γ_fb γ ≤ x ≤ γ (MODEL.md, known ambiguities).
+    // One spring to a fixed point: band -γ_fb γ ≤ x ≤ γ (docs/model.md §6).
     let p = single_spring(friction, 0.25);
     for (x1, moves) in [
         (upper - eps, false),

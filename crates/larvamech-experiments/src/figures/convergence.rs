@@ -388,7 +388,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         id: "convergence".into(),
         title: "Convergence of the fixed-step schemes to the exact solution".into(),
         caption: format!(
-            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (MODEL.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are least-squares slopes over dt ≤ {}.",
+            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (docs/model.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are least-squares slopes over dt ≤ {}.",
             p.convergence_t_end, p.convergence_fit_dt_max
         ),
         comparison: format!(
