@@ -233,6 +233,15 @@ pub struct ConfigError {
     label: String,
     #[help]
     help: Option<String>,
+    /// The config path of the offending value (`damping.zeta`, `drive[0].omega`), when known.
+    field: Option<String>,
+}
+
+impl ConfigError {
+    /// The config path of the offending value (`damping.zeta`, `drive[0].omega`), when known.
+    pub fn field(&self) -> Option<&str> {
+        self.field.as_deref()
+    }
 }
 
 impl Config {
@@ -253,6 +262,7 @@ impl Config {
                 label: "here".into(),
                 source_code: NamedSource::new(path.display().to_string(), text.clone()),
                 help: Some("see examples/ for commented configs".into()),
+                field: None,
             }
         })?;
         Ok((config, text))
@@ -264,6 +274,16 @@ impl Config {
         self.check_combinations()
             .map_err(|(path_in_file, message, help)| ConfigError {
                 span: span_of(text, &path_in_file),
+                field: Some(
+                    path_in_file
+                        .iter()
+                        .map(|k| match k {
+                            Key::Name(n) => n.clone(),
+                            Key::Index(i) => i.to_string(),
+                        })
+                        .collect::<Vec<_>>()
+                        .join("."),
+                ),
                 message: format!("{}: {message}", path.display()),
                 label: "here".into(),
                 source_code: NamedSource::new(path.display().to_string(), text.to_string()),
@@ -470,6 +490,7 @@ fn locate(path: &Path, text: &str, e: &ParamError) -> miette::Report {
         label: e.allowed.clone(),
         source_code: NamedSource::new(path.display().to_string(), text.to_string()),
         help: None,
+        field: Some(e.field.to_string()),
     }
     .into()
 }

@@ -1,19 +1,11 @@
 //! `larvamech`: the command-line front end of the larvamech library.
 //!
 //! Thin by design: arguments are parsed here, configs are read and resolved into the library's
-//! validated nouns in [`config`], results are written by [`output`]; all physics is in the
+//! validated nouns in `larvamech_cli::config`, results are written by `larvamech_cli::output`; all physics is in the
 //! `larvamech` crate.
 
-mod config;
-mod modes_cmd;
-mod output;
-mod parquet_out;
-mod plot;
-mod reproduce_cmd;
-mod run_cmd;
-mod sweep_cmd;
-
 use clap::{Parser, Subcommand};
+use larvamech_cli::{modes_cmd, reproduce_cmd, run_cmd, sweep_cmd};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -118,6 +118,17 @@ fn print_report(r: &RunResult, dir: &Path) {
 }
 
 fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -> Result<()> {
+    let summary = summary(config, r, samples);
+    dir.write_atomic("summary.json", |f| {
+        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
+        writeln!(f).into_diagnostic()
+    })?;
+    Ok(())
+}
+
+/// The document written as `summary.json`: how the run ended, its counts, its energy ledger and
+/// the config as resolved (`samples` is the number of recorded samples).
+pub fn summary(config: &Config, r: &RunResult, samples: usize) -> serde_json::Value {
     let e = &r.energy;
     let (status, divergence) = match &r.termination {
         Termination::Completed => ("completed", serde_json::Value::Null),
@@ -140,7 +151,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
         Termination::TooManyEvents { t, events } => json!({ "t": t, "events": events }),
         _ => serde_json::Value::Null,
     };
-    let summary = json!({
+    json!({
         "program": "larvamech",
         "version": larvamech::VERSION,
         "status": status,
@@ -169,12 +180,7 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
             "balance_error": e.balance_error,
         },
         "config": config,
-    });
-    dir.write_atomic("summary.json", |f| {
-        serde_json::to_writer_pretty(&mut *f, &summary).into_diagnostic()?;
-        writeln!(f).into_diagnostic()
-    })?;
-    Ok(())
+    })
 }
 
 fn write_trajectory_csv(dir: &OutDir, tr: &Trajectory) -> Result<()> {

@@ -444,8 +444,8 @@ fn batched(group: &[Resolved]) -> Option<Vec<RunResult>> {
     larvamech::batch::run_batch(&models, &controllers, &states, s).ok()
 }
 
-/// Runs one body on the one-body path, keeping its trajectory if asked.
-fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Result<Vec<String>> {
+/// Runs one body on the one-body path, keeping its trajectory in `keep` if given.
+fn single(r: &Resolved, k: usize, plan: &Plan, keep: Option<&OutDir>) -> Result<Vec<String>> {
     let sim = Simulation::new(
         &r.model,
         r.controller.as_ref(),
@@ -453,7 +453,7 @@ fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Resu
         r.settings,
     )
     .map_err(|e| miette!("run {k}: {e}"))?;
-    let result = if keep {
+    let result = if let Some(dir) = keep {
         let mut tr = Trajectory::new(&r.model);
         let result = sim.run(&mut tr);
         let traj_dir = OutDir::prepare(&dir.path().join("trajectories"), true)?;
@@ -465,26 +465,129 @@ fn single(r: &Resolved, k: usize, plan: &Plan, dir: &OutDir, keep: bool) -> Resu
     Ok(row_fields(k, plan, &result))
 }
 
+/// A sweep read and planned: its base config, the swept axes and the values of every run.
+///
+/// Front ends other than the command line (the Python package) use it to get the same runs,
+/// the same validation messages and the same table rows as `larvamech sweep`.
+pub struct Sweep {
+    file: std::path::PathBuf,
+    text: String,
+    base: toml::Table,
+    plan: Plan,
+}
+
+impl Sweep {
+    /// Reads a sweep from its text: a `run` config plus a `[sweep]` table. `file` names it in
+    /// messages (and `text` is where they point).
+    pub fn parse(file: &Path, text: &str) -> Result<Sweep> {
+        let base: toml::Table =
+            toml::from_str(text).map_err(|e| miette!("{}: {}", file.display(), e.message()))?;
+        Sweep::from_table(file, text, base)
+    }
+
+    /// A sweep from a parsed document that holds a `[sweep]` table; `file` and `text` are what
+    /// messages name and point into (`text` may be empty).
+    pub fn from_table(file: &Path, text: &str, mut base: toml::Table) -> Result<Sweep> {
+        let sweep = match base.remove("sweep") {
+            Some(toml::Value::Table(t)) => t,
+            Some(_) => return Err(miette!("{}: `sweep` must be a table", file.display())),
+            None => {
+                return Err(miette!(
+                    "{}: no [sweep] table; add one naming the parameters to vary",
+                    file.display()
+                ));
+            }
+        };
+        let plan = plan(&sweep).map_err(|e| miette!("{}: {e}", file.display()))?;
+        Ok(Sweep {
+            file: file.to_path_buf(),
+            text: text.to_string(),
+            base,
+            plan,
+        })
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.plan.runs.len()
+    }
+
+    /// Whether the sweep has no run (never true of a planned sweep).
+    pub fn is_empty(&self) -> bool {
+        self.plan.runs.is_empty()
+    }
+
+    /// The columns of `runs.csv`: `run`, the swept paths, then the summary columns.
+    pub fn header(&self) -> Vec<String> {
+        header(&self.plan)
+    }
+
+    /// The config of run `k`, validated.
+    pub fn resolve(&self, k: usize) -> Result<Resolved> {
+        run_config(&self.base, &self.plan, k, &self.file, &self.text)
+    }
+
+    /// Runs `resolved` (the runs `first`, `first + 1`, ...) in parallel and returns their table
+    /// rows in run order, calling `done(n)` as every `n` runs finish. Runs that can share the
+    /// batched engine (same body layout, step, duration and stopping; passive or feedback
+    /// control; no trajectories kept) go through it in groups; its results are bit for bit those
+    /// of the one-body path, so the rows do not depend on the grouping or the thread count.
+    pub fn rows(
+        &self,
+        first: usize,
+        resolved: &[Resolved],
+        keep: Option<&OutDir>,
+        done: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<Vec<String>>> {
+        let n = resolved.len();
+        let groups: Vec<(usize, usize)> = if keep.is_some() {
+            (0..n).map(|k| (k, k + 1)).collect()
+        } else {
+            (0..n)
+                .step_by(GROUP)
+                .map(|k| (k, (k + GROUP).min(n)))
+                .collect()
+        };
+        let results: Vec<Result<Vec<Vec<String>>>> = groups
+            .into_par_iter()
+            .map(|(a, b)| {
+                let group = &resolved[a..b];
+                let rows = match batched(group) {
+                    Some(results) => results
+                        .iter()
+                        .enumerate()
+                        .map(|(i, r)| row_fields(first + a + i, &self.plan, r))
+                        .collect(),
+                    None => group
+                        .iter()
+                        .enumerate()
+                        .map(|(i, r)| single(r, first + a + i, &self.plan, keep))
+                        .collect::<Result<Vec<_>>>()?,
+                };
+                done((b - a) as u64);
+                Ok(rows)
+            })
+            .collect();
+        let mut rows = Vec::with_capacity(n);
+        for r in results {
+            rows.extend(r?);
+        }
+        Ok(rows)
+    }
+}
+
+/// Runs per group on the batched engine: four chunks' worth, so that the engine can refill a
+/// lane whose body came to rest with the next body of its group.
+const GROUP: usize = 4 * larvamech::batch::LANES;
+
 /// Runs the sweep.
 pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     let text = std::fs::read_to_string(opts.file)
         .map_err(|e| miette!("cannot read the sweep file {}: {e}", opts.file.display()))?;
-    let mut base: toml::Table =
-        toml::from_str(&text).map_err(|e| miette!("{}: {}", opts.file.display(), e.message()))?;
-    let sweep = match base.remove("sweep") {
-        Some(toml::Value::Table(t)) => t,
-        Some(_) => return Err(miette!("{}: `sweep` must be a table", opts.file.display())),
-        None => {
-            return Err(miette!(
-                "{}: no [sweep] table; add one naming the parameters to vary",
-                opts.file.display()
-            ));
-        }
-    };
-    let plan = plan(&sweep).map_err(|e| miette!("{}: {e}", opts.file.display()))?;
+    let sweep = Sweep::parse(opts.file, &text)?;
     // Validate every run before starting any.
-    let resolved: Vec<Resolved> = (0..plan.runs.len())
-        .map(|k| run_config(&base, &plan, k, opts.file, &text))
+    let resolved: Vec<Resolved> = (0..sweep.len())
+        .map(|k| sweep.resolve(k))
         .collect::<Result<_>>()?;
 
     if opts.keep_trajectories {
@@ -492,17 +595,17 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
             crate::run_cmd::check_recording_size(r)?;
         }
     }
-    let header = header(&plan);
+    let header = sweep.header();
     let dir = OutDir::prepare(opts.out, opts.force || opts.resume)?;
     let mut rows = if opts.resume {
-        existing_rows(dir.path(), &header, &plan)?
+        existing_rows(dir.path(), &header, &sweep.plan)?
     } else {
         Vec::new()
     };
     let start = rows.len();
     let end = opts
         .limit
-        .map_or(plan.runs.len(), |l| (start + l).min(plan.runs.len()));
+        .map_or(sweep.len(), |l| (start + l).min(sweep.len()));
     if opts.keep_trajectories {
         std::fs::create_dir_all(dir.path().join("trajectories")).into_diagnostic()?;
     }
@@ -523,55 +626,21 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
             .expect("valid template"),
     );
 
-    // Runs go in chunks: each chunk runs in parallel, then the table is rewritten. Within a
-    // chunk, runs that can share the batched engine (same body layout, step, duration and
-    // stopping; passive or feedback control; no trajectories kept) go through it in groups; its
-    // results are bit for bit those of the one-body path, so the table does not depend on it.
-    // Groups of four chunks' worth, so that the batched engine can refill a lane whose body
-    // came to rest with the next body of its group.
-    let lanes = 4 * larvamech::batch::LANES;
-    let chunk = 2 * lanes * rayon::current_num_threads().max(1);
+    // Runs go in chunks: each chunk runs in parallel (`Sweep::rows`), then the table is
+    // rewritten.
+    let chunk = 2 * GROUP * rayon::current_num_threads().max(1);
+    let keep = opts.keep_trajectories.then_some(&dir);
     let mut next = start;
     while next < end && !interrupted.load(Ordering::SeqCst) {
         let upto = (next + chunk).min(end);
-        let groups: Vec<(usize, usize)> = if opts.keep_trajectories {
-            (next..upto).map(|k| (k, k + 1)).collect()
-        } else {
-            (next..upto)
-                .step_by(lanes)
-                .map(|k| (k, (k + lanes).min(upto)))
-                .collect()
-        };
-        let results: Vec<Result<Vec<Vec<String>>>> = groups
-            .into_par_iter()
-            .map(|(a, b)| {
-                let group = &resolved[a..b];
-                let rows = match batched(group) {
-                    Some(results) => results
-                        .iter()
-                        .enumerate()
-                        .map(|(i, r)| row_fields(a + i, &plan, r))
-                        .collect(),
-                    None => group
-                        .iter()
-                        .enumerate()
-                        .map(|(i, r)| single(r, a + i, &plan, &dir, opts.keep_trajectories))
-                        .collect::<Result<Vec<_>>>()?,
-                };
-                bar.inc((b - a) as u64);
-                Ok(rows)
-            })
-            .collect();
-        for r in results {
-            rows.extend(r?);
-        }
+        rows.extend(sweep.rows(next, &resolved[next..upto], keep, &|n| bar.inc(n))?);
         next = upto;
         write_table(&dir, &header, &rows, false)?;
     }
     bar.finish_and_clear();
     write_table(&dir, &header, &rows, true)?;
     let done = rows.len();
-    let total = plan.runs.len();
+    let total = sweep.len();
     if done < total {
         let why = if interrupted.load(Ordering::SeqCst) {
             "interrupted"

@@ -1,0 +1,15 @@
+//! The command-line front end of larvamech as a library: the config file and its validation
+//! ([`config`]), the sweep expansion and row computation ([`sweep_cmd`]), result files
+//! ([`output`]) and the subcommands the `larvamech` binary dispatches to.
+//!
+//! It exists so that other front ends (the Python package) reuse the config format, its error
+//! messages and the sweep engine instead of re-implementing them.
+
+pub mod config;
+pub mod modes_cmd;
+pub mod output;
+pub mod parquet_out;
+pub mod plot;
+pub mod reproduce_cmd;
+pub mod run_cmd;
+pub mod sweep_cmd;

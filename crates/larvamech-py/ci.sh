@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# CI for the Python package: a virtual environment under target/ (kept between runs), the
+# package installed into it the way the README says (`pip install ./crates/larvamech-py`, a
+# release build), then its pytest suite against the command line built by `cargo test`.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+venv=target/py-venv
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+  maturin numpy pandas xarray "dask[distributed]" gymnasium tqdm pytest matplotlib
+# The extension's build tree stays under target/ too, so a second run rebuilds only what changed.
+export CARGO_TARGET_DIR="$PWD/target/py"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
+  ./crates/larvamech-py
+# The tests compare with the command line: the binary `cargo test --workspace` built.
+if [ ! -x target/debug/larvamech ]; then
+  cargo build --locked -p larvamech-cli
+fi
+export LARVAMECH_CLI="$PWD/target/debug/larvamech"
+cd crates/larvamech-py
+# Run from the crate directory but import the installed package, not the source tree.
+"../../$venv/bin/python" -m pytest -q -p no:cacheprovider --import-mode=importlib tests
