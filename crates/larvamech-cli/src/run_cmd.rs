@@ -145,7 +145,8 @@ fn write_summary(dir: &OutDir, config: &Config, r: &RunResult, samples: usize) -
     Ok(())
 }
 
-/// The contents of `summary.json`.
+/// The document written as `summary.json`: how the run ended, its counts, its energy ledger and
+/// the config as resolved (`samples` is the number of recorded samples).
 pub fn summary(config: &Config, r: &RunResult, samples: usize) -> serde_json::Value {
     let e = &r.energy;
     let (status, divergence) = match &r.termination {

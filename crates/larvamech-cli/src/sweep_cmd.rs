@@ -703,17 +703,26 @@ pub fn group_rows(
     (a, b): (usize, usize),
     keep: Option<&OutDir>,
 ) -> Result<Vec<Vec<String>>> {
-    let group = &resolved[a..b];
+    rows_at(&resolved[a..b], a, plan, keep)
+}
+
+/// The rows of `group`, whose first run is run `first` of the sweep.
+fn rows_at(
+    group: &[Resolved],
+    first: usize,
+    plan: &Plan,
+    keep: Option<&OutDir>,
+) -> Result<Vec<Vec<String>>> {
     Ok(match batched(group) {
         Some(results) => results
             .iter()
             .enumerate()
-            .map(|(i, r)| row_fields(a + i, plan, r))
+            .map(|(i, r)| row_fields(first + i, plan, r))
             .collect(),
         None => group
             .iter()
             .enumerate()
-            .map(|(i, r)| single(r, a + i, plan, keep))
+            .map(|(i, r)| single(r, first + i, plan, keep))
             .collect::<Result<Vec<_>>>()?,
     })
 }
@@ -875,4 +884,83 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A sweep read and planned: its base config, the swept axes and the values of every run.
+///
+/// Front ends other than the command line (the Python package) use it to get the same runs,
+/// the same validation messages and the same table rows as `larvamech sweep`.
+pub struct Sweep {
+    file: std::path::PathBuf,
+    text: String,
+    base: toml::Table,
+    plan: Plan,
+}
+
+impl Sweep {
+    /// Reads a sweep from its text: a `run` config plus a `[sweep]` table. `file` names it in
+    /// messages (and `text` is where they point).
+    pub fn parse(file: &Path, text: &str) -> Result<Sweep> {
+        let base: toml::Table =
+            toml::from_str(text).map_err(|e| miette!("{}: {}", file.display(), e.message()))?;
+        Sweep::from_table(file, text, base)
+    }
+
+    /// A sweep from a parsed document that holds a `[sweep]` table; `file` and `text` are what
+    /// messages name and point into (`text` may be empty).
+    pub fn from_table(file: &Path, text: &str, base: toml::Table) -> Result<Sweep> {
+        let (base, plan) = split(base, file)?;
+        Ok(Sweep {
+            file: file.to_path_buf(),
+            text: text.to_string(),
+            base,
+            plan,
+        })
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.plan.runs.len()
+    }
+
+    /// Whether the sweep has no run (never true of a planned sweep).
+    pub fn is_empty(&self) -> bool {
+        self.plan.runs.is_empty()
+    }
+
+    /// The columns of `runs.csv`: `run`, the swept paths, then the summary columns.
+    pub fn header(&self) -> Vec<String> {
+        header(&self.plan)
+    }
+
+    /// The config of run `k`, validated.
+    pub fn resolve(&self, k: usize) -> Result<Resolved> {
+        run_config(&self.base, &self.plan, k, &self.file, &self.text)
+    }
+
+    /// Runs `resolved` (the runs `first`, `first + 1`, ...) in parallel, grouped as
+    /// `larvamech sweep` groups them, and returns their table rows in run order, calling
+    /// `done(n)` as every `n` runs finish. The rows do not depend on the grouping or the thread
+    /// count (the batched engine gives the one-body path's results bit for bit).
+    pub fn rows(
+        &self,
+        first: usize,
+        resolved: &[Resolved],
+        keep: Option<&OutDir>,
+        done: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<Vec<String>>> {
+        let results: Vec<Result<Vec<Vec<String>>>> = groups(0, resolved.len(), keep.is_some())
+            .into_par_iter()
+            .map(|(a, b)| {
+                let rows = rows_at(&resolved[a..b], first + a, &self.plan, keep)?;
+                done((b - a) as u64);
+                Ok(rows)
+            })
+            .collect();
+        let mut rows = Vec::with_capacity(resolved.len());
+        for r in results {
+            rows.extend(r?);
+        }
+        Ok(rows)
+    }
 }
