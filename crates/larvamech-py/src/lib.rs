@@ -425,7 +425,7 @@ struct PyCallable {
 }
 
 impl Controller for PyCallable {
-    fn tensions(&self, _: &Model, t: f64, x: &[f64], v: &[f64], u: &mut [f64]) {
+    fn tensions(&self, _: &Model, t: f64, x: &[f64], v: &[f64], _: &[f64], u: &mut [f64]) {
         let mut slot = self.error.lock().unwrap_or_else(|p| p.into_inner());
         if slot.is_some() {
             u.fill(0.0);
@@ -959,7 +959,7 @@ fn _csv_text(header: Vec<String>, columns: Vec<Bound<'_, PyList>>) -> PyResult<S
 struct Hold(Vec<f64>);
 
 impl Controller for Hold {
-    fn tensions(&self, _: &Model, _: f64, _: &[f64], _: &[f64], u: &mut [f64]) {
+    fn tensions(&self, _: &Model, _: f64, _: &[f64], _: &[f64], _: &[f64], u: &mut [f64]) {
         u.copy_from_slice(&self.0);
     }
 }
