@@ -21,5 +21,6 @@ if [ ! -x target/debug/larvamech ]; then
 fi
 export LARVAMECH_CLI="$PWD/target/debug/larvamech"
 cd crates/larvamech-py
-# Run from the crate directory but import the installed package, not the source tree.
-"../../$venv/bin/python" -m pytest -q -p no:cacheprovider --import-mode=importlib tests
+# The package's Python sources live in python/, so the installed package is the one imported;
+# the tests import their helpers from tests/conftest.py (pytest's default import mode).
+"../../$venv/bin/python" -m pytest -q -p no:cacheprovider tests
