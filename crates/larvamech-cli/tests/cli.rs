@@ -648,6 +648,6 @@ fn convergence_command_writes_the_study_and_states_the_papers_test() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains(
-            "convergence_dt_min = 0.01 is not allowed",
+            "--dt-min = 0.01 is not allowed: must not exceed --dt-max = 0.001",
         ));
 }
