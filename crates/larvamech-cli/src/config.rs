@@ -13,6 +13,10 @@ use miette::{Diagnostic, NamedSource, SourceSpan};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The longest a parser's message may be when shown: TOML's messages quote the offending value,
+/// which a hostile file can make megabytes long.
+const MESSAGE_MAX: usize = 400;
+
 /// A whole config file. Every table is optional; omitted values take the defaults of the
 /// paper's Fig. 4A case (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
@@ -269,14 +273,14 @@ impl Config {
                 message: format!(
                     "{}:{line}:{col}: {}",
                     path.display(),
-                    e.message().trim_end()
+                    crate::excerpt::shorten(e.message().trim_end(), MESSAGE_MAX)
                 ),
                 span: excerpt.1,
                 label: "here".into(),
                 source_code: excerpt.0,
                 help: Some("see examples/ for commented configs".into()),
                 field: None,
-                reason: e.message().trim_end().to_string(),
+                reason: crate::excerpt::shorten(e.message().trim_end(), MESSAGE_MAX),
             }
         })?;
         Ok((config, text))

@@ -40,8 +40,13 @@ fn resolve_params(opts: &Options<'_>) -> Result<ReproduceParams> {
     if let Some(path) = opts.params_file {
         let text = std::fs::read_to_string(path)
             .map_err(|e| miette!("cannot read the parameter file {}: {e}", path.display()))?;
-        let table: toml::Table =
-            toml::from_str(&text).map_err(|e| miette!("{}: {}", path.display(), e.message()))?;
+        let table: toml::Table = toml::from_str(&text).map_err(|e| {
+            miette!(
+                "{}: {}",
+                path.display(),
+                crate::excerpt::shorten(e.message(), 400)
+            )
+        })?;
         for (name, value) in table {
             let text = match value {
                 toml::Value::Float(v) => v.to_string(),

@@ -209,7 +209,8 @@ fn plan(sweep: &toml::Table) -> Result<Plan> {
                 Some("zip") => Mode::Zip,
                 _ => {
                     return Err(miette!(
-                        "sweep.mode = {value} is not allowed: expected \"grid\" or \"zip\""
+                        "sweep.mode = {} is not allowed: expected \"grid\" or \"zip\"",
+                        crate::excerpt::shorten(&value.to_string(), 80)
                     ));
                 }
             };
@@ -294,7 +295,13 @@ fn run_config(
     };
     let config: Config = toml::Value::Table(t)
         .try_into()
-        .map_err(|e: toml::de::Error| miette!("run {k} ({}): {}", describe(), e.message()))?;
+        .map_err(|e: toml::de::Error| {
+            miette!(
+                "run {k} ({}): {}",
+                describe(),
+                crate::excerpt::shorten(e.message(), 400)
+            )
+        })?;
     config
         .resolve(file, text)
         .wrap_err_with(|| format!("in run {k} of the sweep ({})", describe()))
@@ -753,8 +760,13 @@ fn single(r: &Resolved, k: usize, plan: &Plan, keep: Option<&OutDir>) -> Result<
 pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     let text = std::fs::read_to_string(opts.file)
         .map_err(|e| miette!("cannot read the sweep file {}: {e}", opts.file.display()))?;
-    let document: toml::Table =
-        toml::from_str(&text).map_err(|e| miette!("{}: {}", opts.file.display(), e.message()))?;
+    let document: toml::Table = toml::from_str(&text).map_err(|e| {
+        miette!(
+            "{}: {}",
+            opts.file.display(),
+            crate::excerpt::shorten(e.message(), 400)
+        )
+    })?;
     let (base, plan) = split(document, opts.file)?;
     // Validate every run before starting any.
     let resolved = resolve_runs(&base, &plan, opts.file, &text)?;
@@ -901,8 +913,13 @@ impl Sweep {
     /// Reads a sweep from its text: a `run` config plus a `[sweep]` table. `file` names it in
     /// messages (and `text` is where they point).
     pub fn parse(file: &Path, text: &str) -> Result<Sweep> {
-        let base: toml::Table =
-            toml::from_str(text).map_err(|e| miette!("{}: {}", file.display(), e.message()))?;
+        let base: toml::Table = toml::from_str(text).map_err(|e| {
+            miette!(
+                "{}: {}",
+                file.display(),
+                crate::excerpt::shorten(e.message(), 400)
+            )
+        })?;
         Sweep::from_table(file, text, base)
     }
 
