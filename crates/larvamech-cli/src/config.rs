@@ -13,8 +13,12 @@ use miette::{Diagnostic, NamedSource, SourceSpan};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The longest a parser's message may be when shown: TOML's messages quote the offending value,
+/// which a hostile file can make megabytes long.
+const MESSAGE_MAX: usize = 400;
+
 /// A whole config file. Every table is optional; omitted values take the defaults of the
-/// paper's Fig. 4A case (MODEL.md §6).
+/// paper's Fig. 4A case (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
@@ -27,7 +31,7 @@ pub struct Config {
     /// `[damping]` (nondimensional; exclusive with `[dimensional]`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping: Option<DampingConfig>,
-    /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (MODEL.md §2).
+    /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (docs/model.md §2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dimensional: Option<DimensionalConfig>,
     /// `[initial]`
@@ -270,14 +274,14 @@ impl Config {
                 message: format!(
                     "{}:{line}:{col}: {}",
                     path.display(),
-                    e.message().trim_end()
+                    crate::excerpt::shorten(e.message().trim_end(), MESSAGE_MAX)
                 ),
                 span: excerpt.1,
                 label: "here".into(),
                 source_code: excerpt.0,
                 help: Some("see examples/ for commented configs".into()),
                 field: None,
-                reason: e.message().trim_end().to_string(),
+                reason: crate::excerpt::shorten(e.message().trim_end(), MESSAGE_MAX),
             }
         })?;
         Ok((config, text))
