@@ -5,9 +5,7 @@ use crate::output::OutDir;
 use crate::plot;
 use base64::Engine;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use larvamech_experiments::{
-    Error, Figure, ReproduceParams, Table, figure_ids, run_figure_cancellable,
-};
+use larvamech_experiments::{Error, Figure, ReproduceParams, Reproduction, Table, figure_ids};
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -176,6 +174,8 @@ fn produce(
     let started = Instant::now();
     let mut figures = Vec::new();
     let mut timings = Vec::new();
+    // One reproduction for every figure of the command: figures share their common runs.
+    let reproduction = Reproduction::new();
     for id in selected {
         if cancel.load(Ordering::Relaxed) {
             bar.finish_and_clear();
@@ -183,7 +183,7 @@ fn produce(
         }
         bar.set_message(format!("computing {id}"));
         let t0 = Instant::now();
-        let fig = match run_figure_cancellable(id, params, cancel) {
+        let fig = match reproduction.run_figure(id, params, cancel) {
             Ok(fig) => fig,
             Err(Error::Cancelled) => {
                 bar.finish_and_clear();

@@ -245,9 +245,10 @@ fn a_swept_list_entry_changes_only_that_entry() {
     sweep(&file, &out, &["-q"], "2").success();
     let rows = table(&out);
     let initial = rows[0].iter().position(|c| c == "initial_energy").unwrap();
-    // One node displaced by c in a ring strains two segments by c: U0 = c².
-    assert_eq!(rows[1][initial].parse::<f64>().unwrap(), 1.0);
-    assert_eq!(rows[2][initial].parse::<f64>().unwrap(), 4.0);
+    // The head (node 10) displaced by c in the default rigid body strains only the head segment
+    // (the rigid link carries no spring energy, docs/model.md §1): U0 = c²/2.
+    assert_eq!(rows[1][initial].parse::<f64>().unwrap(), 0.5);
+    assert_eq!(rows[2][initial].parse::<f64>().unwrap(), 2.0);
 }
 
 #[test]

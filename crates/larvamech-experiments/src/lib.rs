@@ -8,8 +8,8 @@
 //! The crate's layout:
 //!
 //! * [`registry`](crate::registry) — the one list of figure ids and the functions that make
-//!   them; the public entry points [`figure_ids`], [`run_figure`], [`run_figure_cancellable`]
-//!   and [`all_figures`].
+//!   them; the public entry points [`figure_ids`], [`Reproduction`] (figures that share their
+//!   runs), [`run_figure`], [`run_figure_cancellable`] and [`all_figures`].
 //! * `figures/` — one file per figure or figure family (`fig3.rs` … `fig7.rs`,
 //!   `convergence.rs`): what each figure computes, the claims it checks and its prose.
 //! * `common/` — what several figures share: building and running the paper's bodies
@@ -29,7 +29,5 @@ pub use claim::Claim;
 pub use error::Error;
 pub use figure::{Figure, Panel, Series, Table};
 pub use params::ReproduceParams;
-pub use readings::{
-    GainChoice, LINKS, LedgerNorm, NumList, ReadingVerdict, forget_remembered, half_maximum_width,
-};
-pub use registry::{all_figures, figure_ids, run_figure, run_figure_cancellable};
+pub use readings::{GainChoice, LINKS, LedgerNorm, NumList, ReadingVerdict, half_maximum_width};
+pub use registry::{Reproduction, all_figures, figure_ids, run_figure, run_figure_cancellable};

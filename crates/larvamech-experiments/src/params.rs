@@ -406,7 +406,6 @@ impl ReproduceParams {
     /// nothing a figure builds from them can fail or run away. A conflict between two parameters
     /// is blamed on the one that differs from its default (the one the caller set).
     pub fn validate(&self) -> Result<(), ParamError> {
-        crate::readings::validate(self)?;
         self.check_ranges()?;
         let d = Self::default();
         // `a` must not exceed `b`.
@@ -432,6 +431,31 @@ impl ReproduceParams {
                 ))
             }
         };
+        // A gain grid's step against its largest gain.
+        for (step, max) in [
+            (
+                ("fig7_root_step", self.fig7_root_step, d.fig7_root_step),
+                ("fig7_root_max", self.fig7_root_max, d.fig7_root_max),
+            ),
+            (
+                ("fig6b_beta_step", self.fig6b_beta_step, d.fig6b_beta_step),
+                ("fig6b_beta_max", self.fig6b_beta_max, d.fig6b_beta_max),
+            ),
+        ] {
+            ordered(step, max, false)?;
+            if max.1 / step.1 > 10_000.0 {
+                return Err(ParamError::new(
+                    Field::Other(step.0),
+                    shown(step.1),
+                    format!("{} / {} must give at most 10000 grid points", max.0, step.0),
+                ));
+            }
+        }
+        ordered(
+            ("dt", self.dt, d.dt),
+            ("fig6b_sample", self.fig6b_sample, d.fig6b_sample),
+            false,
+        )?;
         ordered(
             ("fig5_omega_min", self.fig5_omega_min, d.fig5_omega_min),
             ("fig5_omega_max", self.fig5_omega_max, d.fig5_omega_max),
@@ -469,6 +493,13 @@ impl ReproduceParams {
             ("fig4_t_end", self.fig4_t_end, self.fig4_t_end, self.dt),
             ("fig4c_t_max", self.fig4c_t_max, self.fig4c_t_max, self.dt),
             ("fig7_window", self.fig7_window, self.fig7_window, self.dt),
+            ("fig6b_t_end", self.fig6b_t_end, self.fig6b_t_end, self.dt),
+            (
+                "fig7c_windows",
+                longest(&self.fig7c_windows),
+                longest(&self.fig7c_windows),
+                self.dt,
+            ),
             (
                 "fig5_cycles",
                 self.fig5_cycles,
@@ -541,6 +572,28 @@ impl ReproduceParams {
                 self.fig7_points.to_string(),
                 20.0 * self.fig7_points as f64,
             ),
+            (
+                "fig6b_beta_step",
+                shown(self.fig6b_beta_step),
+                4.0 * len(&self.fig6b_compressions)
+                    * ((self.fig6b_beta_max / self.fig6b_beta_step).floor() + 1.0),
+            ),
+            (
+                "fig7c_compressions",
+                self.fig7c_compressions.to_string(),
+                4.0 * len(&self.fig7c_d)
+                    * len(&self.fig7c_gamma_fb)
+                    * len(&self.fig7c_compressions)
+                    * len(&self.fig7c_windows)
+                    * ((self.fig7_root_max / self.fig7_root_step).floor() + 1.0),
+            ),
+            (
+                "fig5c_points",
+                self.fig5c_points.to_string(),
+                2.0 * len(&self.fig5c_amplitudes)
+                    * self.fig5c_points as f64
+                    * (2.0 + self.fig5c_secant_steps as f64),
+            ),
         ];
         for (name, value, runs) in grids {
             if runs > MAX_RUNS {
@@ -571,6 +624,16 @@ impl ReproduceParams {
             ..Self::default()
         }
     }
+}
+
+/// The largest value of a list.
+fn longest(l: &NumList) -> f64 {
+    l.0.iter().copied().fold(0.0, f64::max)
+}
+
+/// The number of values of a list.
+fn len(l: &NumList) -> f64 {
+    l.0.len() as f64
 }
 
 /// A value as it would be typed (`1e-5`, not `0.00001`).

@@ -81,102 +81,6 @@ impl FromStr for LedgerNorm {
     }
 }
 
-/// Checks the parameters of the readings and of the sensitivity figures.
-pub(crate) fn validate(p: &crate::ReproduceParams) -> Result<(), larvamech::ParamError> {
-    use larvamech::{Field, ParamError};
-    let positive = [
-        ("gamma_fb", p.gamma_fb),
-        ("fig7_root_step", p.fig7_root_step),
-        ("fig7_root_max", p.fig7_root_max),
-        ("fig7_root_tol", p.fig7_root_tol),
-        ("fig6b_beta_step", p.fig6b_beta_step),
-        ("fig6b_beta_max", p.fig6b_beta_max),
-        ("fig6b_t_end", p.fig6b_t_end),
-        ("fig6b_sample", p.fig6b_sample),
-    ];
-    for (name, v) in positive {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(ParamError::new(
-                Field::Other(name),
-                v,
-                "must be finite and > 0",
-            ));
-        }
-    }
-    if !(p.fig6b_min_advance.is_finite() && p.fig6b_min_advance >= 0.0) {
-        return Err(ParamError::new(
-            Field::Other("fig6b_min_advance"),
-            p.fig6b_min_advance,
-            "must be finite and >= 0",
-        ));
-    }
-    for (name, step, max) in [
-        ("fig7_root_step", p.fig7_root_step, p.fig7_root_max),
-        ("fig6b_beta_step", p.fig6b_beta_step, p.fig6b_beta_max),
-    ] {
-        if step > max || max / step > 10_000.0 {
-            return Err(ParamError::new(
-                Field::Other(name),
-                step,
-                format!(
-                    "must be at most the grid's largest gain ({max}) and give at most 10000 points"
-                ),
-            ));
-        }
-    }
-    let lists: [(&'static str, &NumList, f64, f64); 6] = [
-        ("fig7c_d", &p.fig7c_d, 0.0, f64::INFINITY),
-        ("fig7c_gamma_fb", &p.fig7c_gamma_fb, f64::MIN_POSITIVE, 10.0),
-        (
-            "fig7c_compressions",
-            &p.fig7c_compressions,
-            f64::MIN_POSITIVE,
-            10.0,
-        ),
-        ("fig7c_windows", &p.fig7c_windows, f64::MIN_POSITIVE, 1e4),
-        (
-            "fig6b_compressions",
-            &p.fig6b_compressions,
-            f64::MIN_POSITIVE,
-            10.0,
-        ),
-        (
-            "fig5c_amplitudes",
-            &p.fig5c_amplitudes,
-            f64::MIN_POSITIVE,
-            1e3,
-        ),
-    ];
-    for (name, list, lo, hi) in lists {
-        if let Some(v) = list
-            .0
-            .iter()
-            .find(|v| !(**v >= lo && **v <= hi) || (v.is_infinite() && name != "fig7c_d"))
-        {
-            return Err(ParamError::new(
-                Field::Other(name),
-                v,
-                format!("every value must lie in [{lo}, {hi}]"),
-            ));
-        }
-    }
-    if p.fig5c_points < 5 {
-        return Err(ParamError::new(
-            Field::Other("fig5c_points"),
-            p.fig5c_points,
-            "must be >= 5",
-        ));
-    }
-    if p.fig6b_sample < p.dt {
-        return Err(ParamError::new(
-            Field::Other("fig6b_sample"),
-            p.fig6b_sample,
-            format!("must be at least dt = {}", p.dt),
-        ));
-    }
-    Ok(())
-}
-
 /// Which gain Fig. 6's claim is judged at: the paper's β (`literal`) or the root of Fig. 7A
 /// under the same reading (`tuned`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -591,38 +495,6 @@ pub(crate) fn sustained_runs(
 }
 
 // ---------------------------------------------------------------------------------------------
-// Memo: results shared between figures (fig5b and fig5c, fig6, fig7a and fig7c) and between the
-// readings of one claim. Every value is a pure function of its key, so what is remembered
-// changes no output, only how often it is computed.
-
-type Memo = std::sync::Mutex<std::collections::HashMap<String, Box<dyn std::any::Any + Send>>>;
-
-fn memo_table() -> &'static Memo {
-    static TABLE: std::sync::OnceLock<Memo> = std::sync::OnceLock::new();
-    TABLE.get_or_init(Default::default)
-}
-
-/// The remembered value of `key`, if any.
-pub(crate) fn recall<T: Clone + 'static>(key: &str) -> Option<T> {
-    let table = memo_table().lock().unwrap_or_else(|e| e.into_inner());
-    table.get(key).and_then(|v| v.downcast_ref::<T>()).cloned()
-}
-
-/// Forgets every remembered result, so that a test can compute one number by two routes.
-pub fn forget_remembered() {
-    memo_table()
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .clear();
-}
-
-/// Remembers `value` under `key`.
-pub(crate) fn remember<T: Send + 'static>(key: String, value: T) {
-    let mut table = memo_table().lock().unwrap_or_else(|e| e.into_inner());
-    table.insert(key, Box::new(value));
-}
-
-// ---------------------------------------------------------------------------------------------
 // Every claim under every reading.
 
 /// A claim's verdict under one reading of the paper.
@@ -737,11 +609,11 @@ pub(crate) fn with_readings(
 /// a reading equal to another, share one run; a cancelled computation is not remembered).
 fn claims_under(id: &str, f: &ClaimsFn<'_>, ctx: &Ctx<'_>) -> Result<Vec<crate::Claim>, Error> {
     let key = format!("claims {id} {:?}", ctx.p);
-    if let Some(c) = recall::<Vec<crate::Claim>>(&key) {
+    if let Some(c) = ctx.recall::<Vec<crate::Claim>>(&key) {
         return Ok(c);
     }
     let claims = f(ctx)?;
-    remember(key, claims.clone());
+    ctx.remember(key, claims.clone());
     Ok(claims)
 }
 
@@ -801,7 +673,7 @@ fn attach(fig: &mut crate::Figure, ctx: &Ctx<'_>, f: &ClaimsFn<'_>) -> Result<()
     let distinct: Vec<crate::ReproduceParams> = cases.iter().map(|c| c.1.clone()).collect();
     prefetch(&fig.id, ctx, &distinct)?;
     let default_claims = fig.claims.clone();
-    remember(format!("claims {} {p:?}", fig.id), default_claims);
+    ctx.remember(format!("claims {} {p:?}", fig.id), default_claims);
     let under: Vec<Vec<crate::Claim>> = cases
         .iter()
         .map(|(_, q, _)| claims_under(&fig.id, f, &ctx.with_params(q)))

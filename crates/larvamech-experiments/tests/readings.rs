@@ -1,7 +1,7 @@
 //! Every claim under every reading, and the sensitivity figures (fig5c, fig6b, fig7c), on
 //! reduced grids.
 
-use larvamech_experiments::{NumList, ReproduceParams, Table, forget_remembered, run_figure};
+use larvamech_experiments::{NumList, ReproduceParams, Table, run_figure};
 
 fn table<'a>(fig: &'a larvamech_experiments::Figure, name: &str) -> &'a Table {
     fig.tables
@@ -42,9 +42,9 @@ fn small() -> ReproduceParams {
 fn fig7c_row_under_fig7a_reading_is_fig7a_root() {
     let p = small();
     // Fig. 7A at window 30 runs each gain straight to 30; Fig. 7C reads window 30 on the way
-    // on from window 20. Forget between them, so that each route computes its own.
+    // on from window 20. Each `run_figure` is a reproduction of its own (nothing shared), so
+    // each route computes its own.
     let a = run_figure("fig7a", &p).unwrap();
-    forget_remembered();
     let c = run_figure("fig7c", &p).unwrap();
     let roots = table(&a, "fig7a_roots");
     let root_a = roots

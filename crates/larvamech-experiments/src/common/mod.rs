@@ -24,4 +24,4 @@ pub(crate) use present::{
     energy_maps, fmt_list, lines, long_table, offset_displacements, param, series,
 };
 pub(crate) use resonance::{FIG5_ZETAS, mode_frequencies, power_curves};
-pub(crate) use run::{Ctx, run_many, run_one, simulate};
+pub(crate) use run::{Ctx, Memo, run_many, run_one, simulate};

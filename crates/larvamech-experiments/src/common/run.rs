@@ -8,19 +8,44 @@ use larvamech::{
     Termination, Trajectory,
 };
 use rayon::prelude::*;
+use std::any::Any;
+use std::collections::HashMap;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// What every figure function is given: the parameters, and the flag that asks it to stop.
+/// What every figure function is given: the parameters, the flag that asks it to stop, and the
+/// results already computed in this reproduction.
 #[derive(Clone, Copy)]
 pub(crate) struct Ctx<'a> {
     /// The parameters of the reproduction (validated).
     pub p: &'a ReproduceParams,
     cancel: &'a AtomicBool,
+    memo: &'a Memo,
 }
 
+/// Results shared between the figures of one reproduction (Figs. 5B and 5C, 6, 7A and 7C) and
+/// between the readings of one claim. Every value is a pure function of its key, so what is
+/// remembered changes no output, only how often it is computed. It lives as long as the
+/// [`Reproduction`](crate::Reproduction) that owns it, so nothing outlives the command that
+/// asked for it (a server holding the library frees each reproduction's results with it).
+#[derive(Default)]
+pub(crate) struct Memo(Mutex<HashMap<String, Box<dyn Any + Send>>>);
+
 impl<'a> Ctx<'a> {
-    pub(crate) fn new(p: &'a ReproduceParams, cancel: &'a AtomicBool) -> Self {
-        Ctx { p, cancel }
+    pub(crate) fn new(p: &'a ReproduceParams, cancel: &'a AtomicBool, memo: &'a Memo) -> Self {
+        Ctx { p, cancel, memo }
+    }
+
+    /// The remembered value of `key`, if any.
+    pub(crate) fn recall<T: Clone + 'static>(&self, key: &str) -> Option<T> {
+        let table = self.memo.0.lock().unwrap_or_else(|e| e.into_inner());
+        table.get(key).and_then(|v| v.downcast_ref::<T>()).cloned()
+    }
+
+    /// Remembers `value` under `key` for the rest of this reproduction.
+    pub(crate) fn remember<T: Send + 'static>(&self, key: String, value: T) {
+        let mut table = self.memo.0.lock().unwrap_or_else(|e| e.into_inner());
+        table.insert(key, Box::new(value));
     }
 
     /// The same cancellation flag with other parameters (a reading of the claims).
@@ -31,6 +56,7 @@ impl<'a> Ctx<'a> {
         Ctx {
             p,
             cancel: self.cancel,
+            memo: self.memo,
         }
     }
 

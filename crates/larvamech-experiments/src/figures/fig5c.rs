@@ -9,7 +9,7 @@
 //! friction that lowered the peak the way damping does would broaden it as much as `ζ_eq` does.
 
 use crate::common::{Ctx, body, friction, param, series};
-use crate::readings::{Job, grid_scheme, half_maximum_width, recall, remember, run_jobs_timed};
+use crate::readings::{Job, grid_scheme, half_maximum_width, run_jobs_timed};
 use crate::{Claim, Error, Figure, Panel, Table};
 use larvamech::{Drive, FrictionParams, Model, ModelParams, RunSettings, Topology, normal_modes};
 
@@ -73,7 +73,10 @@ pub(crate) fn powers(ctx: &Ctx<'_>, points: &[Point]) -> Result<Vec<f64>, Error>
             p.fig5_cycles, p.fig5_dt
         )
     };
-    let mut out: Vec<Option<f64>> = points.iter().map(|pt| recall::<f64>(&key(pt))).collect();
+    let mut out: Vec<Option<f64>> = points
+        .iter()
+        .map(|pt| ctx.recall::<f64>(&key(pt)))
+        .collect();
     let missing: Vec<usize> = (0..points.len()).filter(|&k| out[k].is_none()).collect();
     let jobs: Vec<(Job, f64)> = missing
         .iter()
@@ -94,7 +97,7 @@ pub(crate) fn powers(ctx: &Ctx<'_>, points: &[Point]) -> Result<Vec<f64>, Error>
     };
     for (&k, r) in missing.iter().zip(run_jobs_timed(ctx, &jobs, base)?) {
         let power = r.energy.drive_work / r.state.t;
-        remember(key(&points[k]), power);
+        ctx.remember(key(&points[k]), power);
         out[k] = Some(power);
     }
     Ok(out

@@ -7,8 +7,8 @@
 
 use crate::common::{Ctx, body, friction, head_compressed, param};
 use crate::readings::{
-    Job, LINKS, bisect_all, cell, delta_e, first_upward_bracket, grid_scheme, link_muscle, recall,
-    remember, run_jobs, step_grid,
+    Job, LINKS, bisect_all, cell, delta_e, first_upward_bracket, grid_scheme, link_muscle,
+    run_jobs, step_grid,
 };
 use crate::{Claim, Error, Figure, Panel, ReproduceParams, Table};
 use larvamech::{ModelParams, RunSettings, Scheme, Topology};
@@ -245,7 +245,10 @@ pub(crate) fn energy_change_roots(
     // their claims ask for the same ones.
     let key = |r: &EnergyReading| format!("roots {r:?} {search:?}");
     type Found = (Vec<f64>, Option<f64>);
-    let mut found: Vec<Option<Found>> = readings.iter().map(|r| recall::<Found>(&key(r))).collect();
+    let mut found: Vec<Option<Found>> = readings
+        .iter()
+        .map(|r| ctx.recall::<Found>(&key(r)))
+        .collect();
     let missing: Vec<EnergyReading> = readings
         .iter()
         .zip(&found)
@@ -269,7 +272,7 @@ pub(crate) fn energy_change_roots(
                     *f = Some((v.clone(), root));
                 }
             }
-            remember(key(r), (v, root));
+            ctx.remember(key(r), (v, root));
         }
     }
     let (values, roots) = found
