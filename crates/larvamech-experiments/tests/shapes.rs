@@ -196,12 +196,8 @@ fn fixed_step_schemes_converge_to_the_exact_solution_at_first_order() {
     // Reduced: dt from 1e-1 to 1e-4 over t ∈ [0, 20], orders fitted over dt ≤ 1e-3. There
     // semi-implicit Euler is first order; forward Euler at least first order (at dt = 1e-3 it
     // still miscounts the passive wave's movements, so its error falls faster than dt at first).
-    // The spring ring (measured: with the rigid link the fitted order of the feedback case on
-    // this reduced grid is not yet asymptotic).
-    let p = ReproduceParams {
-        link: larvamech::Topology::Ring,
-        ..ReproduceParams::reduced()
-    };
+    // The default (rigid) link.
+    let p = ReproduceParams::reduced();
     let fig = run_figure("convergence", &p).unwrap();
     let orders = table(&fig, "convergence_orders");
     assert_eq!(orders.rows.len(), 4);

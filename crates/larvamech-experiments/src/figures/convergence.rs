@@ -40,22 +40,35 @@ fn one_two_five(max: f64, min: f64) -> Vec<f64> {
     dts
 }
 
-/// Least-squares slope of `log y` against `log x`.
+/// The Theil–Sen slope of `log y` against `log x`: the median of the slopes between every pair
+/// of points. A fixed-step run whose stick–slip events differ from the exact solution's by one
+/// late stop lands on another branch, with an error of order one that is no discretisation
+/// error; the median of pairwise slopes is not dragged by such a point (a least-squares fit is:
+/// it once turned first order into an apparent 2.96).
 fn slope(points: &[(f64, f64)]) -> f64 {
     let logs: Vec<(f64, f64)> = points
         .iter()
         .filter(|(x, y)| *x > 0.0 && *y > 0.0)
         .map(|(x, y)| (x.ln(), y.ln()))
         .collect();
-    if logs.len() < 2 {
+    let mut slopes: Vec<f64> = Vec::new();
+    for (i, a) in logs.iter().enumerate() {
+        for b in &logs[i + 1..] {
+            if a.0 != b.0 {
+                slopes.push((b.1 - a.1) / (b.0 - a.0));
+            }
+        }
+    }
+    if slopes.is_empty() {
         return f64::NAN;
     }
-    let n = logs.len() as f64;
-    let mx = logs.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = logs.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxy: f64 = logs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = logs.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
-    sxy / sxx
+    slopes.sort_by(f64::total_cmp);
+    let m = slopes.len();
+    if m % 2 == 1 {
+        slopes[m / 2]
+    } else {
+        0.5 * (slopes[m / 2 - 1] + slopes[m / 2])
+    }
 }
 
 fn simulate(ctx: &Ctx<'_>, case: &Case, scheme: Scheme, dt: f64) -> Result<RunResult, Error> {
@@ -175,11 +188,20 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     for case in 0..cases.len() {
         for scheme in Scheme::FIXED_STEP {
             let rs: Vec<&Row> = select(case, scheme).collect();
-            let fit: Vec<&&Row> = rs.iter().filter(|r| r.dt <= fit_max).collect();
+            // The asymptotic range: small steps at which the run makes the exact solution's
+            // movements (the same stick–slip events, counted).
+            let exact_movements = exact[case].movements();
+            let fit: Vec<&&Row> = rs
+                .iter()
+                .filter(|r| r.dt <= fit_max && r.movements == exact_movements)
+                .collect();
+            // Too few small steps on the exact branch (a reduced study): every step on it.
             let fit = if fit.len() >= 2 {
                 fit
             } else {
-                rs.iter().collect()
+                rs.iter()
+                    .filter(|r| r.movements == exact_movements)
+                    .collect()
             };
             let order_state = slope(
                 &fit.iter()
@@ -392,7 +414,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         id: "convergence".into(),
         title: "Convergence of the fixed-step schemes to the exact solution".into(),
         caption: format!(
-            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (docs/model.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are least-squares slopes over dt ≤ {}.",
+            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (docs/model.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are Theil–Sen slopes (the median of pairwise slopes in log–log) over dt ≤ {} among the runs that make the exact solution's number of movements.",
             p.convergence_t_end, p.convergence_fit_dt_max
         ),
         comparison: format!(
@@ -482,5 +504,17 @@ mod tests {
     fn slope_of_a_power_law_is_its_exponent() {
         let pts: Vec<(f64, f64)> = [1e-3, 1e-4, 1e-5].iter().map(|&x| (x, 3.0 * x)).collect();
         assert!((slope(&pts) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slope_ignores_one_point_on_another_branch() {
+        // First order with one step whose error is of order one (a late stop): least squares
+        // would give about 1.9; the median of pairwise slopes stays at 1.
+        let mut pts: Vec<(f64, f64)> = [1e-4, 5e-5, 2e-5, 1e-5, 5e-6]
+            .iter()
+            .map(|&x| (x, 30.0 * x))
+            .collect();
+        pts[0].1 = 0.7;
+        assert!((slope(&pts) - 1.0).abs() < 1e-12, "{}", slope(&pts));
     }
 }
