@@ -620,19 +620,23 @@ fn claims_under(id: &str, f: &ClaimsFn<'_>, ctx: &Ctx<'_>) -> Result<Vec<crate::
 /// Work that lets many readings share batches, done before they are evaluated one by one.
 fn prefetch(id: &str, ctx: &Ctx<'_>, readings: &[crate::ReproduceParams]) -> Result<(), Error> {
     use crate::figures::{fig5, fig6, fig7, fig7c};
+    // Readings of one search (scheme, grid) share one batch.
+    let by_search = |f: &dyn Fn(&crate::ReproduceParams) -> Vec<fig7c::EnergyReading>| {
+        let mut groups: Vec<(fig7c::RootSearch, Vec<fig7c::EnergyReading>)> = Vec::new();
+        for r in readings {
+            let search = fig7c::RootSearch::of(r);
+            match groups.iter_mut().find(|g| g.0 == search) {
+                Some(g) => g.1.extend(f(r)),
+                None => groups.push((search, f(r))),
+            }
+        }
+        groups
+            .iter()
+            .try_for_each(|(search, all)| fig7c::energy_change_roots(ctx, search, all).map(|_| ()))
+    };
     match id {
-        "fig7a" => {
-            let search = fig7c::RootSearch::of(ctx.p);
-            let all: Vec<fig7c::EnergyReading> =
-                readings.iter().flat_map(fig7::fig7a_readings).collect();
-            fig7c::energy_change_roots(ctx, &search, &all)?;
-        }
-        "fig6" => {
-            let search = fig7c::RootSearch::of(ctx.p);
-            let all: Vec<fig7c::EnergyReading> =
-                readings.iter().map(fig6::fig6_tuning_reading).collect();
-            fig7c::energy_change_roots(ctx, &search, &all)?;
-        }
+        "fig7a" => by_search(&fig7::fig7a_readings)?,
+        "fig6" => by_search(&|r| vec![fig6::fig6_tuning_reading(r)])?,
         "fig5b" => fig5::fig5b_prefetch(ctx, readings)?,
         _ => {}
     }
@@ -664,6 +668,11 @@ fn attach(fig: &mut crate::Figure, ctx: &Ctx<'_>, f: &ClaimsFn<'_>) -> Result<()
                 value.as_str()
             };
             q.set(name, value)?;
+        }
+        // Every reading but the default is one of a grid of many: it runs in the figures'
+        // fixed-step scheme (semi-implicit Euler when the figures themselves run exact).
+        if q != *p {
+            q.scheme = grid_scheme(q.scheme);
         }
         // A reading built from valid parameters can still clash with them (a list value
         // against another parameter): refuse it as the parameter error it is.

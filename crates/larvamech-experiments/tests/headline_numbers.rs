@@ -5,7 +5,8 @@
 //! Numbers are written to four significant figures: the runs are deterministic on any machine
 //! up to the last bits (FMA), so that is stable, and any real change shows.
 
-use larvamech_experiments::{Claim, Figure, ReproduceParams, figure_ids, run_figure};
+use larvamech_experiments::{Claim, Figure, ReproduceParams, Reproduction, figure_ids};
+use std::sync::atomic::AtomicBool;
 
 /// Four significant figures; whole numbers (counts) as they are.
 fn num(v: f64) -> String {
@@ -128,13 +129,30 @@ fn readme_text(figures: &[Figure]) -> String {
             if exact_ledger < 1e-12 { "yes" } else { "no" }
         ),
     ]
+    .into_iter()
+    // Under how many of its readings each claim holds (the README's account of the claims).
+    .chain(all.iter().map(|c| {
+        format!(
+            "{}: holds under {} of {} readings",
+            c.id,
+            c.readings.iter().filter(|r| r.holds).count(),
+            c.readings.len()
+        )
+    }))
+    .collect::<Vec<_>>()
     .join("\n")
         + "\n"
 }
 
 fn run_all(p: &ReproduceParams, ids: &[&str]) -> Vec<Figure> {
+    // One reproduction, as `larvamech reproduce` runs them: figures share their common runs.
+    let r = Reproduction::new();
+    let cancel = AtomicBool::new(false);
     ids.iter()
-        .map(|id| run_figure(id, p).unwrap_or_else(|e| panic!("{id}: {e}")))
+        .map(|id| {
+            r.run_figure(id, p, &cancel)
+                .unwrap_or_else(|e| panic!("{id}: {e}"))
+        })
         .collect()
 }
 

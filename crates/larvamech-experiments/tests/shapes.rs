@@ -193,11 +193,16 @@ fn parameters_are_validated_and_listed() {
 
 #[test]
 fn fixed_step_schemes_converge_to_the_exact_solution_at_first_order() {
-    // Reduced: dt from 1e-1 to 1e-4 over t ∈ [0, 20], orders fitted over dt ≤ 1e-3. There
+    // Reduced: dt from 1e-1 to 5e-5 over t ∈ [0, 20], orders fitted over dt ≤ 1e-3. There
     // semi-implicit Euler is first order; forward Euler at least first order (at dt = 1e-3 it
     // still miscounts the passive wave's movements, so its error falls faster than dt at first).
-    // The default (rigid) link.
-    let p = ReproduceParams::reduced();
+    // The default (rigid) link. Its feedback run takes the exact solution's stick–slip branch
+    // only from dt = 5e-5 on (measured: at 1e-4 it makes 141 movements for 151 over t = 40),
+    // so the study goes one step further down than the other reduced figures.
+    let p = ReproduceParams {
+        convergence_dt_min: 5e-5,
+        ..ReproduceParams::reduced()
+    };
     let fig = run_figure("convergence", &p).unwrap();
     let orders = table(&fig, "convergence_orders");
     assert_eq!(orders.rows.len(), 4);

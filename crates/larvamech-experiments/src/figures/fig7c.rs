@@ -61,14 +61,24 @@ pub(crate) struct RootSearch {
 }
 
 impl RootSearch {
-    /// The search the reproduce parameters ask for (shared by Figs. 6, 7A and 7C).
+    /// The search of a figure of the paper (Figs. 6 and 7A), in the figures' own scheme (the
+    /// exact one if asked: a few dozen runs).
     pub fn of(p: &ReproduceParams) -> RootSearch {
         RootSearch {
             step: p.fig7_root_step,
             max: p.fig7_root_max,
             tol: p.fig7_root_tol,
-            scheme: grid_scheme(p.scheme),
+            scheme: p.scheme,
             dt: p.dt,
+        }
+    }
+
+    /// The search of the sensitivity grid (Fig. 7C: thousands of runs), in a fixed-step scheme
+    /// ([`grid_scheme`]); equal to [`RootSearch::of`] unless the figures run exact.
+    pub fn grid(p: &ReproduceParams) -> RootSearch {
+        RootSearch {
+            scheme: grid_scheme(p.scheme),
+            ..RootSearch::of(p)
         }
     }
 
@@ -315,7 +325,7 @@ fn fmt_d(d: f64) -> String {
 
 pub(crate) fn fig7c(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
-    let search = RootSearch::of(p);
+    let search = RootSearch::grid(p);
     let readings = fig7c_readings(p);
     let (_, _, roots) = energy_change_roots(ctx, &search, &readings)?;
     let rows: Vec<Vec<f64>> = readings
@@ -456,7 +466,8 @@ mod tests {
     fn with_ctx<T>(f: impl FnOnce(&Ctx<'_>) -> T) -> T {
         let p = ReproduceParams::default();
         let cancel = std::sync::atomic::AtomicBool::new(false);
-        f(&Ctx::new(&p, &cancel))
+        let memo = crate::common::Memo::default();
+        f(&Ctx::new(&p, &cancel, &memo))
     }
 
     fn search() -> RootSearch {
