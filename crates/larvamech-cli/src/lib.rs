@@ -11,6 +11,7 @@ pub mod modes_cmd;
 pub mod output;
 pub mod parquet_out;
 pub mod plot;
+mod readings_view;
 pub mod reproduce_cmd;
 pub mod run_cmd;
 #[cfg(feature = "serve")]

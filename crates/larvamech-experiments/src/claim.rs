@@ -3,7 +3,7 @@
 /// A claim of the paper and what the model says of it.
 ///
 /// Built with [`Claim::new`] and extended with builder methods, so that a claim can carry more
-/// (its key numbers today; the readings under which it holds, later) without touching every
+/// (its key numbers, the readings under which it holds) without touching every
 /// figure that makes one: the struct is `#[non_exhaustive]`.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -14,10 +14,13 @@ pub struct Claim {
     pub statement: String,
     /// What was measured, with the numbers.
     pub measured: String,
-    /// Whether the model confirms the claim.
+    /// Whether the model confirms the claim under the default reading.
     pub holds: bool,
     /// The key numbers behind `measured` and `holds`, by name, unrounded (in the order given).
     pub values: Vec<(String, f64)>,
+    /// The claim under every reading that matters for it (docs/model.md §6), filled in by the
+    /// registry once the figure is made.
+    pub readings: Vec<crate::ReadingVerdict>,
 }
 
 impl Claim {
@@ -34,6 +37,7 @@ impl Claim {
             measured: measured.into(),
             holds,
             values: Vec::new(),
+            readings: Vec::new(),
         }
     }
 

@@ -12,6 +12,9 @@ pub struct Table {
     pub columns: Vec<String>,
     /// Rows, each as long as `columns`.
     pub rows: Vec<Vec<f64>>,
+    /// Text columns: `(column, cells)` gives every row's cell of that column as text (a
+    /// topology's name, or an empty cell where a value is missing), in place of its number.
+    pub text: Vec<(usize, Vec<String>)>,
 }
 
 /// One line of a line plot.

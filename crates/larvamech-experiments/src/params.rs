@@ -7,7 +7,8 @@
 //! command line's `run` and `sweep`: at most 10¹² steps per run (the library's), at most 4 GiB
 //! of recorded trajectory, at most 10⁷ runs in one figure.
 
-use larvamech::{Field, ParamError, Scheme};
+use crate::readings::{GainChoice, LedgerNorm, NumList};
+use larvamech::{Field, ParamError, Scheme, Topology};
 use std::fmt;
 
 /// Most fixed steps one run may take (the library's limit, `RunSettings::validate`).
@@ -41,6 +42,36 @@ pub enum Allowed {
     },
     /// One of the integration schemes.
     Scheme,
+    /// One of the named values given (the parse checks it; this is what the error says).
+    Choice(&'static str),
+    /// A comma-separated list whose every value lies in `[lo, hi]` (an infinite `hi` allowed
+    /// only when `infinite` is true).
+    Each {
+        /// Smallest.
+        lo: f64,
+        /// Largest.
+        hi: f64,
+        /// Whether infinity itself is allowed.
+        infinite: bool,
+    },
+}
+
+/// A list whose every value lies in `[lo, hi]`, infinity allowed if `hi` is.
+const fn each(lo: f64, hi: f64) -> Allowed {
+    Allowed::Each {
+        lo,
+        hi,
+        infinite: true,
+    }
+}
+
+/// A list whose every value is finite and lies in `(lo, hi]`.
+const fn each_finite(lo: f64, hi: f64) -> Allowed {
+    Allowed::Each {
+        lo,
+        hi,
+        infinite: false,
+    }
 }
 
 /// `(lo, hi]`.
@@ -77,7 +108,8 @@ impl Allowed {
     /// Whether `v` (the parameter's value as a number; `None` for a scheme) is allowed.
     fn admits(&self, v: Option<f64>) -> bool {
         match (*self, v) {
-            (Allowed::Scheme, _) => true,
+            (Allowed::Scheme | Allowed::Choice(_), _) => true,
+            (Allowed::Each { .. }, _) => true,
             (_, None) => false,
             (
                 Allowed::Number {
@@ -113,6 +145,12 @@ impl fmt::Display for Allowed {
             ),
             Allowed::Count { lo, hi } => write!(f, "a whole number in [{lo}, {hi}]"),
             Allowed::Scheme => f.write_str("one of euler, symplectic, exact"),
+            Allowed::Choice(what) => f.write_str(what),
+            Allowed::Each { lo, hi, infinite } => write!(
+                f,
+                "a comma-separated list of numbers in {}{lo}, {hi}]",
+                if infinite { "[" } else { "(" }
+            ),
         }
     }
 }
@@ -120,6 +158,47 @@ impl fmt::Display for Allowed {
 /// A parameter's value as a number, for its range check.
 trait AsNumber {
     fn as_number(&self) -> Option<f64>;
+
+    /// Whether `allowed` admits this value (a list: every one of its values).
+    fn admitted_by(&self, allowed: &Allowed) -> bool {
+        allowed.admits(self.as_number())
+    }
+}
+
+impl AsNumber for NumList {
+    fn as_number(&self) -> Option<f64> {
+        None
+    }
+
+    fn admitted_by(&self, allowed: &Allowed) -> bool {
+        match *allowed {
+            Allowed::Each { lo, hi, infinite } => self.0.iter().all(|&v| {
+                !v.is_nan()
+                    && (if infinite { v >= lo } else { v > lo })
+                    && v <= hi
+                    && (infinite || v.is_finite())
+            }),
+            _ => false,
+        }
+    }
+}
+
+impl AsNumber for Topology {
+    fn as_number(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl AsNumber for GainChoice {
+    fn as_number(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl AsNumber for LedgerNorm {
+    fn as_number(&self) -> Option<f64> {
+        None
+    }
 }
 
 impl AsNumber for f64 {
@@ -184,7 +263,7 @@ macro_rules! reproduce_params {
                         let allowed: Allowed = $allowed;
                         let refuse = || ParamError::new(Field::Other(stringify!($name)), value.trim(), format!("must be {allowed}"));
                         let v = value.trim().parse::<$ty>().map_err(|_| refuse())?;
-                        if !allowed.admits(v.as_number()) {
+                        if !v.admitted_by(&allowed) {
                             return Err(refuse());
                         }
                         self.$name = v;
@@ -202,7 +281,7 @@ macro_rules! reproduce_params {
             fn check_ranges(&self) -> Result<(), ParamError> {
                 $(
                     let allowed: Allowed = $allowed;
-                    if !allowed.admits(self.$name.as_number()) {
+                    if !self.$name.admitted_by(&allowed) {
                         return Err(ParamError::new(
                             Field::Other(stringify!($name)),
                             &self.$name,
@@ -253,8 +332,8 @@ reproduce_params! {
     fig6_beta: f64 = 0.105, in within(0.0, 100.0),
     /// Muscle limit d of Fig. 6 (the paper does not state it; inf = no saturation).
     fig6_d: f64 = 0.1, in at_least(0.0),
-    /// Forward/backward friction ratio of Fig. 6 ("as in Fig. 4A": the caption says 0.9, the text 0.4; with 0.9 and d = 0.1 the middle segments never move).
-    fig6_gamma_fb: f64 = 0.4, in above(0.0, 100.0),
+    /// The gain Fig. 6's claim is judged at: literal (fig6_beta, the paper's 0.105) or tuned (the Fig. 7A root of the same reading, at d = fig6_d).
+    fig6_gain: GainChoice = GainChoice::Literal, in Allowed::Choice("literal or tuned"),
     /// Window over which Fig. 7 measures the change in total energy.
     fig7_window: f64 = 40.0, in above(0.0, 1e6),
     /// Largest gain of the Fig. 7 sweeps.
@@ -267,6 +346,44 @@ reproduce_params! {
     fig7b_d: f64 = f64::INFINITY, in at_least(0.0),
     /// Continuous locomotion (Figs. 6, 7B): in the last fig7_tail_fraction of the window every node slides and the centre of mass advances.
     fig7_tail_fraction: f64 = 0.25, in above(0.0, 1.0),
+    /// Head–tail link of the whole-body figures (4A, 4B, 4C, 5A, 5B, 6, 7A, 7B): rigid (the text's constraint), ring (a spring-damper link with a muscle), ring-passive-link (without the muscle) or open.
+    link: Topology = Topology::Rigid, in Allowed::Choice("one of rigid, ring, ring-passive-link, open"),
+    /// Forward/backward friction ratio of Figs. 4A, 4B, 6 and 7A ("parameters as in Fig. 4A": the caption says 0.9, the text 0.4).
+    gamma_fb: f64 = 0.4, in above(0.0, 100.0),
+    /// How the ledger error of the convergence study is normalised: e0+work (by K0 + U0 + |muscle work| + |drive work|) or e0 (by K0 + U0 alone).
+    ledger_norm: LedgerNorm = LedgerNorm::E0PlusWork, in Allowed::Choice("e0+work or e0"),
+    /// Step of the gain grid on which Figs. 6, 7A and 7C look for the first upward sign change of ΔE.
+    fig7_root_step: f64 = 0.01, in above(0.0, 100.0),
+    /// Largest gain of that grid.
+    fig7_root_max: f64 = 0.3, in above(0.0, 100.0),
+    /// The root of ΔE(β) is bisected until its bracket is at most this wide.
+    fig7_root_tol: f64 = 1e-4, in above(0.0, 1.0),
+    /// Muscle limits d of Fig. 7C (inf = no saturation).
+    fig7c_d: NumList = NumList(vec![f64::INFINITY, 0.1]), in each(0.0, f64::INFINITY),
+    /// Forward/backward friction ratios of Fig. 7C.
+    fig7c_gamma_fb: NumList = NumList(vec![0.9, 0.4]), in each_finite(0.0, 10.0),
+    /// Start compressions of Fig. 7C.
+    fig7c_compressions: NumList = NumList(vec![0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0]), in each_finite(0.0, 10.0),
+    /// Windows of Fig. 7C.
+    fig7c_windows: NumList = NumList(vec![40.0, 100.0]), in each_finite(0.0, 1e4),
+    /// Step of the gain grid of Fig. 6B.
+    fig6b_beta_step: f64 = 0.005, in above(0.0, 100.0),
+    /// Largest gain of Fig. 6B.
+    fig6b_beta_max: f64 = 0.3, in above(0.0, 100.0),
+    /// Start compressions of Fig. 6B.
+    fig6b_compressions: NumList = NumList(vec![0.9, 1.2, 1.35, 2.0, 2.5]), in each_finite(0.0, 10.0),
+    /// Duration of the Fig. 6B runs (sustained = over the last fig7_tail_fraction of it).
+    fig6b_t_end: f64 = 200.0, in above(0.0, 1e6),
+    /// Sample interval at which Fig. 6B looks for sliding nodes.
+    fig6b_sample: f64 = 0.01, in above(0.0, 1e3),
+    /// Fig. 6B: the centre of mass must advance more than this over the last part.
+    fig6b_min_advance: f64 = 0.5, in within(0.0, 1e6),
+    /// Drive amplitudes F of Fig. 5C.
+    fig5c_amplitudes: NumList = NumList(vec![1.0, 2.0, 5.0, 10.0, 30.0]), in each_finite(0.0, 1e3),
+    /// Frequencies of Fig. 5C (over ω₁ ± 20 %).
+    fig5c_points: usize = 81, in count(5, 1_000_000),
+    /// Secant steps of Fig. 5C's search for the equivalent damping ratio.
+    fig5c_secant_steps: usize = 6, in count(0, 1_000),
     /// Largest time step of the convergence study (steps run 1, 2, 5 per decade down to convergence_dt_min).
     convergence_dt_max: f64 = 1e-1, in above(0.0, 1.0),
     /// Smallest time step of the convergence study.
@@ -314,6 +431,31 @@ impl ReproduceParams {
                 ))
             }
         };
+        // A gain grid's step against its largest gain.
+        for (step, max) in [
+            (
+                ("fig7_root_step", self.fig7_root_step, d.fig7_root_step),
+                ("fig7_root_max", self.fig7_root_max, d.fig7_root_max),
+            ),
+            (
+                ("fig6b_beta_step", self.fig6b_beta_step, d.fig6b_beta_step),
+                ("fig6b_beta_max", self.fig6b_beta_max, d.fig6b_beta_max),
+            ),
+        ] {
+            ordered(step, max, false)?;
+            if max.1 / step.1 > 10_000.0 {
+                return Err(ParamError::new(
+                    Field::Other(step.0),
+                    shown(step.1),
+                    format!("{} / {} must give at most 10000 grid points", max.0, step.0),
+                ));
+            }
+        }
+        ordered(
+            ("dt", self.dt, d.dt),
+            ("fig6b_sample", self.fig6b_sample, d.fig6b_sample),
+            false,
+        )?;
         ordered(
             ("fig5_omega_min", self.fig5_omega_min, d.fig5_omega_min),
             ("fig5_omega_max", self.fig5_omega_max, d.fig5_omega_max),
@@ -351,6 +493,13 @@ impl ReproduceParams {
             ("fig4_t_end", self.fig4_t_end, self.fig4_t_end, self.dt),
             ("fig4c_t_max", self.fig4c_t_max, self.fig4c_t_max, self.dt),
             ("fig7_window", self.fig7_window, self.fig7_window, self.dt),
+            ("fig6b_t_end", self.fig6b_t_end, self.fig6b_t_end, self.dt),
+            (
+                "fig7c_windows",
+                longest(&self.fig7c_windows),
+                longest(&self.fig7c_windows),
+                self.dt,
+            ),
             (
                 "fig5_cycles",
                 self.fig5_cycles,
@@ -423,6 +572,28 @@ impl ReproduceParams {
                 self.fig7_points.to_string(),
                 20.0 * self.fig7_points as f64,
             ),
+            (
+                "fig6b_beta_step",
+                shown(self.fig6b_beta_step),
+                4.0 * len(&self.fig6b_compressions)
+                    * ((self.fig6b_beta_max / self.fig6b_beta_step).floor() + 1.0),
+            ),
+            (
+                "fig7c_compressions",
+                self.fig7c_compressions.to_string(),
+                4.0 * len(&self.fig7c_d)
+                    * len(&self.fig7c_gamma_fb)
+                    * len(&self.fig7c_compressions)
+                    * len(&self.fig7c_windows)
+                    * ((self.fig7_root_max / self.fig7_root_step).floor() + 1.0),
+            ),
+            (
+                "fig5c_points",
+                self.fig5c_points.to_string(),
+                2.0 * len(&self.fig5c_amplitudes)
+                    * self.fig5c_points as f64
+                    * (2.0 + self.fig5c_secant_steps as f64),
+            ),
         ];
         for (name, value, runs) in grids {
             if runs > MAX_RUNS {
@@ -453,6 +624,16 @@ impl ReproduceParams {
             ..Self::default()
         }
     }
+}
+
+/// The largest value of a list.
+fn longest(l: &NumList) -> f64 {
+    l.0.iter().copied().fold(0.0, f64::max)
+}
+
+/// The number of values of a list.
+fn len(l: &NumList) -> f64 {
+    l.0.len() as f64
 }
 
 /// A value as it would be typed (`1e-5`, not `0.00001`).

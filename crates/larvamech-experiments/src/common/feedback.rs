@@ -41,7 +41,7 @@ pub(crate) fn feedback_run(
     )
 }
 
-/// Change in total energy `K + U` over the Fig. 7 window for the ring, or NaN if the run
+/// Change in total energy `K + U` over the Fig. 7 window for the reading's body, or NaN if the run
 /// diverged.
 pub(crate) fn delta_e(
     ctx: &Ctx<'_>,
@@ -57,7 +57,7 @@ pub(crate) fn delta_e(
             zeta,
             beta,
             d,
-            topology: Topology::Ring,
+            topology: ctx.p.link,
         },
         ctx.p.fig7_window,
         false,

@@ -23,5 +23,5 @@ pub(crate) use measure::{continuous, episode_starts, first_root, fwhm, peaks};
 pub(crate) use present::{
     energy_maps, fmt_list, lines, long_table, offset_displacements, param, series,
 };
-pub(crate) use resonance::{DriveCase, FIG5_ZETAS, mean_power, mode_frequencies, power_curves};
-pub(crate) use run::{Ctx, run_one, simulate};
+pub(crate) use resonance::{FIG5_ZETAS, mode_frequencies, power_curves};
+pub(crate) use run::{Ctx, Memo, run_many, run_one, simulate};

@@ -48,6 +48,7 @@ pub(crate) fn long_table(name: &str, x_name: &str, y_name: &str, all: &[Series])
         name: name.into(),
         columns: vec!["series".into(), x_name.into(), y_name.into()],
         rows,
+        text: vec![],
     }
 }
 
@@ -98,6 +99,7 @@ pub(crate) fn energy_maps(tr: &Trajectory, id: &str) -> (Vec<Panel>, Vec<Table>)
                     .collect()
             })
             .collect(),
+        text: vec![],
     };
     let tables = vec![
         table(format!("{id}_elastic"), "U", &u_rows),

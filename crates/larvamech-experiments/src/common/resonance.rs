@@ -2,7 +2,7 @@
 //! `F cos(ωt)` on the tail, and the mean power the drive delivers over a whole number of cycles.
 
 use super::build::{body, linspace, settings};
-use super::run::{Ctx, run_many, simulate};
+use super::run::{Ctx, run_many};
 use crate::Error;
 use larvamech::{
     Controller, Drive, FrictionParams, Model, ModelParams, Passive, State, Topology, normal_modes,
@@ -22,10 +22,10 @@ pub(crate) struct DriveCase {
 }
 
 impl DriveCase {
-    /// The Fig. 5 body: the ring, driven with `fig5_amplitude`.
+    /// The Fig. 5 body: the reading's link, driven with `fig5_amplitude`.
     pub(crate) fn fig5(ctx: &Ctx<'_>, friction: FrictionParams, zeta: f64) -> Self {
         DriveCase {
-            topology: Topology::Ring,
+            topology: ctx.p.link,
             amplitude: ctx.p.fig5_amplitude,
             friction,
             zeta,
@@ -52,27 +52,6 @@ impl DriveCase {
 /// Duration of `fig5_cycles` drive cycles at `omega`.
 fn duration(ctx: &Ctx<'_>, omega: f64) -> f64 {
     ctx.p.fig5_cycles * std::f64::consts::TAU / omega
-}
-
-/// Mean drive power at `omega`, from rest, over `fig5_cycles` cycles.
-pub(crate) fn mean_power(ctx: &Ctx<'_>, c: DriveCase, omega: f64) -> Result<f64, Error> {
-    let p = ctx.p;
-    let (r, _) = simulate(
-        ctx,
-        c.params(omega),
-        &Passive,
-        vec![0.0; 11],
-        vec![0.0; 11],
-        settings(
-            p.scheme,
-            p.fig5_dt,
-            duration(ctx, omega),
-            u64::MAX / 4,
-            false,
-        ),
-        false,
-    )?;
-    Ok(r.energy.drive_work / r.state.t)
 }
 
 /// Mean drive power on the `fig5_omega_*` grid for each of [`FIG5_ZETAS`]: the frequencies and
@@ -129,7 +108,8 @@ pub(crate) fn mode_frequencies(topology: Topology) -> Result<Vec<f64>, Error> {
     let mut w: Vec<f64> = normal_modes(&model)
         .omega
         .into_iter()
-        .filter(|&w| w > 0.0)
+        // The rigid and open bodies have a zero mode; its computed frequency is rounding.
+        .filter(|&w| w > 1e-9)
         .collect();
     w.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     Ok(w)

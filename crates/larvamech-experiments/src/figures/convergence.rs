@@ -7,7 +7,7 @@ use crate::common::{Ctx, body, fmt_list, friction, head_compressed, param, run_o
 use crate::{Claim, Error, Figure, Panel, Series, Table};
 use larvamech::{
     Controller, Model, ModelParams, NoRecord, Passive, PositiveFeedback, RunResult, RunSettings,
-    Scheme, State, Topology,
+    Scheme, State,
 };
 use rayon::prelude::*;
 
@@ -40,22 +40,35 @@ fn one_two_five(max: f64, min: f64) -> Vec<f64> {
     dts
 }
 
-/// Least-squares slope of `log y` against `log x`.
+/// The Theil–Sen slope of `log y` against `log x`: the median of the slopes between every pair
+/// of points. A fixed-step run whose stick–slip events differ from the exact solution's by one
+/// late stop lands on another branch, with an error of order one that is no discretisation
+/// error; the median of pairwise slopes is not dragged by such a point (a least-squares fit is:
+/// it once turned first order into an apparent 2.96).
 fn slope(points: &[(f64, f64)]) -> f64 {
     let logs: Vec<(f64, f64)> = points
         .iter()
         .filter(|(x, y)| *x > 0.0 && *y > 0.0)
         .map(|(x, y)| (x.ln(), y.ln()))
         .collect();
-    if logs.len() < 2 {
+    let mut slopes: Vec<f64> = Vec::new();
+    for (i, a) in logs.iter().enumerate() {
+        for b in &logs[i + 1..] {
+            if a.0 != b.0 {
+                slopes.push((b.1 - a.1) / (b.0 - a.0));
+            }
+        }
+    }
+    if slopes.is_empty() {
         return f64::NAN;
     }
-    let n = logs.len() as f64;
-    let mx = logs.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = logs.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxy: f64 = logs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = logs.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
-    sxy / sxx
+    slopes.sort_by(f64::total_cmp);
+    let m = slopes.len();
+    if m % 2 == 1 {
+        slopes[m / 2]
+    } else {
+        0.5 * (slopes[m / 2 - 1] + slopes[m / 2])
+    }
 }
 
 fn simulate(ctx: &Ctx<'_>, case: &Case, scheme: Scheme, dt: f64) -> Result<RunResult, Error> {
@@ -110,22 +123,22 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
     let cases = [
         Case {
-            label: "Fig. 4A (passive, γ_fb = 0.9)".into(),
+            label: format!("Fig. 4A (passive, {} link, γ_fb = {})", p.link, p.gamma_fb),
             params: ModelParams {
-                body: body(11, Topology::Ring, vec![]),
-                friction: friction(0.9, 0.1),
+                body: body(11, p.link, vec![]),
+                friction: friction(p.gamma_fb, 0.1),
                 ..ModelParams::default()
             },
             beta: None,
         },
         Case {
             label: format!(
-                "Fig. 6 (feedback β = {}, d = {}, γ_fb = {})",
-                p.fig6_beta, p.fig6_d, p.fig6_gamma_fb
+                "Fig. 6 (feedback β = {}, d = {}, {} link, γ_fb = {})",
+                p.fig6_beta, p.fig6_d, p.link, p.gamma_fb
             ),
             params: ModelParams {
-                body: body(11, Topology::Ring, vec![]),
-                friction: friction(p.fig6_gamma_fb, 0.1),
+                body: body(11, p.link, vec![]),
+                friction: friction(p.gamma_fb, 0.1),
                 muscle_limit: p.fig6_d,
                 ..ModelParams::default()
             },
@@ -156,7 +169,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                     - exact[case].centre_of_mass_displacement)
                     .abs(),
                 movements: r.movements(),
-                balance_error: r.energy.balance_error,
+                balance_error: p.ledger_norm.error(&r.energy),
             })
         })
         .collect::<Result<_, Error>>()?;
@@ -175,11 +188,20 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     for case in 0..cases.len() {
         for scheme in Scheme::FIXED_STEP {
             let rs: Vec<&Row> = select(case, scheme).collect();
-            let fit: Vec<&&Row> = rs.iter().filter(|r| r.dt <= fit_max).collect();
+            // The asymptotic range: small steps at which the run makes the exact solution's
+            // movements (the same stick–slip events, counted).
+            let exact_movements = exact[case].movements();
+            let fit: Vec<&&Row> = rs
+                .iter()
+                .filter(|r| r.dt <= fit_max && r.movements == exact_movements)
+                .collect();
+            // Too few small steps on the exact branch (a reduced study): every step on it.
             let fit = if fit.len() >= 2 {
                 fit
             } else {
-                rs.iter().collect()
+                rs.iter()
+                    .filter(|r| r.movements == exact_movements)
+                    .collect()
             };
             let order_state = slope(
                 &fit.iter()
@@ -240,7 +262,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     ));
     let exact_worst = exact
         .iter()
-        .map(|r| r.energy.balance_error)
+        .map(|r| p.ledger_norm.error(&r.energy))
         .fold(1e-17, f64::max);
     balance_lines.push(series(
         "exact (both cases, the larger)",
@@ -302,7 +324,11 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         "euler_ledger_criterion",
         "The paper accepted forward Euler at dt = 1e-3 because the energy ledger then balanced to within 1 %.",
         format!(
-            "forward Euler at dt = {near}: ledger error {} ({}), {} ({}); final-state error against the exact solution {:.3e} and {:.3e}, movements {} and {} (exact {} and {}). Semi-implicit Euler at the same step: ledger {} and {}, state error {:.3e} and {:.3e}. The exact scheme balances to {:.1e} and {:.1e}.",
+            "ledger errors divided by {}; forward Euler at dt = {near}: ledger error {} ({}), {} ({}); final-state error against the exact solution {:.3e} and {:.3e}, movements {} and {} (exact {} and {}). Semi-implicit Euler at the same step: ledger {} and {}, state error {:.3e} and {:.3e}. The exact scheme balances to {:.1e} and {:.1e}.",
+            match p.ledger_norm {
+                crate::LedgerNorm::E0PlusWork => "K0 + U0 + |muscle work| + |drive work|",
+                crate::LedgerNorm::E0 => "K0 + U0",
+            },
             pct(at(0, Scheme::Euler).balance_error),
             cases[0].label,
             pct(at(1, Scheme::Euler).balance_error),
@@ -317,8 +343,8 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             pct(at(1, Scheme::Symplectic).balance_error),
             at(0, Scheme::Symplectic).state_error,
             at(1, Scheme::Symplectic).state_error,
-            exact[0].energy.balance_error,
-            exact[1].energy.balance_error,
+            p.ledger_norm.error(&exact[0].energy),
+            p.ledger_norm.error(&exact[1].energy),
         ),
         euler_ok,
     )
@@ -331,8 +357,8 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     .with_value("exact_movements_fig6", exact[1].movements() as f64)
     .with_value("symplectic_ledger_fig4a", at(0, Scheme::Symplectic).balance_error)
     .with_value("symplectic_ledger_fig6", at(1, Scheme::Symplectic).balance_error)
-    .with_value("exact_ledger_fig4a", exact[0].energy.balance_error)
-    .with_value("exact_ledger_fig6", exact[1].energy.balance_error);
+    .with_value("exact_ledger_fig4a", p.ledger_norm.error(&exact[0].energy))
+    .with_value("exact_ledger_fig6", p.ledger_norm.error(&exact[1].energy));
     let claim = orders.iter().fold(claim, |c, (case, s, o, b)| {
         let case = if *case == 0 { "fig4a" } else { "fig6" };
         c.with_value(format!("order_state_{case}_{s}"), *o)
@@ -363,7 +389,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             r.movements as f64,
             exact[r.case].movements() as f64,
             r.balance_error,
-            exact[r.case].energy.balance_error,
+            p.ledger_norm.error(&exact[r.case].energy),
         ]);
     }
     let order_rows = orders
@@ -380,7 +406,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                 r.steps as f64,
                 r.movements() as f64,
                 r.centre_of_mass_displacement,
-                r.energy.balance_error,
+                p.ledger_norm.error(&r.energy),
             ]
         })
         .collect();
@@ -388,7 +414,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         id: "convergence".into(),
         title: "Convergence of the fixed-step schemes to the exact solution".into(),
         caption: format!(
-            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (docs/model.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are least-squares slopes over dt ≤ {}.",
+            "Forward Euler (the paper's scheme) and semi-implicit Euler against the exact event-driven solution (docs/model.md §4) for the Fig. 4A and Fig. 6 cases over t ∈ [0, {}], dt from {hi} to {lo} (1, 2, 5 per decade). Observed orders are Theil–Sen slopes (the median of pairwise slopes in log–log) over dt ≤ {} among the runs that make the exact solution's number of movements.",
             p.convergence_t_end, p.convergence_fit_dt_max
         ),
         comparison: format!(
@@ -407,7 +433,9 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             param("compression", p.compression),
             param("fig6_beta", p.fig6_beta),
             param("fig6_d", p.fig6_d),
-            param("fig6_gamma_fb", p.fig6_gamma_fb),
+            param("link", p.link),
+            param("gamma_fb", p.gamma_fb),
+            param("ledger_norm", p.ledger_norm),
         ],
         panels,
         tables: vec![
@@ -427,6 +455,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                 .map(String::from)
                 .to_vec(),
                 rows: table_rows,
+                text: vec![],
             },
             Table {
                 name: "convergence_orders".into(),
@@ -434,6 +463,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                     .map(String::from)
                     .to_vec(),
                 rows: order_rows,
+                text: vec![],
             },
             Table {
                 name: "convergence_exact".into(),
@@ -448,6 +478,7 @@ pub(crate) fn convergence(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                 .map(String::from)
                 .to_vec(),
                 rows: reference_rows,
+                text: vec![],
             },
         ],
         claims: vec![claim],
@@ -473,5 +504,17 @@ mod tests {
     fn slope_of_a_power_law_is_its_exponent() {
         let pts: Vec<(f64, f64)> = [1e-3, 1e-4, 1e-5].iter().map(|&x| (x, 3.0 * x)).collect();
         assert!((slope(&pts) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slope_ignores_one_point_on_another_branch() {
+        // First order with one step whose error is of order one (a late stop): least squares
+        // would give about 1.9; the median of pairwise slopes stays at 1.
+        let mut pts: Vec<(f64, f64)> = [1e-4, 5e-5, 2e-5, 1e-5, 5e-6]
+            .iter()
+            .map(|&x| (x, 30.0 * x))
+            .collect();
+        pts[0].1 = 0.7;
+        assert!((slope(&pts) - 1.0).abs() < 1e-12, "{}", slope(&pts));
     }
 }

@@ -54,23 +54,40 @@ fn tail_starts_during_head_motion(tr: &Trajectory) -> usize {
     count
 }
 
+/// Fig. 4A's runs: the reading's link and `γ_fb` first, then the other links (the passive
+/// `ring-passive-link` is the ring) and the other of the caption's and the text's `γ_fb`.
+fn fig4a_runs(p: &crate::ReproduceParams) -> Vec<(Topology, f64)> {
+    let mut runs = vec![(p.link, p.gamma_fb)];
+    for link in [Topology::Rigid, Topology::Ring, Topology::Open] {
+        if link != p.link && !(link == Topology::Ring && p.link == Topology::RingPassiveLink) {
+            runs.push((link, p.gamma_fb));
+        }
+    }
+    let other = if p.gamma_fb == 0.9 { 0.4 } else { 0.9 };
+    runs.push((p.link, other));
+    runs
+}
+
+/// The largest `|ẋ_tail − ẋ_head|` at any sample (0 for the rigid link, by the constraint).
+pub(crate) fn link_velocity_gap(tr: &Trajectory) -> f64 {
+    (0..tr.len())
+        .map(|k| (tr.v_at(k)[0] - tr.v_at(k)[tr.nodes - 1]).abs())
+        .fold(0.0, f64::max)
+}
+
 pub(crate) fn fig4a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
-    let runs = [
-        ("ring, γ_fb = 0.9", Topology::Ring, 0.9),
-        ("ring, γ_fb = 0.4", Topology::Ring, 0.4),
-        ("rigid link, γ_fb = 0.4", Topology::Rigid, 0.4),
-        ("open, γ_fb = 0.4", Topology::Open, 0.4),
-    ];
+    let runs = fig4a_runs(p);
     let results: Vec<(RunResult, Trajectory)> = runs
         .par_iter()
-        .map(|&(_, t, fb)| passive_wave(ctx, t, friction(fb, 0.1), 0.0, p.fig4_t_end))
+        .map(|&(t, fb)| passive_wave(ctx, t, friction(fb, 0.1), 0.0, p.fig4_t_end))
         .collect::<Result<_, Error>>()?;
     let mut panels = Vec::new();
     let mut tables = Vec::new();
     let mut summary_rows = Vec::new();
-    for (k, ((label, _, fb), (res, tr))) in runs.iter().zip(&results).enumerate() {
-        let s = offset_displacements(tr, label, p.compression);
+    for (k, ((link, fb), (res, tr))) in runs.iter().zip(&results).enumerate() {
+        let label = format!("{link}, γ_fb = {fb}");
+        let s = offset_displacements(tr, &label, p.compression);
         tables.push(long_table(
             &format!("fig4a_run{k}_displacements"),
             "t",
@@ -88,65 +105,107 @@ pub(crate) fn fig4a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         ));
         summary_rows.push(vec![
             k as f64,
+            f64::NAN,
             *fb,
             res.movements() as f64,
             res.centre_of_mass_displacement,
             tail_starts_during_head_motion(tr) as f64,
+            link_velocity_gap(tr),
         ]);
     }
     tables.push(Table {
         name: "fig4a_runs".into(),
         columns: vec![
             "run".into(),
+            "topology".into(),
             "gamma_fb".into(),
             "movements".into(),
             "com_displacement".into(),
             "tail_starts_during_head_motion".into(),
+            "max_tail_head_velocity_gap".into(),
         ],
         rows: summary_rows,
+        text: vec![(1, runs.iter().map(|(l, _)| l.name().to_string()).collect())],
     });
     let first_moves = |tr: &Trajectory| -> Vec<f64> {
         (0..tr.nodes)
             .map(|i| episode_starts(tr, i).first().copied().unwrap_or(f64::NAN))
             .collect()
     };
-    let ring = first_moves(&results[1].1);
-    let open = first_moves(&results[3].1);
-    // The two waves from the junction meet near the middle; compare the tail half only.
-    let tail_to_head = ring.windows(2).take(4).all(|w| w[0] < w[1]);
+    let reading = first_moves(&results[0].1);
+    let open_run = runs
+        .iter()
+        .position(|r| r.0 == Topology::Open)
+        .expect("the open chain is always run");
+    let open = first_moves(&results[open_run].1);
+    // From the tail to the middle (in the spring ring a second wave leaves the junction
+    // head-to-tail and meets this one mid-body).
+    let tail_to_head = reading.windows(2).take(4).all(|w| w[0] < w[1]);
     let reentry: Vec<usize> = results
         .iter()
         .map(|(_, tr)| tail_starts_during_head_motion(tr))
         .collect();
     let open_tail_last = open[0].is_finite() && open[1..].iter().all(|&t| t < open[0]);
+    let linked = p.link != Topology::Open;
     let claim = Claim::new(
         "wave_reenters_only_with_link",
         "Passive waves travel tail-to-head, and re-enter at the tail only when head and tail are linked.",
         format!(
-            "ring (γ_fb = 0.4): first movements of nodes 0–5 at t = {} (increasing from the tail to the middle, where the wave meets the one sent head-to-tail). Tail movements that start while the head slides: ring {}, rigid link {}, open {}. In the open chain the tail first moves at t = {:.2}, after every other node (reached only through the body). The ring's start (head pushed back, so the link is stretched too) also sends a wave head-to-tail.",
-            fmt_list(&ring[..6].iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()),
-            reentry[1],
-            reentry[2],
-            reentry[3],
-            open[0]
+            "{} (γ_fb = {}, head pushed back by {}): first movements of nodes 0–5 at t = {} ({}). Tail movements that start while the head slides: {}. In the open chain the tail first moves at t = {:.2}{}.",
+            p.link,
+            p.gamma_fb,
+            p.compression,
+            fmt_list(
+                &reading[..6]
+                    .iter()
+                    .map(|t| (t * 100.0).round() / 100.0)
+                    .collect::<Vec<_>>()
+            ),
+            if tail_to_head {
+                "increasing from the tail"
+            } else {
+                "not increasing from the tail"
+            },
+            runs.iter()
+                .zip(&reentry)
+                .map(|((l, fb), n)| format!("{l} (γ_fb = {fb}) {n}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            open[0],
+            if open_tail_last {
+                ", after every other node (reached only through the body)"
+            } else {
+                ""
+            }
         ),
-        tail_to_head && reentry[1] >= 2 && reentry[2] >= 1 && reentry[3] == 0 && open_tail_last,
-    )
-    .with_value("reentries_ring", reentry[1] as f64)
-    .with_value("reentries_rigid", reentry[2] as f64)
-    .with_value("reentries_open", reentry[3] as f64)
-    .with_value("open_tail_first_move", open[0])
-    .with_value("movements_ring_fb_0.9", results[0].0.movements() as f64)
-    .with_value("movements_ring_fb_0.4", results[1].0.movements() as f64);
+        linked && tail_to_head && reentry[0] >= 1 && reentry[open_run] == 0 && open_tail_last,
+    );
+    // Key numbers by run (`<link>_fb_<γ_fb>`), the reading's run first.
+    let claim = runs
+        .iter()
+        .zip(&reentry)
+        .fold(claim, |c, ((l, fb), n)| {
+            c.with_value(format!("reentries_{}_fb_{fb}", l.name()), *n as f64)
+        })
+        .with_value("open_tail_first_move", open[0]);
+    let claim = runs
+        .iter()
+        .zip(&results)
+        .fold(claim, |c, ((l, fb), (r, _))| {
+            c.with_value(
+                format!("movements_{}_fb_{fb}", l.name()),
+                r.movements() as f64,
+            )
+        });
     Ok(Figure {
         id: "fig4a".into(),
         title: "Passive peristaltic waves of the whole body".into(),
         caption: format!(
-            "Segment-boundary displacements without muscle tension, ζ = 0, γ = 0.9, γ_ks = 0.1, the head pushed back by {} at rest: the ring with the caption's γ_fb = 0.9 and the text's γ_fb = 0.4; the paper's rigid head–tail link; and the link removed (open).",
-            p.compression
+            "Segment-boundary displacements without muscle tension, ζ = 0, γ = 0.9, γ_ks = 0.1, the head pushed back by {} at rest: the {} link with γ_fb = {} (the reading), the other links, and the other of the caption's γ_fb = 0.9 and the text's 0.4.",
+            p.compression, p.link, p.gamma_fb
         ),
-        comparison: "In the ring Σ s_j = 0, so compressing the head segment also stretches the head–tail link, and waves leave the junction both ways; with the rigid link only the head segment is strained. Without a link the tail is reached only by the wave running down the body.".into(),
-        parameters: vec![param("compression", p.compression), param("zeta", 0), param("t_end", p.fig4_t_end), param("dt", p.dt)],
+        comparison: "With the rigid link only the head segment is strained at the start; the head expands forward, the link carries the tail with it and compresses the tail segment, and one wave runs tail to head. In the spring ring Σ s_j = 0, so compressing the head segment also stretches the link, and waves leave the junction both ways. Without a link the tail is reached only by the wave running down the body.".into(),
+        parameters: vec![param("link", p.link), param("gamma_fb", p.gamma_fb), param("compression", p.compression), param("zeta", 0), param("t_end", p.fig4_t_end), param("dt", p.dt)],
         panels,
         tables,
         claims: vec![claim],
@@ -155,14 +214,14 @@ pub(crate) fn fig4a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
 
 pub(crate) fn fig4b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
-    let (_, tr) = passive_wave(ctx, Topology::Ring, friction(0.9, 0.1), 0.0, p.fig4_t_end)?;
+    let (_, tr) = passive_wave(ctx, p.link, friction(p.gamma_fb, 0.1), 0.0, p.fig4_t_end)?;
     let (panels, tables) = energy_maps(&tr, "fig4b");
     Ok(Figure {
         id: "fig4b".into(),
         title: "Elastic energy per segment and kinetic energy per node during the passive wave".into(),
-        caption: "Elastic energy stored in each segment (top) and kinetic energy of each segment boundary (bottom) during the ring wave of Fig. 4A (γ_fb = 0.9).".into(),
-        comparison: "Energy moves from segment to segment as the wave passes; segment 9 (head) and segment 10 (the head–tail link) start loaded.".into(),
-        parameters: vec![param("compression", p.compression), param("gamma_fb", 0.9), param("t_end", p.fig4_t_end)],
+        caption: format!("Elastic energy stored in each segment (top) and kinetic energy of each segment boundary (bottom) during the wave of Fig. 4A ({} link, γ_fb = {}).", p.link, p.gamma_fb),
+        comparison: "Energy moves from segment to segment as the wave passes; the head segment (9) starts loaded, and in the spring ring the head–tail link (segment 10) too.".into(),
+        parameters: vec![param("link", p.link), param("compression", p.compression), param("gamma_fb", p.gamma_fb), param("t_end", p.fig4_t_end)],
         tables,
         panels,
         claims: vec![],
@@ -180,7 +239,7 @@ fn wave_movements(
     let (r, _) = simulate(
         ctx,
         ModelParams {
-            body: body(11, Topology::Ring, vec![]),
+            body: body(11, p.link, vec![]),
             friction: friction(gamma_fb, gamma_ks),
             zeta,
             ..ModelParams::default()
@@ -262,7 +321,7 @@ pub(crate) fn fig4c(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             "Runs stop when every node is stuck, or at t = {} (overdamped nodes creep and never stop exactly).",
             p.fig4c_t_max
         ),
-        parameters: vec![param("zeta step", p.fig4c_zeta_step), param("zeta max", p.fig4c_zeta_max), param("t_max", p.fig4c_t_max), param("compression", p.compression)],
+        parameters: vec![param("link", p.link), param("zeta step", p.fig4c_zeta_step), param("zeta max", p.fig4c_zeta_max), param("t_max", p.fig4c_t_max), param("compression", p.compression)],
         tables: vec![long_table("fig4c_movements", "zeta", "movements", &all)],
         panels: vec![lines("Movements per passive wave", "damping ratio ζ", "movements", all)],
         claims: vec![claim],

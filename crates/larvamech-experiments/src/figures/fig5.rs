@@ -3,19 +3,18 @@
 //! friction shape them.
 
 use crate::common::{
-    Ctx, DriveCase, FIG5_ZETAS, fmt_list, friction, fwhm, linspace, long_table, mean_power,
-    mode_frequencies, param, peaks, power_curves, series,
+    Ctx, FIG5_ZETAS, fmt_list, friction, fwhm, linspace, long_table, mode_frequencies, param,
+    peaks, power_curves, series,
 };
 use crate::{Claim, Error, Figure, Panel, Series, Table};
 use larvamech::{FrictionParams, Topology};
-use rayon::prelude::*;
 
 /// The sweep behind one resonance figure.
 struct Resonance {
     omegas: Vec<f64>,
     /// One curve of mean power per damping ratio of [`FIG5_ZETAS`].
     curves: Vec<Vec<f64>>,
-    /// The ring's normal-mode frequencies.
+    /// The normal-mode frequencies of the reading's body.
     modes: Vec<f64>,
 }
 
@@ -24,7 +23,7 @@ fn sweep(ctx: &Ctx<'_>, f: FrictionParams) -> Result<Resonance, Error> {
     Ok(Resonance {
         omegas,
         curves,
-        modes: mode_frequencies(Topology::Ring)?,
+        modes: mode_frequencies(ctx.p.link)?,
     })
 }
 
@@ -151,33 +150,98 @@ pub(crate) fn fig5a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     Ok(resonance_figure(ctx, "fig5a", f, &r, claims))
 }
 
+/// The points Fig. 5B's claim needs: on the sweep grid at ζ = 0.05, the frictionless body at
+/// F = 1 (it is linear: its power at F is F² times that) and the body with friction at F.
+fn fig5b_points(p: &crate::ReproduceParams) -> Vec<super::fig5c::Point> {
+    let f = friction(p.fig5b_gamma_fb, 0.1);
+    linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points)
+        .into_iter()
+        .flat_map(|w| {
+            [
+                (p.link, FrictionParams::none(), FIG5_ZETAS[2], 1.0, w),
+                (p.link, f, FIG5_ZETAS[2], p.fig5_amplitude, w),
+            ]
+        })
+        .collect()
+}
+
+/// Runs what the readings of Fig. 5B's claim need as few batches (they differ only in link and
+/// amplitude).
+pub(crate) fn fig5b_prefetch(
+    ctx: &Ctx<'_>,
+    readings: &[crate::ReproduceParams],
+) -> Result<(), Error> {
+    let points: Vec<super::fig5c::Point> = readings.iter().flat_map(fig5b_points).collect();
+    super::fig5c::powers(ctx, &points)?;
+    let mut links: Vec<Topology> = readings.iter().map(|r| r.link).collect();
+    links.dedup();
+    let mut amps: Vec<f64> = readings.iter().map(|r| r.fig5_amplitude).collect();
+    amps.sort_by(f64::total_cmp);
+    amps.dedup();
+    super::fig5c::peak_widths(ctx, &links, &amps)?;
+    Ok(())
+}
+
+/// Fig. 5B's claim: friction lowers the peaks without broadening them and adds a peak near
+/// zero frequency (the ζ = 0.05 curves with and without friction, and the lowest-mode peak on
+/// Fig. 5C's fine grid, edges interpolated).
+pub(crate) fn fig5b_claims(ctx: &Ctx<'_>) -> Result<Vec<Claim>, Error> {
+    let p = ctx.p;
+    let omegas = linspace(p.fig5_omega_min, p.fig5_omega_max, p.fig5_points);
+    let power = super::fig5c::powers(ctx, &fig5b_points(p))?;
+    let f2 = p.fig5_amplitude * p.fig5_amplitude;
+    let free_curve: Vec<f64> = power.iter().step_by(2).map(|v| f2 * v).collect();
+    let fric: Vec<f64> = power.iter().skip(1).step_by(2).copied().collect();
+    let top_free = free_curve.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let top_fric = fric.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (_, _, widths) = super::fig5c::peak_widths(ctx, &[p.link], &[p.fig5_amplitude])?;
+    let w = widths[0];
+    let low = omegas.iter().position(|&w| w >= 0.25).unwrap_or(1);
+    let low_max = |c: &[f64]| c[..low].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let low_gain = low_max(&fric) > low_max(&free_curve);
+    let lowered = top_fric < top_free;
+    let not_broadened = w.ratio() <= 1.25;
+    let claim = Claim::new(
+        "friction_lowers_without_broadening",
+        "Friction lowers the resonance peaks without broadening them, and adds a peak near zero frequency.",
+        format!(
+            "{} link, F = {}, ζ = 0.05: highest power {top_free:.3} without friction, {top_fric:.3} with ({}); half-maximum width of the lowest-mode peak (ω₁ = {:.4}, {} points over ±20 %, edges interpolated) {:.4} without, {:.4} with, ratio {:.3} ({}; the damping ratio that lowers the frictionless peak as much is {:.3}, width {:.4}); below ω = 0.25 friction {} the power (largest {:.2e} vs {:.2e})",
+            p.link,
+            p.fig5_amplitude,
+            if lowered { "lowered" } else { "not lowered" },
+            super::fig5c::lowest_mode(p.link)?,
+            p.fig5c_points,
+            w.width_frictionless,
+            w.width_friction,
+            w.ratio(),
+            if not_broadened { "not broadened beyond 25 %" } else { "broadened" },
+            w.zeta_equivalent,
+            w.width_equivalent,
+            if low_gain { "raises" } else { "does not raise" },
+            low_max(&fric),
+            low_max(&free_curve),
+        ),
+        lowered && not_broadened && low_gain,
+    )
+    .with_value("top_power_frictionless", top_free)
+    .with_value("top_power_friction", top_fric)
+    .with_value("width_frictionless", w.width_frictionless)
+    .with_value("width_friction", w.width_friction)
+    .with_value("width_ratio", w.ratio())
+    .with_value("zeta_equivalent", w.zeta_equivalent)
+    .with_value("low_power_frictionless", low_max(&free_curve))
+    .with_value("low_power_friction", low_max(&fric));
+    Ok(vec![claim])
+}
+
 pub(crate) fn fig5b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
     let f = friction(p.fig5b_gamma_fb, 0.1);
     let r = sweep(ctx, f)?;
-    // Compare with the frictionless curve at the same damping (ζ = 0.05; only that one is needed).
-    let zeta = FIG5_ZETAS[2];
-    let free = DriveCase::fig5(ctx, FrictionParams::none(), zeta);
-    let free_curve: Vec<f64> = r
-        .omegas
-        .par_iter()
-        .map(|&w| mean_power(ctx, free, w))
-        .collect::<Result<_, Error>>()?;
-    // The width of the lowest-mode peak, on a fine local grid (the sweep's grid is too coarse).
-    let w1 = r.modes[0];
-    let local = linspace(0.8 * w1, 1.2 * w1, 81);
-    let scan = |c: DriveCase| -> Result<Vec<f64>, Error> {
-        local.par_iter().map(|&w| mean_power(ctx, c, w)).collect()
-    };
-    let (local_free, local_fric) = (scan(free)?, scan(DriveCase::fig5(ctx, f, zeta))?);
-    let claim = friction_claim(
-        &r.omegas,
-        &free_curve,
-        &r.curves[2],
-        w1,
-        (&local, &local_free, &local_fric),
-    );
-    let mut fig = resonance_figure(ctx, "fig5b", f, &r, vec![claim]);
+    let claims = fig5b_claims(ctx)?;
+    let mut fig = resonance_figure(ctx, "fig5b", f, &r, claims);
+    let (grids, curves, _) = super::fig5c::peak_widths(ctx, &[p.link], &[p.fig5_amplitude])?;
+    let f2 = p.fig5_amplitude * p.fig5_amplitude;
     fig.tables.push(Table {
         name: "fig5b_lowest_mode_peak".into(),
         columns: vec![
@@ -185,50 +249,12 @@ pub(crate) fn fig5b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             "power_no_friction".into(),
             "power_friction".into(),
         ],
-        rows: local
+        rows: grids[0]
             .iter()
-            .zip(local_free.iter().zip(&local_fric))
-            .map(|(w, (a, b))| vec![*w, *a, *b])
+            .zip(curves[0].iter().zip(&curves[1]))
+            .map(|(w, (a, b))| vec![*w, f2 * a, *b])
             .collect(),
+        text: vec![],
     });
     Ok(fig)
-}
-
-/// Friction lowers the peaks without broadening them, and adds a peak near zero frequency:
-/// the ζ = 0.05 curves with and without friction, and the lowest-mode peak on a fine grid.
-fn friction_claim(
-    omegas: &[f64],
-    free_curve: &[f64],
-    fric_curve: &[f64],
-    w1: f64,
-    (local, local_free, local_fric): (&[f64], &[f64], &[f64]),
-) -> Claim {
-    let top_free = free_curve.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let top_fric = fric_curve.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (w_free, w_fric) = (fwhm(local, local_free), fwhm(local, local_fric));
-    let low = omegas.iter().position(|&w| w >= 0.25).unwrap_or(1);
-    let low_max = |c: &[f64]| c[..low].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let low_gain = low_max(fric_curve) > low_max(free_curve);
-    let lowered = top_fric < top_free;
-    let not_broadened = w_fric <= 1.25 * w_free;
-    Claim::new(
-        "friction_lowers_without_broadening",
-        "Friction lowers the resonance peaks without broadening them, and adds a peak near zero frequency.",
-        format!(
-            "ζ = 0.05: highest power {top_free:.3} without friction, {top_fric:.3} with ({}); half-maximum width of the lowest-mode peak (ω₁ = {w1:.4}, 81 points over ±20 %) {w_free:.4} without, {w_fric:.4} with ({}); below ω = 0.25 friction {} the power (largest {:.2e} vs {:.2e})",
-            if lowered { "lowered" } else { "not lowered" },
-            if not_broadened { "not broadened beyond 25 %" } else { "broadened" },
-            if low_gain { "raises" } else { "does not raise" },
-            low_max(fric_curve),
-            low_max(free_curve),
-        ),
-        lowered && not_broadened && low_gain,
-    )
-    .with_value("top_power_frictionless", top_free)
-    .with_value("top_power_friction", top_fric)
-    .with_value("width_frictionless", w_free)
-    .with_value("width_friction", w_fric)
-    .with_value("width_ratio", w_fric / w_free)
-    .with_value("low_power_frictionless", low_max(free_curve))
-    .with_value("low_power_friction", low_max(fric_curve))
 }

@@ -8,28 +8,29 @@ use crate::common::{
     long_table, param, series,
 };
 use crate::{Claim, Error, Figure, Panel, Series, Table};
-use larvamech::Topology;
 use rayon::prelude::*;
+
+/// The readings of Fig. 7A: its body and start with `d = ∞` and with `d = fig7_d`.
+pub(crate) fn fig7a_readings(p: &crate::ReproduceParams) -> Vec<super::fig7c::EnergyReading> {
+    [f64::INFINITY, p.fig7_d]
+        .map(|d| super::fig7c::EnergyReading {
+            link: p.link,
+            d,
+            gamma_fb: p.gamma_fb,
+            compression: p.compression,
+            window: p.fig7_window,
+        })
+        .to_vec()
+}
 
 pub(crate) fn fig7a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
     let p = ctx.p;
-    let f = friction(0.9, 0.1);
-    let betas = linspace(0.0, p.fig7_beta_max, p.fig7_points);
     let limits = [f64::INFINITY, p.fig7_d];
-    let jobs: Vec<(f64, f64)> = limits
-        .iter()
-        .flat_map(|&d| betas.iter().map(move |&b| (d, b)))
-        .collect();
-    let flat: Vec<f64> = jobs
-        .par_iter()
-        .map(|&(d, b)| delta_e(ctx, f, 0.0, b, d))
-        .collect::<Result<_, Error>>()?;
-    let curves: Vec<Vec<f64>> = flat.chunks(betas.len()).map(|c| c.to_vec()).collect();
-    let roots: Vec<Option<f64>> = limits
-        .iter()
-        .zip(&curves)
-        .map(|(&d, c)| first_root(&betas, c, &|b| delta_e(ctx, f, 0.0, b, d)))
-        .collect::<Result<_, Error>>()?;
+    // The root search Figs. 6 and 7C share: ΔE on the root grid, the first upward sign change,
+    // bisection to the tolerance.
+    let search = super::fig7c::RootSearch::of(p);
+    let (betas, curves, roots) =
+        super::fig7c::energy_change_roots(ctx, &search, &fig7a_readings(p))?;
     let crossings = |c: &[f64]| {
         c.windows(2)
             .filter(|w| w[0].is_finite() && w[1].is_finite() && (w[0] < 0.0) != (w[1] < 0.0))
@@ -70,8 +71,8 @@ pub(crate) fn fig7a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             "delta_e_exponential_unsaturated_saturating_with_d",
             "ΔE grows exponentially with β when d = ∞ and saturates when d = 0.1.",
             format!(
-                "d = ∞: d ln ΔE / dβ ≈ {growth:.1} over the upper half of the grid, largest ΔE {inf_top:.3e}; d = {}: largest ΔE {sat_top:.3}",
-                p.fig7_d
+                "{} link, γ_fb = {}, head pushed back by {}, window {}: d = ∞: d ln ΔE / dβ ≈ {growth:.1} over the upper half of the grid, largest ΔE {inf_top:.3e}; d = {}: largest ΔE {sat_top:.3}",
+                p.link, p.gamma_fb, p.compression, p.fig7_window, p.fig7_d
             ),
             growth.is_finite() && growth > 5.0 && sat_top < inf_top,
         )
@@ -82,13 +83,16 @@ pub(crate) fn fig7a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             "zero_energy_gain",
             "Some β gives ΔE = 0 (the paper: β = 0.105).",
             format!(
-                "root of ΔE(β) by bisection: d = ∞: {}; d = {}: {}; ΔE changes sign {} time(s) on the d = ∞ grid. Ours differs from 0.105 insofar as the start (compression {}) and the window ({}) differ from the paper's, which it does not state.",
-                roots[0].map_or("none".into(), |b| format!("{b:.5}")),
-                p.fig7_d,
-                roots[1].map_or("none".into(), |b| format!("{b:.5}")),
-                crossings(inf),
+                "{} link, γ_fb = {}, head pushed back by {}, window {}: root of ΔE(β) (bisected to {:e}): d = ∞: {}; d = {}: {}; ΔE changes sign {} time(s) on the d = ∞ grid. The paper's 0.105 depends on its start and window, which it does not state (Fig. 7C: every reading).",
+                p.link,
+                p.gamma_fb,
                 p.compression,
-                p.fig7_window
+                p.fig7_window,
+                search.tol,
+                roots[0].map_or("none".into(), |b| format!("{b:.4}")),
+                p.fig7_d,
+                roots[1].map_or("none".into(), |b| format!("{b:.4}")),
+                crossings(inf),
             ),
             roots[0].is_some(),
         )
@@ -100,17 +104,17 @@ pub(crate) fn fig7a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
         id: "fig7a".into(),
         title: "Change in total energy against feedback gain".into(),
         caption: format!(
-            "Change in K + U over a window of {} against β, for d = ∞ and d = {}, parameters of Fig. 4A; the β with ΔE = 0 is found by bisection.",
-            p.fig7_window, p.fig7_d
+            "Change in K + U over a window of {} against β, for d = ∞ and d = {}, parameters of Fig. 4A ({} link, γ_fb = {}, head pushed back by {}); the β with ΔE = 0 is the first upward sign change on the grid, bisected to {:e}.",
+            p.fig7_window, p.fig7_d, p.link, p.gamma_fb, p.compression, search.tol
         ),
         comparison: "A diverged run (d = ∞ at high gain) is left out of the curve.".into(),
         parameters: vec![
             param("window", p.fig7_window),
-            param(
-                "beta",
-                format!("0 to {} ({} points)", p.fig7_beta_max, p.fig7_points),
-            ),
+            param("beta", format!("0 to {} step {}", search.max, search.step)),
             param("d", format!("inf, {}", p.fig7_d)),
+            param("link", p.link),
+            param("gamma_fb", p.gamma_fb),
+            param("compression", p.compression),
         ],
         tables: vec![
             long_table("fig7a_delta_e", "beta", "delta_e", &s),
@@ -122,6 +126,7 @@ pub(crate) fn fig7a(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                     .zip(&roots)
                     .map(|(d, r)| vec![*d, r.unwrap_or(f64::NAN)])
                     .collect(),
+                text: vec![],
             },
         ],
         panels: vec![Panel::Lines {
@@ -179,7 +184,7 @@ pub(crate) fn fig7b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                                 zeta,
                                 beta,
                                 d: p.fig7b_d,
-                                topology: Topology::Ring,
+                                topology: p.link,
                             },
                             p.fig7_window,
                             true,
@@ -240,6 +245,7 @@ pub(crate) fn fig7b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
             "Continuous locomotion is our operational definition; the paper does not define it."
                 .into(),
         parameters: vec![
+            param("link", p.link),
             param("window", p.fig7_window),
             param("d", p.fig7b_d),
             param("tail fraction", p.fig7_tail_fraction),
@@ -254,6 +260,7 @@ pub(crate) fn fig7b(ctx: &Ctx<'_>) -> Result<Figure, Error> {
                 "continuous".into(),
             ],
             rows,
+            text: vec![],
         }],
         panels: vec![Panel::Heatmap {
             title: "β for continuous locomotion".into(),
