@@ -443,7 +443,9 @@ proptest! {
 
     #[test]
     fn generated_sweeps_are_run_or_refused(text in sweep_table()) {
-        case("sweep", text.as_bytes(), false)?;
+        // A generated axis may be a valid list of 300,000 values: a sweep that long is work,
+        // not a hang, once it has started writing its output.
+        case("sweep", text.as_bytes(), true)?;
     }
 
     #[test]
