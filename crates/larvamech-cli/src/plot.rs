@@ -299,11 +299,20 @@ fn heatmap<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> 
         e.push(*x.last().unwrap_or(&1.0));
         e
     };
+    // Room for the longest row label (about 7 px a character at 13 px), and a label on every
+    // `stride`-th column only where the column labels would otherwise overlap.
+    let chars = |l: &[String]| l.iter().map(|s| s.chars().count()).max().unwrap_or(0) as u32;
+    let y_area = (chars(rows) * 7 + 34).clamp(50, 300);
+    let plot_width = (WIDTH - 120).saturating_sub(y_area + 24).max(1);
+    let column_width = plot_width / (columns.len() as u32).max(1);
+    let stride = (chars(columns) * 7 + 10)
+        .div_ceil(column_width.max(1))
+        .max(1) as usize;
     let mut chart = ChartBuilder::on(&plot_area)
         .caption(format!("{title} ({value_label})"), ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(38)
-        .y_label_area_size(50)
+        .y_label_area_size(y_area)
         .build_cartesian_2d(
             edges[0]..*edges.last().unwrap_or(&1.0),
             -0.5..rows.len() as f64 - 0.5,
@@ -315,7 +324,7 @@ fn heatmap<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> 
             format!("{v}")
         } else {
             let k = v.round();
-            if (v - k).abs() < 1e-6 && k >= 0.0 {
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize).is_multiple_of(stride) {
                 column_labels.get(k as usize).cloned().unwrap_or_default()
             } else {
                 String::new()
