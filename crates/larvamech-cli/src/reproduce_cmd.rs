@@ -284,7 +284,8 @@ fn write_table(dir: &OutDir, table: &Table) -> Result<()> {
             .map(|&v| crate::output::number(v))
             .collect::<Vec<_>>()
     });
-    dir.write_csv(&format!("{}.csv", table.name), &table.columns, rows)?;
+    // Not stopped by a signal (milliseconds): a computed figure is written whole.
+    dir.write_csv_always(&format!("{}.csv", table.name), &table.columns, rows)?;
     Ok(())
 }
 

@@ -26,11 +26,20 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         settings,
     } = resolved;
     let mut trajectory = Trajectory::new(&model);
+    // The signal's token stops the run within a few thousand steps (results are the same bits
+    // with a token that is never set).
     let result = Simulation::new(&model, controller.as_ref(), initial, settings)
         .map_err(|e| miette::miette!("{e}"))?
+        .with_cancel(crate::signal::cancel())
         .run(&mut trajectory);
 
     // Stopped by a signal: nothing of this run is complete, so nothing is written.
+    if matches!(result.termination, Termination::Cancelled) {
+        return Err(crate::signal::Interrupted {
+            kept: String::new(),
+        }
+        .into());
+    }
     crate::signal::check()?;
     // Each file is atomic; the set is made recognisable instead: an old summary.json goes
     // first and the new one comes last (`write_outputs`), so a directory with a summary.json

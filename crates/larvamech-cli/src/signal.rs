@@ -5,11 +5,18 @@
 //! (exit 130); the temporaries it leaves carry this process's id in their names and are
 //! removed by the next command that writes into that directory (`crate::output`).
 
+use larvamech::Cancel;
 use miette::Diagnostic;
+use std::sync::LazyLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Raised by the first SIGINT or SIGTERM.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Set with [`INTERRUPTED`]: the library's token, which its integrators poll inside a run (every
+/// few thousand steps), so that one long run, or one chunk of a sweep, stops within
+/// milliseconds instead of at its end.
+static CANCEL: LazyLock<Cancel> = LazyLock::new(Cancel::new);
 
 /// The exit code of an interrupted command (128 + SIGINT, the shell's convention for Ctrl-C).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -25,6 +32,8 @@ pub fn install() {
             eprintln!("interrupted again: stopping now");
             std::process::exit(i32::from(EXIT_INTERRUPTED));
         }
+        // After the flag: whoever sees a run cancelled finds `interrupted()` true.
+        CANCEL.cancel();
         eprintln!("interrupted: stopping (press Ctrl-C again to stop at once)");
     });
 }
@@ -38,6 +47,12 @@ pub fn interrupted() -> bool {
 /// computations).
 pub fn flag() -> &'static AtomicBool {
     &INTERRUPTED
+}
+
+/// The token of the signal, for a run of the library ([`larvamech::Simulation::with_cancel`],
+/// [`larvamech::batch::run_batch_cancellable`]): it is set when the flag is.
+pub fn cancel() -> Cancel {
+    CANCEL.clone()
 }
 
 /// Returns [`Interrupted`] as an error once a signal has arrived, so that `?` unwinds.

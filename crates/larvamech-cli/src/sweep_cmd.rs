@@ -3,13 +3,14 @@
 //! A sweep file is a `run` config plus a `[sweep]` table naming config paths and their values.
 //! Runs are validated before any starts, executed in parallel in chunks, and the table is
 //! rewritten atomically after every chunk, so an interrupted sweep (Ctrl-C, or `--limit`) leaves
-//! a valid partial table that `--resume` continues. Rows are in run order and their text does
-//! not depend on the thread count.
+//! a valid partial table that `--resume` continues; a signal also stops the runs of the current
+//! chunk (they poll its token), keeping the rows of those that finished before. Rows are in run
+//! order and their text does not depend on the thread count.
 
 use crate::config::{Config, Resolved};
 use crate::output::{OutDir, number};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use larvamech::{NoRecord, RunResult, Simulation, Termination, Trajectory};
+use larvamech::{Cancel, NoRecord, RunResult, Simulation, Termination, Trajectory};
 use miette::{Result, WrapErr, miette};
 use rayon::prelude::*;
 use std::path::Path;
@@ -639,8 +640,8 @@ fn check_result_fields(f: &[String]) -> std::result::Result<(), (&'static str, S
     Ok(())
 }
 
-/// Runs a group on the batched engine, if it can share it.
-fn batched(group: &[Resolved]) -> Option<Vec<RunResult>> {
+/// Runs a group on the batched engine, if it can share it (stopping once `cancel` is set).
+fn batched(group: &[Resolved], cancel: Option<&Cancel>) -> Option<Vec<RunResult>> {
     let first = group.first()?;
     let s = first.settings;
     if group.len() < 2 || group.iter().any(|r| r.settings != s) {
@@ -650,7 +651,11 @@ fn batched(group: &[Resolved]) -> Option<Vec<RunResult>> {
     let controllers: Vec<&dyn larvamech::Controller> =
         group.iter().map(|r| r.controller.as_ref()).collect();
     let states: Vec<larvamech::State> = group.iter().map(|r| r.initial.clone()).collect();
-    larvamech::batch::run_batch(&models, &controllers, &states, s).ok()
+    match cancel {
+        Some(c) => larvamech::batch::run_batch_cancellable(&models, &controllers, &states, s, c),
+        None => larvamech::batch::run_batch(&models, &controllers, &states, s),
+    }
+    .ok()
 }
 
 /// Takes the `[sweep]` table out of a sweep file's document and expands it into runs.
@@ -710,50 +715,73 @@ pub fn group_rows(
     (a, b): (usize, usize),
     keep: Option<&OutDir>,
 ) -> Result<Vec<Vec<String>>> {
-    rows_at(&resolved[a..b], a, plan, keep)
+    rows_at(&resolved[a..b], a, plan, keep, None)
 }
 
-/// The rows of `group`, whose first run is run `first` of the sweep.
+/// The rows of `group`, whose first run is run `first` of the sweep. With `cancel`, the runs
+/// stop once it is set, and only the rows of the runs finished before the first stopped one
+/// are returned (fewer than the group's runs): a table of them is a prefix of the sweep's.
 fn rows_at(
     group: &[Resolved],
     first: usize,
     plan: &Plan,
     keep: Option<&OutDir>,
+    cancel: Option<&Cancel>,
 ) -> Result<Vec<Vec<String>>> {
-    Ok(match batched(group) {
-        Some(results) => results
-            .iter()
-            .enumerate()
-            .map(|(i, r)| row_fields(first + i, plan, r))
-            .collect(),
-        None => group
-            .iter()
-            .enumerate()
-            .map(|(i, r)| single(r, first + i, plan, keep))
-            .collect::<Result<Vec<_>>>()?,
-    })
+    let stopped = |r: &RunResult| matches!(r.termination, Termination::Cancelled);
+    let mut rows = Vec::with_capacity(group.len());
+    match batched(group, cancel) {
+        Some(results) => {
+            for (i, r) in results.iter().enumerate() {
+                if stopped(r) {
+                    break;
+                }
+                rows.push(row_fields(first + i, plan, r));
+            }
+        }
+        None => {
+            for (i, r) in group.iter().enumerate() {
+                let result = single(r, first + i, keep, cancel)?;
+                if stopped(&result) {
+                    break;
+                }
+                rows.push(row_fields(first + i, plan, &result));
+            }
+        }
+    }
+    Ok(rows)
 }
 
-/// Runs one body on the one-body path, keeping its trajectory in `keep` if given.
-fn single(r: &Resolved, k: usize, plan: &Plan, keep: Option<&OutDir>) -> Result<Vec<String>> {
-    let sim = Simulation::new(
+/// Runs one body on the one-body path, keeping its trajectory in `keep` if given (unless the
+/// run was stopped by `cancel`: a trajectory cut short is not written).
+fn single(
+    r: &Resolved,
+    k: usize,
+    keep: Option<&OutDir>,
+    cancel: Option<&Cancel>,
+) -> Result<RunResult> {
+    let mut sim = Simulation::new(
         &r.model,
         r.controller.as_ref(),
         r.initial.clone(),
         r.settings,
     )
     .map_err(|e| miette!("run {k}: {e}"))?;
-    let result = if let Some(dir) = keep {
+    if let Some(c) = cancel {
+        sim = sim.with_cancel(c.clone());
+    }
+    Ok(if let Some(dir) = keep {
         let mut tr = Trajectory::new(&r.model);
         let result = sim.run(&mut tr);
-        // The directory was prepared (and cleared of stale temporaries) before the runs.
-        let traj_dir = OutDir::at(&dir.path().join("trajectories"));
-        crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
+        if !matches!(result.termination, Termination::Cancelled) {
+            // The directory was prepared (and cleared of stale temporaries) before the runs.
+            let traj_dir = OutDir::at(&dir.path().join("trajectories"));
+            crate::run_cmd::write_npz_named(&traj_dir, &format!("run_{k:06}.npz"), &tr)?;
+        }
         result
     } else {
         sim.run(&mut NoRecord)
-    };
-    Ok(row_fields(k, plan, &result))
+    })
 }
 
 /// Runs the sweep.
@@ -826,24 +854,40 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
     // The first error of a run (a signal, a trajectory that could not be written): the rows
     // before it are kept, the table is written, and then it is reported.
     let mut stopped: Option<miette::Report> = None;
+    // Inside a chunk the runs poll the signal's token: a chunk of long runs stops within
+    // milliseconds, keeping the runs that finished before.
+    let cancel = crate::signal::cancel();
     while next < end && stopped.is_none() {
         if let Err(e) = crate::signal::check() {
             stopped = Some(e.into());
             break;
         }
         let upto = (next + chunk).min(end);
-        let results: Vec<Result<Vec<Vec<String>>>> = groups(next, upto, opts.keep_trajectories)
-            .into_par_iter()
-            .map(|g| {
-                let rows = group_rows(&resolved, &plan, g, keep)?;
-                bar.inc((g.1 - g.0) as u64);
-                Ok(rows)
-            })
-            .collect();
-        // Rows are kept in run order up to the first failed group: a resumed table is a prefix.
+        let results: Vec<Result<(usize, Vec<Vec<String>>)>> =
+            groups(next, upto, opts.keep_trajectories)
+                .into_par_iter()
+                .map(|(a, b)| {
+                    let rows = rows_at(&resolved[a..b], a, &plan, keep, Some(&cancel))?;
+                    bar.inc(rows.len() as u64);
+                    Ok((b - a, rows))
+                })
+                .collect();
+        // Rows are kept in run order up to the first failed or stopped run: a resumed table is
+        // a prefix.
         for r in results {
             match r {
-                Ok(group_rows) if stopped.is_none() => rows.extend(group_rows),
+                Ok((runs, group_rows)) if stopped.is_none() => {
+                    let whole = group_rows.len() == runs;
+                    rows.extend(group_rows);
+                    if !whole {
+                        stopped = Some(
+                            crate::signal::Interrupted {
+                                kept: String::new(),
+                            }
+                            .into(),
+                        );
+                    }
+                }
                 Ok(_) => {}
                 Err(e) => {
                     stopped.get_or_insert(e);
@@ -969,7 +1013,7 @@ impl Sweep {
         let results: Vec<Result<Vec<Vec<String>>>> = groups(0, resolved.len(), keep.is_some())
             .into_par_iter()
             .map(|(a, b)| {
-                let rows = rows_at(&resolved[a..b], first + a, &self.plan, keep)?;
+                let rows = rows_at(&resolved[a..b], first + a, &self.plan, keep, None)?;
                 done((b - a) as u64);
                 Ok(rows)
             })

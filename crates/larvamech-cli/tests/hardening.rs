@@ -455,7 +455,15 @@ mod resume {
 
 mod signals {
     use super::*;
+    use std::io::Read;
     use std::time::{Duration, Instant};
+
+    /// The most a command may take to stop after the signal (#11: "about a second"). The runs
+    /// poll it every few thousand steps (well under a millisecond); the rest is process exit
+    /// and writing what is kept, on a shared machine.
+    const PROMPT: Duration = Duration::from_secs(1);
+    /// A command still running this long after the signal is killed, and the test fails.
+    const HUNG: Duration = Duration::from_secs(15);
 
     /// Sends `signal` to the process `pid`.
     fn kill(signal: &str, pid: u32) {
@@ -467,24 +475,36 @@ mod signals {
         assert!(ok, "kill {signal} {pid}");
     }
 
-    /// Starts `args`, waits until `ready` holds, sends `signal`, and returns the exit code and
-    /// how long the process took to stop after the signal.
+    /// Starts `args`, waits until `ready` holds (given the time since the start), sends
+    /// `signal`, and returns the exit code, how long the process took to stop after the signal,
+    /// and its stderr. A process that has not stopped [`HUNG`] after the signal is killed and
+    /// the test fails.
     fn interrupt(
         args: &[&std::ffi::OsStr],
         signal: &str,
-        ready: impl Fn() -> bool,
+        ready: impl Fn(Duration) -> bool,
     ) -> (Option<i32>, Duration, String) {
         let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("larvamech"))
             .args(args)
             .env("RAYON_NUM_THREADS", "1")
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
+        let mut pipe = child.stderr.take().unwrap();
+        // Read on a thread, so that the child can never block on a full pipe.
+        let reader = std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            text
+        });
         let start = Instant::now();
-        while !ready() {
+        while !ready(start.elapsed()) {
             assert!(
                 child.try_wait().unwrap().is_none(),
-                "ended before the signal"
+                "ended before the signal: {}",
+                reader.join().unwrap()
             );
             assert!(
                 start.elapsed() < Duration::from_secs(120),
@@ -494,12 +514,295 @@ mod signals {
         }
         kill(signal, child.id());
         let sent = Instant::now();
-        let out = child.wait_with_output().unwrap();
-        (
-            out.status.code(),
-            sent.elapsed(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if sent.elapsed() > HUNG {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("{signal}: still running {HUNG:?} after the signal (killed)");
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        (status.code(), sent.elapsed(), reader.join().unwrap())
+    }
+
+    /// Every temporary of ours under `dir`, in any subdirectory.
+    fn temporaries_under(dir: &Path) -> Vec<PathBuf> {
+        let mut found = Vec::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in fs::read_dir(&d).into_iter().flatten().flatten() {
+                let path = e.path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else if e
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(".larvamech-tmp-")
+                {
+                    found.push(path);
+                }
+            }
+        }
+        found
+    }
+
+    /// The files of `dir` (not recursive), by name, with their bytes.
+    fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut f: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.path().is_file())
+            .map(|e| {
+                (
+                    e.file_name().to_string_lossy().into_owned(),
+                    fs::read(e.path()).unwrap(),
+                )
+            })
+            .collect();
+        f.sort();
+        f
+    }
+
+    fn assert_stopped_promptly(signal: &str, code: Option<i32>, took: Duration, stderr: &str) {
+        assert_eq!(code, Some(130), "{signal}: {stderr}");
+        assert!(
+            took < PROMPT,
+            "{signal}: took {took:?} to stop (at most {PROMPT:?}): {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{signal}: {stderr}");
+        eprintln!("{signal}: stopped {took:?} after the signal");
+    }
+
+    #[test]
+    fn a_long_run_stops_at_once_and_leaves_the_previous_results_as_they_were() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        larvamech()
+            .args(["run", "-q"])
+            .arg(write(tmp.path(), "short.toml", SHORT))
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let before = files(&out);
+        // About 10⁹ steps: minutes, unless the run itself looks at the signal.
+        let long = write(
+            tmp.path(),
+            "long.toml",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-4\nt_end = 100000.0\nrecord_every = 1000000\n",
+        );
+        for signal in ["-INT", "-TERM"] {
+            let (code, took, stderr) = interrupt(
+                &[
+                    "run".as_ref(),
+                    long.as_os_str(),
+                    "--force".as_ref(),
+                    "--out".as_ref(),
+                    out.as_os_str(),
+                ],
+                signal,
+                // Past reading the config: inside the run.
+                |since| since > Duration::from_millis(500),
+            );
+            assert_stopped_promptly(signal, code, took, &stderr);
+            assert!(stderr.contains("interrupted"), "{signal}: {stderr}");
+            assert!(
+                temporaries_under(&out).is_empty(),
+                "{signal}: {:?}",
+                temporaries_under(&out)
+            );
+            // Nothing of the stopped run was written: the previous run's files are intact.
+            assert!(files(&out) == before, "{signal}: the directory changed");
+        }
+    }
+
+    /// A sweep of one chunk whose fifth run is long (2 s here) and the others instant: a signal
+    /// once it has started lands inside that run, with the first four finished.
+    fn one_chunk_sweep(dir: &Path) -> PathBuf {
+        write(
+            dir,
+            "chunk.toml",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nrecord_every = 1000\n[sweep]\nmode = \"zip\"\n\"run.t_end\" = [1.0, 1.0, 1.0, 1.0, 16000.0, 1.0, 1.0, 1.0]\n",
         )
+    }
+
+    fn sweep_args<'a>(
+        file: &'a Path,
+        out: &'a Path,
+        extra: &[&'a str],
+    ) -> Vec<&'a std::ffi::OsStr> {
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "sweep".as_ref(),
+            "-q".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+        args
+    }
+
+    fn resume(file: &Path, out: &Path, extra: &[&str]) {
+        larvamech()
+            .args(["sweep", "-q", "--resume"])
+            .arg(file)
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            .env("RAYON_NUM_THREADS", "1")
+            .assert()
+            .success();
+    }
+
+    #[test]
+    fn a_sweep_stops_inside_a_chunk_keeping_the_runs_finished_before_and_resumes_exactly() {
+        let tmp = tempfile::tempdir().unwrap();
+        let file = one_chunk_sweep(tmp.path());
+        let keep = ["--keep-trajectories"];
+        let whole = tmp.path().join("whole");
+        larvamech()
+            .args(sweep_args(&file, &whole, &keep))
+            .env("RAYON_NUM_THREADS", "1")
+            .assert()
+            .success();
+        let whole_csv = fs::read_to_string(whole.join("runs.csv")).unwrap();
+        // The table is the same with and without trajectories; with them, each run is a group
+        // of its own, without them the chunk is one group.
+        for (signal, extra) in [("-INT", &[][..]), ("-TERM", &keep[..])] {
+            let out = tmp.path().join(format!("out{signal}"));
+            let record = out.join("runs.sweep.json");
+            let (code, took, stderr) =
+                interrupt(&sweep_args(&file, &out, extra), signal, |since| {
+                    record.exists() && since > Duration::from_millis(300)
+                });
+            assert_stopped_promptly(signal, code, took, &stderr);
+            assert!(
+                stderr.contains("holds the 4 finished runs of 8") && stderr.contains("--resume"),
+                "{signal}: {stderr}"
+            );
+            assert!(
+                temporaries_under(&out).is_empty(),
+                "{signal}: {:?}",
+                temporaries_under(&out)
+            );
+            // A valid partial table: the first four rows of the whole sweep's, as they are there.
+            let partial = fs::read_to_string(out.join("runs.csv")).unwrap();
+            let prefix: String = whole_csv
+                .lines()
+                .take(5)
+                .map(|l| format!("{l}\n"))
+                .collect();
+            assert_eq!(partial, prefix, "{signal}");
+            assert!(out.join("runs.parquet").exists(), "{signal}");
+            if !extra.is_empty() {
+                // The stopped run's trajectory, cut short, was not written.
+                let kept: Vec<String> = files(&out.join("trajectories"))
+                    .into_iter()
+                    .map(|(name, _)| name)
+                    .collect();
+                assert_eq!(
+                    kept,
+                    (0..4)
+                        .map(|k| format!("run_{k:06}.npz"))
+                        .collect::<Vec<_>>(),
+                    "{signal}"
+                );
+            }
+            resume(&file, &out, extra);
+            for name in ["runs.csv", "runs.parquet"] {
+                assert!(
+                    fs::read(out.join(name)).unwrap() == fs::read(whole.join(name)).unwrap(),
+                    "{signal}: the resumed {name} differs from an uninterrupted sweep's"
+                );
+            }
+            if !extra.is_empty() {
+                assert!(
+                    files(&out.join("trajectories")) == files(&whole.join("trajectories")),
+                    "{signal}: the resumed trajectories differ"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_batch_inside_a_chunk_stops_too_and_its_table_resumes_exactly() {
+        let tmp = tempfile::tempdir().unwrap();
+        // Eight bodies of one layout and duration: one group on the batched engine, seconds.
+        let file = write(
+            tmp.path(),
+            "batch.toml",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nt_end = 4000.0\n[sweep]\n\"damping.zeta\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]\n",
+        );
+        let out = tmp.path().join("out");
+        let record = out.join("runs.sweep.json");
+        let (code, took, stderr) = interrupt(&sweep_args(&file, &out, &[]), "-INT", |since| {
+            record.exists() && since > Duration::from_millis(300)
+        });
+        assert_stopped_promptly("-INT", code, took, &stderr);
+        assert!(
+            stderr.contains("holds the 0 finished runs of 8"),
+            "{stderr}"
+        );
+        assert!(temporaries_under(&out).is_empty());
+        let partial = fs::read_to_string(out.join("runs.csv")).unwrap();
+        assert_eq!(partial.lines().count(), 1, "only the header: {partial}");
+        resume(&file, &out, &[]);
+        let whole = tmp.path().join("whole");
+        larvamech()
+            .args(sweep_args(&file, &whole, &[]))
+            .env("RAYON_NUM_THREADS", "1")
+            .assert()
+            .success();
+        assert!(
+            fs::read(out.join("runs.csv")).unwrap() == fs::read(whole.join("runs.csv")).unwrap()
+        );
+        assert!(
+            fs::read(out.join("runs.parquet")).unwrap()
+                == fs::read(whole.join("runs.parquet")).unwrap()
+        );
+    }
+
+    #[test]
+    fn reproduce_stops_inside_a_figure_keeping_the_finished_ones_whole() {
+        let tmp = tempfile::tempdir().unwrap();
+        for signal in ["-INT", "-TERM"] {
+            let out = tmp.path().join(format!("out{signal}"));
+            let done = out.join("fig3b");
+            // Fig. 3B takes milliseconds, Fig. 5A at its full size many seconds. The signal comes
+            // as soon as fig3b/ appears: while it is written or early in Fig. 5A; either way the
+            // figure computed is written whole and nothing after it.
+            let (code, took, stderr) = interrupt(
+                &[
+                    "reproduce".as_ref(),
+                    "-q".as_ref(),
+                    "fig3b".as_ref(),
+                    "fig5a".as_ref(),
+                    "--out".as_ref(),
+                    out.as_os_str(),
+                ],
+                signal,
+                |_| done.exists(),
+            );
+            assert_stopped_promptly(signal, code, took, &stderr);
+            assert!(
+                temporaries_under(&out).is_empty(),
+                "{signal}: {:?}",
+                temporaries_under(&out)
+            );
+            let finished = files(&done);
+            assert!(
+                finished.iter().any(|(n, _)| n.ends_with(".csv"))
+                    && finished.iter().all(|(_, bytes)| !bytes.is_empty()),
+                "{signal}: {:?}",
+                finished.iter().map(|(n, _)| n).collect::<Vec<_>>()
+            );
+            for absent in ["fig5a", "report.html", "report.md", "claims.json"] {
+                assert!(!out.join(absent).exists(), "{signal}: {absent} was written");
+            }
+        }
     }
 
     /// A sweep of several chunks (64 runs each on one thread) of runs long enough that the
@@ -519,18 +822,9 @@ mod signals {
         for signal in ["-INT", "-TERM"] {
             let out = tmp.path().join(format!("out{signal}"));
             let csv = out.join("runs.csv");
-            let (code, _took, stderr) = interrupt(
-                &[
-                    "sweep".as_ref(),
-                    "-q".as_ref(),
-                    file.as_os_str(),
-                    "--out".as_ref(),
-                    out.as_os_str(),
-                ],
-                signal,
-                || csv.exists(),
-            );
-            assert_eq!(code, Some(130), "{signal}: {stderr}");
+            let (code, took, stderr) =
+                interrupt(&sweep_args(&file, &out, &[]), signal, |_| csv.exists());
+            assert_stopped_promptly(signal, code, took, &stderr);
             assert!(stderr.contains("--resume"), "{stderr}");
             assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
             let rows = fs::read_to_string(&csv).unwrap().lines().count() - 1;
@@ -561,5 +855,174 @@ mod signals {
                 "{signal}: the resumed table differs"
             );
         }
+    }
+}
+
+/// `reproduce --set NAME=VALUE` and `--params` reach `ReproduceParams::set`: every declared
+/// parameter accepts what its documented range allows and refuses the rest (out of range, NaN,
+/// infinities it does not allow, text that is no number) with a message naming it, never a
+/// panic, and a refused value leaves the parameter as it was.
+mod reproduce_params {
+    use larvamech_experiments::{Allowed, ReproduceParams};
+    use proptest::prelude::*;
+
+    /// Texts `allowed` admits (`f` in [0, 1) picks one inside the range).
+    fn inside(allowed: Allowed, f: f64) -> Vec<String> {
+        match allowed {
+            Allowed::Number {
+                lo,
+                lo_included,
+                hi,
+                hi_included,
+            } => {
+                let span = if hi.is_finite() { hi - lo } else { 1e9 };
+                // Strictly inside: neither end, whichever is excluded.
+                let v = lo + (0.001 + 0.998 * f) * span;
+                let mut texts = vec![format!("{v}"), format!("{v:e}"), format!(" {v} ")];
+                if lo_included {
+                    texts.push(format!("{lo}"));
+                }
+                if hi_included {
+                    texts.push(if hi.is_finite() {
+                        format!("{hi}")
+                    } else {
+                        "inf".into()
+                    });
+                }
+                texts
+            }
+            Allowed::Count { lo, hi } => {
+                let k = lo + ((hi - lo) as f64 * f) as usize;
+                vec![lo.to_string(), k.to_string(), hi.to_string()]
+            }
+            Allowed::Scheme => ["euler", "symplectic", "exact"].map(String::from).to_vec(),
+        }
+    }
+
+    /// Texts `allowed` refuses; `f` in [0, 1) picks how far outside, `garbage` is no number.
+    fn outside(allowed: Allowed, f: f64, garbage: &str) -> Vec<String> {
+        let mut texts = vec![
+            garbage.to_string(),
+            String::new(),
+            "1,5".into(),
+            "0x10".into(),
+        ];
+        match allowed {
+            Allowed::Number {
+                lo,
+                lo_included,
+                hi,
+                hi_included,
+            } => {
+                texts.extend(["NaN", "nan", "-inf"].map(String::from));
+                let beyond = |end: f64| (1.0 + f) * end.abs().max(1.0);
+                texts.push(format!("{}", lo - beyond(lo)));
+                if !lo_included {
+                    texts.push(format!("{lo}"));
+                }
+                if hi.is_finite() {
+                    texts.push(format!("{}", hi + beyond(hi)));
+                    texts.push(format!("{:e}", hi * 1e300));
+                    texts.push("inf".into());
+                    if !hi_included {
+                        texts.push(format!("{hi}"));
+                    }
+                } else if !hi_included {
+                    texts.push("inf".into());
+                }
+            }
+            Allowed::Count { lo, hi } => {
+                texts.extend(["-1", "2.5", "1e3", "NaN", "inf"].map(String::from));
+                texts.push((hi + 1 + (f * 1e6) as usize).to_string());
+                texts.push("99999999999999999999999".into());
+                if lo > 0 {
+                    texts.push((lo - 1).to_string());
+                }
+            }
+            Allowed::Scheme => {
+                texts.extend(["1", "Euler", "rk4", "exact "].map(String::from));
+            }
+        }
+        // " exact " trims to a scheme name: not refused.
+        texts.retain(|t| !(allowed == Allowed::Scheme && t == "exact "));
+        texts
+    }
+
+    /// The value `name` holds, as `entries` shows it.
+    fn shown(p: &ReproduceParams, name: &str) -> String {
+        p.entries()
+            .into_iter()
+            .find(|(n, _, _)| *n == name)
+            .map(|(_, v, _)| v)
+            .expect("a declared parameter")
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 64,
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+
+        #[test]
+        fn every_parameter_takes_its_range_and_refuses_the_rest(
+            f in 0.0f64..1.0,
+            garbage in "[a-zA-Z#;=\\[\\] ]{1,16}".prop_filter(
+                "not a number nor a scheme",
+                |g| g.trim().parse::<f64>().is_err()
+                    && !["euler", "symplectic", "exact"].contains(&g.trim()),
+            ),
+        ) {
+            for &name in ReproduceParams::names() {
+                let allowed = ReproduceParams::allowed(name).expect("declared");
+                for text in inside(allowed, f) {
+                    let mut p = ReproduceParams::default();
+                    prop_assert!(
+                        p.set(name, &text).is_ok(),
+                        "{name} = {text:?} is in {allowed} but was refused: {}",
+                        p.set(name, &text).unwrap_err()
+                    );
+                    // The value set is the value written (numbers exactly).
+                    let value = shown(&p, name);
+                    match allowed {
+                        Allowed::Scheme => prop_assert_eq!(value, text.trim()),
+                        _ => prop_assert_eq!(
+                            value.parse::<f64>().unwrap(),
+                            text.trim().parse::<f64>().unwrap(),
+                            "{}", name
+                        ),
+                    }
+                }
+                for text in outside(allowed, f, &garbage) {
+                    let mut p = ReproduceParams::default();
+                    let message = match p.set(name, &text) {
+                        Ok(()) => {
+                            return Err(TestCaseError::fail(format!(
+                                "{name} = {text:?} is outside {allowed} but was accepted"
+                            )));
+                        }
+                        Err(e) => e.to_string(),
+                    };
+                    prop_assert!(
+                        message.starts_with(&format!("{name} = ")),
+                        "the message does not name {}: {}", name, message
+                    );
+                    prop_assert!(
+                        message.contains(&format!("must be {allowed}")),
+                        "the message does not say what is allowed: {}", message
+                    );
+                    prop_assert_eq!(&p, &ReproduceParams::default(), "a refused value changed {}", name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_unknown_name_is_refused_listing_the_known_ones() {
+        let mut p = ReproduceParams::default();
+        let message = p.set("fig5_point", "3").unwrap_err().to_string();
+        assert!(message.contains("fig5_point"), "{message}");
+        assert!(message.contains("unknown parameter"), "{message}");
+        assert!(message.contains("fig5_points"), "{message}");
     }
 }

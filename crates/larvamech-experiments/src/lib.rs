@@ -27,5 +27,5 @@ mod registry;
 pub use claim::Claim;
 pub use error::Error;
 pub use figure::{Figure, Panel, Series, Table};
-pub use params::ReproduceParams;
+pub use params::{Allowed, ReproduceParams};
 pub use registry::{all_figures, figure_ids, run_figure, run_figure_cancellable};
