@@ -365,26 +365,45 @@ fn set_in(node: &mut toml::Value, parts: &[&str], path: &str, value: toml::Value
     }
 }
 
-/// The summary columns of every row, after `run` and the swept parameters.
-const SUMMARY_COLUMNS: [&str; 17] = [
+/// The summary columns before the float ones.
+const LEAD_COLUMNS: [&str; 6] = [
     "status",
     "t_end",
     "steps",
     "events",
     "movements",
     "rest_time",
-    "centre_of_mass_displacement",
-    "kinetic",
-    "elastic",
-    "viscous",
-    "friction",
-    "muscle_work",
-    "drive_work",
-    "initial_energy",
-    "balance_error",
-    "diverged",
-    "divergence_time",
 ];
+
+/// How a float column's value is read from a result.
+type Value = fn(&RunResult) -> f64;
+
+/// The columns of one float each (after [`LEAD_COLUMNS`]): the name, and the value of a result.
+/// [`row_fields`] writes them and [`check_result_fields`] checks them from this one list.
+const FLOAT_COLUMNS: [(&str, Value); 9] = [
+    ("centre_of_mass_displacement", |r| {
+        r.centre_of_mass_displacement
+    }),
+    ("kinetic", |r| r.energy.kinetic),
+    ("elastic", |r| r.energy.elastic),
+    ("viscous", |r| r.energy.viscous),
+    ("friction", |r| r.energy.friction),
+    ("muscle_work", |r| r.energy.muscle_work),
+    ("drive_work", |r| r.energy.drive_work),
+    ("initial_energy", |r| r.energy.initial),
+    ("balance_error", |r| r.energy.balance_error),
+];
+
+/// The summary columns after the float ones.
+const TAIL_COLUMNS: [&str; 2] = ["diverged", "divergence_time"];
+
+/// The summary columns of every row, after `run` and the swept parameters.
+fn summary_columns() -> impl Iterator<Item = &'static str> {
+    LEAD_COLUMNS
+        .into_iter()
+        .chain(FLOAT_COLUMNS.iter().map(|(name, _)| *name))
+        .chain(TAIL_COLUMNS)
+}
 
 /// A finished run as table fields (text, exactly as written).
 fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
@@ -395,7 +414,6 @@ fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
             .zip(&plan.runs[k])
             .map(|(a, &i)| value_text(&a.values[i])),
     );
-    let e = &r.energy;
     let (status, diverged, when) = match &r.termination {
         Termination::Completed => ("completed", "false", String::new()),
         Termination::AtRest => ("at_rest", "false", String::new()),
@@ -409,19 +427,7 @@ fn row_fields(k: usize, plan: &Plan, r: &RunResult) -> Vec<String> {
     f.push(r.events.to_string());
     f.push(r.movements().to_string());
     f.push(r.rest_time.map(number).unwrap_or_default());
-    for v in [
-        r.centre_of_mass_displacement,
-        e.kinetic,
-        e.elastic,
-        e.viscous,
-        e.friction,
-        e.muscle_work,
-        e.drive_work,
-        e.initial,
-        e.balance_error,
-    ] {
-        f.push(number(v));
-    }
+    f.extend(FLOAT_COLUMNS.iter().map(|(_, value)| number(value(r))));
     f.push(diverged.into());
     f.push(when);
     f
@@ -441,7 +447,7 @@ fn value_text(v: &toml::Value) -> String {
 pub fn header(plan: &Plan) -> Vec<String> {
     std::iter::once("run".to_string())
         .chain(plan.axes.iter().map(|a| a.path.clone()))
-        .chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string()))
+        .chain(summary_columns().map(String::from))
         .collect()
 }
 
@@ -557,13 +563,12 @@ fn existing_rows(dir: &Path, header: &[String], plan: &Plan) -> Result<Vec<Vec<S
     Ok(rows)
 }
 
-/// Checks the summary fields of a row (in [`SUMMARY_COLUMNS`] order) as [`row_fields`] writes
+/// Checks the summary fields of a row (in [`summary_columns`] order) as [`row_fields`] writes
 /// them; the error names the column.
 fn check_result_fields(f: &[String]) -> std::result::Result<(), (&'static str, String)> {
     let col = |name: &'static str| {
-        let i = SUMMARY_COLUMNS
-            .iter()
-            .position(|c| *c == name)
+        let i = summary_columns()
+            .position(|c| c == name)
             .expect("a summary column");
         (name, f[i].as_str())
     };
@@ -608,17 +613,7 @@ fn check_result_fields(f: &[String]) -> std::result::Result<(), (&'static str, S
     if !rest.is_empty() {
         canonical(name, rest, true)?;
     }
-    for name in [
-        "centre_of_mass_displacement",
-        "kinetic",
-        "elastic",
-        "viscous",
-        "friction",
-        "muscle_work",
-        "drive_work",
-        "initial_energy",
-        "balance_error",
-    ] {
+    for (name, _) in FLOAT_COLUMNS {
         let (name, v) = col(name);
         canonical(name, v, !diverged)?;
         // Kinetic energy and a relative error cannot be negative.

@@ -1,17 +1,11 @@
 //! The real `larvamech` binary, run in temporary directories as a user would run it.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{examples, larvamech, stderr_of};
 use predicates::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
-
-fn larvamech() -> Command {
-    Command::cargo_bin("larvamech").unwrap()
-}
-
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
 
 /// A short version of the Fig. 4A example, so the tests stay quick.
 const SHORT_WAVE: &str = r#"
@@ -31,9 +25,7 @@ record_every = 10
 "#;
 
 fn write_config(dir: &Path, text: &str) -> PathBuf {
-    let path = dir.join("config.toml");
-    fs::write(&path, text).unwrap();
-    path
+    common::write(dir, "config.toml", text)
 }
 
 /// Runs a config that must be refused and returns its stderr.
@@ -49,7 +41,7 @@ fn refused(text: &str) -> String {
         .assert()
         .failure()
         .code(2);
-    let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+    let stderr = stderr_of(&assert);
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(
         !out.exists() || fs::read_dir(&out).unwrap().next().is_none(),

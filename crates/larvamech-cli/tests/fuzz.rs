@@ -9,6 +9,8 @@
 //! `LARVAMECH_FUZZ_TIMEOUT` is the limit per case in seconds (default 20: the CI machine is
 //! shared). A failing case is printed, shrunk, with the file's text.
 
+mod common;
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError};
 use std::path::Path;
@@ -50,7 +52,7 @@ struct Outcome {
 
 /// Runs the binary with `args` in `dir`, killing it after the time limit.
 fn run_bin(dir: &Path, args: &[&str]) -> Outcome {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_larvamech"))
+    let mut child = Command::new(common::bin())
         .args(args)
         .current_dir(dir)
         .env("RAYON_NUM_THREADS", "1")
@@ -374,7 +376,7 @@ fn sweep_table() -> impl Strategy<Value = String> {
 
 /// An example file with its duration cut short, then mutated byte-wise.
 fn mutated_example() -> impl Strategy<Value = Vec<u8>> {
-    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let examples = common::examples();
     let mut texts: Vec<Vec<u8>> = std::fs::read_dir(&examples)
         .expect("examples/")
         .flatten()

@@ -1,13 +1,11 @@
 //! Faults a user meets: a full disk, an unwritable directory, files of a killed process, a
 //! resumed table that is not this sweep's, a huge line in a config, result file modes.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{larvamech, stderr_of, temporaries, write};
 use std::fs;
 use std::path::{Path, PathBuf};
-
-fn larvamech() -> Command {
-    Command::cargo_bin("larvamech").unwrap()
-}
 
 const SHORT: &str = r#"
 [friction]
@@ -21,28 +19,6 @@ dt = 1e-3
 t_end = 2.0
 record_every = 1
 "#;
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    fs::write(&path, text).unwrap();
-    path
-}
-
-fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
-    String::from_utf8(a.get_output().stderr.clone()).unwrap()
-}
-
-/// Names in `dir` that are temporaries of ours.
-fn temporaries(dir: &Path) -> Vec<String> {
-    fs::read_dir(dir)
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(".larvamech-tmp-"))
-                .collect()
-        })
-        .unwrap_or_default()
-}
 
 /// A size-limited tmpfs, unmounted on drop; `None` where mounting is not allowed.
 struct Tmpfs(PathBuf);
@@ -184,7 +160,7 @@ fn result_files_get_the_mode_the_umask_gives() {
     let tmp = tempfile::tempdir().unwrap();
     let config = write(tmp.path(), "c.toml", SHORT);
     let out = tmp.path().join("out");
-    let bin = assert_cmd::cargo::cargo_bin("larvamech");
+    let bin = common::bin();
     for (umask, mode) in [("022", 0o644), ("077", 0o600)] {
         let status = std::process::Command::new("sh")
             .arg("-c")
@@ -484,7 +460,7 @@ mod signals {
         signal: &str,
         ready: impl Fn(Duration) -> bool,
     ) -> (Option<i32>, Duration, String) {
-        let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("larvamech"))
+        let mut child = std::process::Command::new(common::bin())
             .args(args)
             .env("RAYON_NUM_THREADS", "1")
             .stdin(std::process::Stdio::null())
@@ -526,27 +502,6 @@ mod signals {
             std::thread::sleep(Duration::from_millis(5));
         };
         (status.code(), sent.elapsed(), reader.join().unwrap())
-    }
-
-    /// Every temporary of ours under `dir`, in any subdirectory.
-    fn temporaries_under(dir: &Path) -> Vec<PathBuf> {
-        let mut found = Vec::new();
-        let mut stack = vec![dir.to_path_buf()];
-        while let Some(d) = stack.pop() {
-            for e in fs::read_dir(&d).into_iter().flatten().flatten() {
-                let path = e.path();
-                if path.is_dir() {
-                    stack.push(path);
-                } else if e
-                    .file_name()
-                    .to_string_lossy()
-                    .starts_with(".larvamech-tmp-")
-                {
-                    found.push(path);
-                }
-            }
-        }
-        found
     }
 
     /// The files of `dir` (not recursive), by name, with their bytes.
@@ -610,9 +565,9 @@ mod signals {
             assert_stopped_promptly(signal, code, took, &stderr);
             assert!(stderr.contains("interrupted"), "{signal}: {stderr}");
             assert!(
-                temporaries_under(&out).is_empty(),
+                temporaries(&out).is_empty(),
                 "{signal}: {:?}",
-                temporaries_under(&out)
+                temporaries(&out)
             );
             // Nothing of the stopped run was written: the previous run's files are intact.
             assert!(files(&out) == before, "{signal}: the directory changed");
@@ -684,9 +639,9 @@ mod signals {
                 "{signal}: {stderr}"
             );
             assert!(
-                temporaries_under(&out).is_empty(),
+                temporaries(&out).is_empty(),
                 "{signal}: {:?}",
-                temporaries_under(&out)
+                temporaries(&out)
             );
             // A valid partial table: the first four rows of the whole sweep's, as they are there.
             let partial = fs::read_to_string(out.join("runs.csv")).unwrap();
@@ -746,7 +701,7 @@ mod signals {
             stderr.contains("holds the 0 finished runs of 8"),
             "{stderr}"
         );
-        assert!(temporaries_under(&out).is_empty());
+        assert!(temporaries(&out).is_empty());
         let partial = fs::read_to_string(out.join("runs.csv")).unwrap();
         assert_eq!(partial.lines().count(), 1, "only the header: {partial}");
         resume(&file, &out, &[]);
@@ -788,9 +743,9 @@ mod signals {
             );
             assert_stopped_promptly(signal, code, took, &stderr);
             assert!(
-                temporaries_under(&out).is_empty(),
+                temporaries(&out).is_empty(),
                 "{signal}: {:?}",
-                temporaries_under(&out)
+                temporaries(&out)
             );
             let finished = files(&done);
             assert!(

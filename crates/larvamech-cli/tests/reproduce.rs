@@ -1,6 +1,8 @@
 //! `larvamech reproduce` on reduced grids: files, report, claims, determinism.
 
-use assert_cmd::Command;
+mod common;
+
+use common::larvamech;
 use predicates::prelude::*;
 use std::fs;
 use std::path::Path;
@@ -33,8 +35,7 @@ const REDUCED: &[&str] = &[
 ];
 
 fn reproduce(out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("reproduce")
         .arg("--out")
         .arg(out)
@@ -253,8 +254,7 @@ fn set_values_are_checked_against_their_ranges_before_any_work() {
             args.push(part);
         }
         let out = tmp.path().join(format!("case{k}"));
-        Command::cargo_bin("larvamech")
-            .unwrap()
+        larvamech()
             .arg("reproduce")
             .arg("--out")
             .arg(&out)
@@ -273,8 +273,7 @@ fn set_values_are_checked_against_their_ranges_before_any_work() {
 #[test]
 fn set_values_are_checked_against_each_other_once_all_are_set() {
     let tmp = tempfile::tempdir().unwrap();
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("reproduce")
         .arg("fig3b")
         .arg("--quiet")
@@ -312,8 +311,7 @@ fn convergence_errors_name_the_flag_and_the_value_given() {
     ];
     for (k, (args, message)) in cases.iter().enumerate() {
         let out = tmp.path().join(format!("c{k}"));
-        Command::cargo_bin("larvamech")
-            .unwrap()
+        larvamech()
             .arg("convergence")
             .arg("--out")
             .arg(&out)

@@ -3,6 +3,8 @@
 //! Each test starts its own server on a free port (`--port 0`; the port is read from the line
 //! it prints) with the limits it needs, and kills it at the end.
 
+mod common;
+
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Child, Command, Stdio};
@@ -21,12 +23,8 @@ impl Drop for Server {
     }
 }
 
-fn bin() -> std::path::PathBuf {
-    assert_cmd::cargo::cargo_bin("larvamech")
-}
-
 fn start(args: &[&str]) -> Server {
-    let mut child = Command::new(bin())
+    let mut child = Command::new(common::bin())
         .args(["serve", "--port", "0"])
         .args(args)
         .stdout(Stdio::piped())
@@ -93,10 +91,13 @@ fn post_json(url: &str, body: &Value) -> (u16, Value) {
 }
 
 fn example(name: &str) -> (String, Value) {
-    let path = format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = common::examples().join(name);
     let text = std::fs::read_to_string(&path).unwrap();
     let value: toml::Value = toml::from_str(&text).unwrap();
-    (path, serde_json::to_value(value).unwrap())
+    (
+        path.display().to_string(),
+        serde_json::to_value(value).unwrap(),
+    )
 }
 
 /// A short Fig. 6 run (feedback, friction, saturation): the JSON config and its TOML file.
@@ -162,7 +163,7 @@ fn a_run_answers_with_the_summary_larvamech_run_writes() {
     assert_eq!(status, 200, "{out}");
 
     let out_dir = dir.path().join("out");
-    let cli = Command::new(bin())
+    let cli = Command::new(common::bin())
         .args([
             "run",
             path.to_str().unwrap(),
@@ -266,7 +267,7 @@ fn bad_input_is_a_400_naming_the_field_with_the_cli_message() {
         .replace("gamma = 0.9", "gamma = -1.0");
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text).unwrap();
-    let cli = Command::new(bin())
+    let cli = Command::new(common::bin())
         .args([
             "run",
             bad.to_str().unwrap(),
@@ -438,7 +439,7 @@ fn a_sweep_streams_the_rows_larvamech_sweep_writes() {
     std::fs::write(&file, std::fs::read_to_string(&path).unwrap() + sweep_table).unwrap();
     let out = dir.path().join("sweep-out");
     assert!(
-        Command::new(bin())
+        Command::new(common::bin())
             .args([
                 "sweep",
                 file.to_str().unwrap(),

@@ -1,6 +1,8 @@
 //! `larvamech sweep`: rows in order, resume, thread-count independence, bad sweep files.
 
-use assert_cmd::Command;
+mod common;
+
+use common::larvamech;
 use predicates::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -18,14 +20,11 @@ t_end = 5.0
 "#;
 
 fn write(dir: &Path, sweep: &str) -> PathBuf {
-    let path = dir.join("sweep.toml");
-    fs::write(&path, format!("{BASE}\n[sweep]\n{sweep}")).unwrap();
-    path
+    common::write(dir, "sweep.toml", &format!("{BASE}\n[sweep]\n{sweep}"))
 }
 
 fn sweep(file: &Path, out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("sweep")
         .arg(file)
         .arg("--out")
@@ -100,8 +99,7 @@ fn grid_rows_come_in_order_with_their_parameters_and_summaries() {
     )
     .unwrap();
     let run_out = tmp.path().join("single");
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("run")
         .arg(&single)
         .arg("--out")
@@ -306,8 +304,7 @@ fn scheme_can_be_swept_and_exact_rows_count_events() {
     )
     .unwrap();
     let one = tmp.path().join("one");
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .args(["run", "--quiet", "--out"])
         .arg(&one)
         .arg(&config)
