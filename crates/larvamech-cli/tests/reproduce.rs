@@ -1,6 +1,8 @@
 //! `larvamech reproduce` on reduced grids: files, report, claims, determinism.
 
-use assert_cmd::Command;
+mod common;
+
+use common::larvamech;
 use predicates::prelude::*;
 use std::fs;
 use std::path::Path;
@@ -53,8 +55,7 @@ const REDUCED: &[&str] = &[
 ];
 
 fn reproduce(out: &Path, extra: &[&str], threads: &str) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("reproduce")
         .arg("--out")
         .arg(out)
@@ -296,8 +297,7 @@ fn set_values_are_checked_against_their_ranges_before_any_work() {
             args.push(part);
         }
         let out = tmp.path().join(format!("case{k}"));
-        Command::cargo_bin("larvamech")
-            .unwrap()
+        larvamech()
             .arg("reproduce")
             .arg("--out")
             .arg(&out)
@@ -316,8 +316,7 @@ fn set_values_are_checked_against_their_ranges_before_any_work() {
 #[test]
 fn set_values_are_checked_against_each_other_once_all_are_set() {
     let tmp = tempfile::tempdir().unwrap();
-    Command::cargo_bin("larvamech")
-        .unwrap()
+    larvamech()
         .arg("reproduce")
         .arg("fig3b")
         .arg("--quiet")
@@ -355,8 +354,7 @@ fn convergence_errors_name_the_flag_and_the_value_given() {
     ];
     for (k, (args, message)) in cases.iter().enumerate() {
         let out = tmp.path().join(format!("c{k}"));
-        Command::cargo_bin("larvamech")
-            .unwrap()
+        larvamech()
             .arg("convergence")
             .arg("--out")
             .arg(&out)

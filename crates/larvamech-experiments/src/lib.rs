@@ -28,6 +28,6 @@ mod registry;
 pub use claim::Claim;
 pub use error::Error;
 pub use figure::{Figure, Panel, Series, Table};
-pub use params::ReproduceParams;
+pub use params::{Allowed, ReproduceParams};
 pub use readings::{GainChoice, LINKS, LedgerNorm, NumList, ReadingVerdict, half_maximum_width};
 pub use registry::{Reproduction, all_figures, figure_ids, run_figure, run_figure_cancellable};
