@@ -39,6 +39,29 @@ fn crawling() -> Model {
     Model::new(p).unwrap()
 }
 
+/// The driven body of #15 (and of `bench/baseline.c`): the 11-node ring with the paper's
+/// friction (γ = 0.9, γ_fb = 0.4, γ_ks = 0.1), damping `zeta`, driven on the tail by
+/// `F cos(ωt + φ)`.
+fn driven(zeta: f64, amplitude: f64, omega: f64, phase: f64) -> Model {
+    let mut p = ModelParams::default();
+    p.friction.gamma_fb = 0.4;
+    p.zeta = zeta;
+    p.drives = vec![Drive {
+        nodes: vec![0],
+        amplitude,
+        omega,
+        phase,
+    }];
+    Model::new(p).unwrap()
+}
+
+/// The frictionless ring of `model(11, 0.01)` with its middle node pinned.
+fn pinned() -> Model {
+    let mut p = model(11, 0.01).params().clone();
+    p.body.pinned = vec![5];
+    Model::new(p).unwrap()
+}
+
 fn start(m: &Model) -> State {
     let n = m.nodes();
     let mut x = vec![0.0; n];
@@ -64,6 +87,21 @@ fn one_body(c: &mut Criterion) {
         let s = start(&m);
         g.throughput(Throughput::Elements(STEPS));
         g.bench_with_input(BenchmarkId::new("symplectic_steps", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(
+                    run(&m, &Passive, s.clone(), settings(), &mut NoRecord)
+                        .unwrap()
+                        .steps,
+                )
+            })
+        });
+    }
+    for (name, m) in [
+        ("driven_steps", driven(0.1, 1.0, 1.0, 0.0)),
+        ("pinned_steps", pinned()),
+    ] {
+        let s = start(&m);
+        g.bench_with_input(BenchmarkId::new(name, 11), &11, |b, _| {
             b.iter(|| {
                 black_box(
                     run(&m, &Passive, s.clone(), settings(), &mut NoRecord)
@@ -126,6 +164,27 @@ fn batched(c: &mut Criterion) {
             let states: Vec<State> = models.iter().map(start).collect();
             g.bench_with_input(
                 BenchmarkId::new("crawling_one_core_n11", bodies),
+                &bodies,
+                |b, _| {
+                    b.iter(|| {
+                        black_box(run_batch(&refs, &ctrls, &states, settings()).unwrap().len())
+                    })
+                },
+            );
+        }
+        if n == 11 && bodies == 512 {
+            // Driven bodies, each its own damping (ζ from 0 to 0.5), frequency and phase.
+            let models: Vec<Model> = (0..bodies)
+                .map(|k| {
+                    let f = k as f64 / (bodies - 1) as f64;
+                    driven(0.5 * f, 1.0, 0.5 + f, 0.01 * k as f64)
+                })
+                .collect();
+            let refs: Vec<&Model> = models.iter().collect();
+            let ctrls: Vec<&dyn Controller> = vec![&Passive; bodies];
+            let states: Vec<State> = models.iter().map(start).collect();
+            g.bench_with_input(
+                BenchmarkId::new("driven_one_core_n11", bodies),
                 &bodies,
                 |b, _| {
                     b.iter(|| {

@@ -1,4 +1,7 @@
-//! The batched engine gives, bit for bit, what the one-body path gives.
+//! The batched engine gives, bit for bit, what the one-body path gives (which, for a `ring` or
+//! `open` body of up to 32 nodes on a CPU with AVX-512, is the compact path with its nodes in
+//! vector lanes): passive and feedback bodies, pinned nodes, any number of drives, each body its
+//! own amplitudes, frequencies and phases.
 
 mod common;
 use common::*;
@@ -70,7 +73,7 @@ fn compare(
     stop_at_rest: bool,
     cases: &[Case],
     with_drive: bool,
-) -> Result<(), String> {
+) -> Result<Vec<RunResult>, String> {
     let n = 11;
     let models: Vec<Model> = cases
         .iter()
@@ -79,12 +82,21 @@ fn compare(
             p.muscle_limit = c.d;
             if with_drive {
                 let (amplitude, omega, phase) = c.drive.unwrap_or((0.5, 1.0, 0.0));
-                p.drives = vec![Drive {
-                    nodes: vec![0, 5],
-                    amplitude,
-                    omega,
-                    phase,
-                }];
+                // Two drives, overlapping on node 5: each node's force is their sum.
+                p.drives = vec![
+                    Drive {
+                        nodes: vec![0, 5],
+                        amplitude,
+                        omega,
+                        phase,
+                    },
+                    Drive {
+                        nodes: vec![5, 9],
+                        amplitude: 0.3 * amplitude,
+                        omega: 2.7 * omega,
+                        phase: 1.0 - phase,
+                    },
+                ];
             }
             Model::new(p).unwrap()
         })
@@ -130,7 +142,7 @@ fn compare(
         .unwrap();
         same(&batch[k], &one).map_err(|e| format!("body {k} ({:?}): {e}", cases[k]))?;
     }
-    Ok(())
+    Ok(batch)
 }
 
 proptest! {
@@ -142,10 +154,9 @@ proptest! {
         topology in prop::sample::select(Topology::ALL.to_vec()),
         scheme in prop::sample::select(Scheme::FIXED_STEP.to_vec()),
         stop_at_rest in any::<bool>(),
-        pin in any::<bool>(),
+        pinned in prop::sample::select(vec![vec![], vec![3], vec![3, 7]]),
         with_drive in any::<bool>(),
     ) {
-        let pinned = if pin { vec![3] } else { vec![] };
         let stop = stop_at_rest && !with_drive;
         compare(topology, pinned, scheme, stop, &cases, with_drive).map_err(TestCaseError::fail)?;
     }
@@ -261,4 +272,36 @@ fn lanes_freed_by_resting_bodies_take_the_next_ones() {
     )
     .unwrap();
     compare(Topology::Rigid, vec![], Scheme::Euler, true, &cases, false).unwrap();
+}
+
+#[test]
+fn driven_bodies_loaded_at_any_step_match() {
+    // Bodies that diverge early free their lanes, and the next driven bodies start there at
+    // another step of the chunk's loop: each lane's drive is anchored at its own step count.
+    let cases: Vec<Case> = (0..20)
+        .map(|k| Case {
+            // Every third body undamped under strong feedback: it diverges.
+            zeta: if k % 3 == 0 { 0.0 } else { 0.03 * k as f64 },
+            friction: paper_friction(0.4),
+            beta: (k % 3 == 0).then_some(80.0 + k as f64),
+            d: f64::INFINITY,
+            compression: if k % 3 == 0 {
+                2.0
+            } else {
+                0.5 + 0.05 * k as f64
+            },
+            drive: Some((0.2 + 0.05 * k as f64, 0.3 + 0.2 * k as f64, 0.1 * k as f64)),
+        })
+        .collect();
+    for topology in [Topology::Ring, Topology::Open, Topology::Rigid] {
+        let results = compare(topology, vec![4], Scheme::Symplectic, false, &cases, true).unwrap();
+        let diverged = results
+            .iter()
+            .filter(|r| matches!(r.termination, Termination::Diverged(_)))
+            .count();
+        assert!(
+            (1..cases.len()).contains(&diverged),
+            "{topology}: {diverged} bodies diverged"
+        );
+    }
 }

@@ -21,6 +21,7 @@ use crate::error::ParamError;
 use crate::integrators::Scheme;
 use crate::integrators::kernel::{self, Accumulators, Coefficients, Rows, Shape, muscles};
 use crate::laws::Band;
+use crate::laws::drive::{self, ANCHOR_EVERY, Phasor, Turn, Wave};
 use crate::ledger::{Ledger, Tally};
 use crate::model::{Model, State, first_non_finite};
 use crate::run::{NoRecord, RunResult, RunSettings, Simulation, Termination, check_state};
@@ -318,14 +319,15 @@ struct Chunk<'a, L: Eight> {
     settings: RunSettings,
     ctx: L::Ctx,
     shape: Shape,
-    drive_nodes: Vec<Vec<usize>>,
     /// Each lane's coefficients, as `Coefficients::of` gives them for its body.
     k: Coefficients<L>,
     /// Whether any lane has had strain-rate feedback (the others have `u = 0`).
     feedback: bool,
-    drive_amplitude: Vec<L>,
-    drive_omega: Vec<L>,
-    drive_phase: Vec<L>,
+    /// Each drive of each lane (`laws::drive`), its turn per step, and its phasor at the
+    /// lane's step count (set when a block starts, turned and re-anchored as it runs).
+    waves: Vec<[Wave; LANES]>,
+    turns: Vec<Turn<L>>,
+    phasors: Vec<Phasor<L>>,
     /// The state and running counts now, and after the step being taken.
     now: Rows<L>,
     next: Rows<L>,
@@ -396,7 +398,6 @@ impl<'a, L: Eight> Chunk<'a, L> {
             models: [None; LANES],
             settings,
             ctx,
-            drive_nodes: first.drives().iter().map(|d| d.nodes.clone()).collect(),
             k: Coefficients {
                 ctx,
                 h: L::splat(ctx, settings.dt),
@@ -414,9 +415,21 @@ impl<'a, L: Eight> Chunk<'a, L> {
                 any_stick: false,
             },
             feedback: false,
-            drive_amplitude: vec![zero; drives],
-            drive_omega: vec![zero; drives],
-            drive_phase: vec![zero; drives],
+            waves: vec![[Wave::ZERO; LANES]; drives],
+            turns: vec![
+                Turn {
+                    cos: zero,
+                    sin: zero
+                };
+                drives
+            ],
+            phasors: vec![
+                Phasor {
+                    cos: zero,
+                    sin: zero
+                };
+                drives
+            ],
             now: Rows::zeros(&shape, ctx),
             next: Rows::zeros(&shape, ctx),
             drive: vec![zero; shape.n],
@@ -465,9 +478,7 @@ impl<'a, L: Eight> Chunk<'a, L> {
         self.set_coefficients(l, &c);
         self.feedback |= c.feedback;
         for (d, drive) in model.drives().iter().enumerate() {
-            put(&mut self.drive_amplitude[d], ctx, l, drive.amplitude);
-            put(&mut self.drive_omega[d], ctx, l, drive.omega);
-            put(&mut self.drive_phase[d], ctx, l, drive.phase);
+            self.set_wave(l, d, Wave::from(drive));
         }
         let tally = Tally::open(model, initial);
         self.opened[l] = tally.ledger;
@@ -503,13 +514,70 @@ impl<'a, L: Eight> Chunk<'a, L> {
             }
         }
         self.set_coefficients(l, &Coefficients::zero());
-        for d in 0..self.drive_nodes.len() {
-            put(&mut self.drive_amplitude[d], ctx, l, 0.0);
-            put(&mut self.drive_omega[d], ctx, l, 0.0);
-            put(&mut self.drive_phase[d], ctx, l, 0.0);
+        for d in 0..self.waves.len() {
+            self.set_wave(l, d, Wave::ZERO);
         }
         L::set(&mut self.live, l, false);
         self.models[l] = None;
+    }
+
+    /// Sets drive `d` of lane `l` to `w`, and its turn.
+    fn set_wave(&mut self, l: usize, d: usize, w: Wave) {
+        let turn = w.turn(self.settings.dt);
+        self.waves[d][l] = w;
+        put(&mut self.turns[d].cos, self.ctx, l, turn.cos);
+        put(&mut self.turns[d].sin, self.ctx, l, turn.sin);
+    }
+
+    /// Every drive's phasor at each lane's step count (`Phasor::at`), and the steps left to
+    /// each lane's next anchor.
+    fn sync_phasors(&mut self) -> L {
+        let (ctx, h) = (self.ctx, self.settings.dt);
+        let (steps, origin) = (self.steps.to_array(), self.origin.to_array());
+        for (d, waves) in self.waves.iter().enumerate() {
+            let turns = (self.turns[d].cos.to_array(), self.turns[d].sin.to_array());
+            let p: [Phasor<f64>; LANES] = std::array::from_fn(|l| {
+                let turn = Turn {
+                    cos: turns.0[l],
+                    sin: turns.1[l],
+                };
+                Phasor::at(&waves[l], &turn, origin[l], h, steps[l] as u64)
+            });
+            self.phasors[d] = Phasor {
+                cos: L::from_array(ctx, std::array::from_fn(|l| p[l].cos)),
+                sin: L::from_array(ctx, std::array::from_fn(|l| p[l].sin)),
+            };
+        }
+        L::from_array(
+            ctx,
+            std::array::from_fn(|l| (ANCHOR_EVERY - steps[l] as u64 % ANCHOR_EVERY) as f64),
+        )
+    }
+
+    /// The drives' phasors anchored afresh on the lanes of `due`, at their step counts.
+    #[cold]
+    #[inline(never)]
+    fn anchor(
+        (ctx, h): (L::Ctx, f64),
+        waves: &[[Wave; LANES]],
+        phasors: &mut [Phasor<L>],
+        (steps, origin): (L, L),
+        due: L::Mask,
+    ) {
+        let (steps, origin) = (steps.to_array(), origin.to_array());
+        for (d, waves) in waves.iter().enumerate() {
+            let (mut cos, mut sin) = (phasors[d].cos.to_array(), phasors[d].sin.to_array());
+            for l in 0..LANES {
+                if L::get(due, l) {
+                    let p = Phasor::at_step(&waves[l], origin[l], h, steps[l]);
+                    (cos[l], sin[l]) = (p.cos, p.sin);
+                }
+            }
+            phasors[d] = Phasor {
+                cos: L::from_array(ctx, cos),
+                sin: L::from_array(ctx, sin),
+            };
+        }
     }
 
     /// Steps every live lane until one needs attention (or `cancel` is set: it is looked at
@@ -522,6 +590,12 @@ impl<'a, L: Eight> Chunk<'a, L> {
         let stop_at_rest = L::flag(ctx, self.settings.stop_at_rest);
         let (h, live, origin) = (self.k.h, self.live, self.origin);
         let (mut steps, mut rest_since) = (self.steps, self.rest_since);
+        let drives = !self.waves.is_empty();
+        let (k_anchor, mut until_anchor) = if drives {
+            (L::splat(ctx, ANCHOR_EVERY as f64), self.sync_phasors())
+        } else {
+            (zero, zero)
+        };
         // The two row sets trade places by reference each step; `flipped` says whether they
         // have to trade back at the end.
         let (mut now, mut next) = (&mut self.now, &mut self.next);
@@ -530,23 +604,16 @@ impl<'a, L: Eight> Chunk<'a, L> {
         let mut until_poll = every;
         let stop = loop {
             let t = origin + steps * h;
-            for (d, nodes) in self.drive_nodes.iter().enumerate() {
+            // The drives at each lane's step, added on their nodes in the model's order
+            // (`FixedStep::pass`).
+            for nodes in &self.shape.drive_nodes {
                 for &i in nodes {
                     self.drive[i] = zero;
                 }
-                let (amp, omega, phase, time) = (
-                    self.drive_amplitude[d].to_array(),
-                    self.drive_omega[d].to_array(),
-                    self.drive_phase[d].to_array(),
-                    t.to_array(),
-                );
-                // std's cos, lane by lane, so that the force is `Drive::force`'s to the bit.
-                let f = L::from_array(
-                    ctx,
-                    std::array::from_fn(|l| amp[l] * (omega[l] * time[l] + phase[l]).cos()),
-                );
+            }
+            for (nodes, p) in self.shape.drive_nodes.iter().zip(&self.phasors) {
                 for &i in nodes {
-                    self.drive[i] = self.drive[i] + f;
+                    self.drive[i] = self.drive[i] + p.cos;
                 }
             }
             let (shape, k, drive) = (&self.shape, &self.k, &self.drive);
@@ -581,6 +648,26 @@ impl<'a, L: Eight> Chunk<'a, L> {
             std::mem::swap(&mut now, &mut next);
             flipped = !flipped;
             steps = steps + L::select(live, one, zero);
+            if drives {
+                // Each phasor one step on (`Phasor::next`): turned, or anchored where the lane's
+                // new step count is a multiple of ANCHOR_EVERY. (Lanes without a body turn and
+                // anchor zeros.)
+                for (p, r) in self.phasors.iter_mut().zip(&self.turns) {
+                    *p = drive::turn(*p, *r);
+                }
+                until_anchor = until_anchor - one;
+                let due = until_anchor.eq(zero);
+                if L::any(due) {
+                    Self::anchor(
+                        (ctx, self.settings.dt),
+                        &self.waves,
+                        &mut self.phasors,
+                        (steps, origin),
+                        due,
+                    );
+                    until_anchor = L::select(due, k_anchor, until_anchor);
+                }
+            }
         };
         if flipped {
             std::mem::swap(&mut self.now, &mut self.next);

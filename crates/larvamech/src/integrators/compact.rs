@@ -1,7 +1,12 @@
 //! One body with its nodes in the lanes of AVX-512 registers: the fixed step of `src/kernel.rs`
-//! for the common body (`ring` or `open`, 2–32 nodes, nothing pinned or driven, passive or
-//! strain-rate feedback), where a step is a few dozen vector instructions and the whole run
-//! between two samples stays in registers.
+//! for the common body (`ring` or `open`, 2–32 nodes, passive or strain-rate feedback, with any
+//! pinned nodes and any drives), where a step is a few dozen vector instructions and the whole
+//! run between two samples stays in registers.
+//!
+//! A pinned node is a lane whose friction table is replaced by "no acceleration, not sliding",
+//! as the kernel's `still`; a driven node's force gets the sum of its drives' values, which
+//! come from the drive clock (`laws::drive`) one scalar phasor per drive, broadcast into the
+//! lanes of the drive's nodes. A body with neither runs a loop without those selects.
 //!
 //! Node `i` is lane `i % 8` of register `i / 8` of `R = ⌈N / 8⌉` registers (lanes `N..8R` are
 //! padding that stays zero).
@@ -19,6 +24,7 @@
 //! head is in it), so each permutation is one two-register instruction per register.
 
 use super::kernel::{Coefficients, Rows, Shape, muscles};
+use crate::laws::drive::Clock;
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::first_non_finite;
@@ -150,6 +156,17 @@ impl<const R: usize> Not for Flags<R> {
 }
 
 impl<const R: usize> Flags<R> {
+    /// Lane `i` set where bit `i` of `bits` is.
+    #[inline(always)]
+    fn from_bits(s: V4, bits: u32) -> Self {
+        let mut out = [Z8::flag(s, false); R];
+        for (r, k) in out.iter_mut().enumerate() {
+            for l in 0..8 {
+                Z8::set(k, l, bits >> (8 * r + l) & 1 == 1);
+            }
+        }
+        Flags(out)
+    }
     #[inline(always)]
     fn any(self) -> bool {
         let mut any = false;
@@ -246,6 +263,16 @@ struct Body<const R: usize> {
     friction: Pair<R>,
     viscous: Pair<R>,
     muscle: Pair<R>,
+    drive: Pair<R>,
+}
+
+/// Which lanes are pinned and driven, as masks.
+#[derive(Clone, Copy)]
+struct Nodes<const R: usize> {
+    /// Lanes the friction table sees (not pinned).
+    free: Flags<R>,
+    /// Lanes driven by at least one drive.
+    driven: Flags<R>,
 }
 
 /// The per-lane coefficients, broadcast.
@@ -273,6 +300,12 @@ struct Stepped<const R: usize> {
 pub(crate) struct Compact {
     v4: V4,
     n: usize,
+    /// No node pinned or driven: the loop without their selects.
+    plain: bool,
+    /// Bit `i`: node `i` is pinned; is driven; is driven by each drive.
+    pinned: u32,
+    driven: u32,
+    drives: Vec<u32>,
     /// Lane permutations: the lane each lane takes.
     next: [u64; MAX_NODES],
     prev: [u64; MAX_NODES],
@@ -298,30 +331,32 @@ struct Job<'a> {
     target: u64,
     stop_at_rest: bool,
     tally: &'a mut Tally,
+    clock: &'a mut Clock,
 }
 
 /// [`run_in`] on `R` registers, as a function object whose call is inlined into
 /// `vectorize`'s AVX-512 function (a closure's body was not, and every intrinsic became a call).
-struct Run<'a, const R: usize, const EULER: bool, const MUSCLES: u8>(Job<'a>);
+struct Run<'a, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(Job<'a>);
 
-impl<const R: usize, const EULER: bool, const MUSCLES: u8> pulp::NullaryFnOnce
-    for Run<'_, R, EULER, MUSCLES>
+impl<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool> pulp::NullaryFnOnce
+    for Run<'_, R, EULER, MUSCLES, PLAIN>
 {
     type Output = Ended;
     #[inline(always)]
     fn call(self) -> Ended {
-        run_in::<R, EULER, MUSCLES>(self.0)
+        run_in::<R, EULER, MUSCLES, PLAIN>(self.0)
     }
 }
 
 impl Compact {
-    /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–32 nodes,
-    /// nothing pinned or driven) and the CPU has AVX-512.
+    /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–32 nodes)
+    /// and the CPU has AVX-512.
     pub fn new(shape: &Shape) -> Option<Compact> {
         // The link without a muscle (`ring-passive-link`) takes the generic kernel.
-        if !shape.plain || shape.rigid || shape.passive_link || shape.n > MAX_NODES {
+        if shape.rigid || shape.passive_link || shape.n > MAX_NODES {
             return None;
         }
+        let bits = |flags: &mut dyn Iterator<Item = usize>| flags.fold(0u32, |b, i| b | 1 << i);
         let v4 = V4::try_new()?;
         let n = shape.n;
         let lanes = |f: &dyn Fn(usize) -> usize| -> [u64; MAX_NODES] {
@@ -331,6 +366,14 @@ impl Compact {
         Some(Compact {
             v4,
             n,
+            plain: shape.plain,
+            pinned: bits(&mut (0..n).filter(|&i| shape.pinned[i])),
+            driven: bits(&mut (0..n).filter(|&i| shape.driven[i])),
+            drives: shape
+                .drive_nodes
+                .iter()
+                .map(|nodes| bits(&mut nodes.iter().copied()))
+                .collect(),
             next: lanes(&|i| {
                 if i + 1 < n {
                     i + 1
@@ -346,7 +389,7 @@ impl Compact {
 
     /// Steps `rows` (state and counts at time `t0 + steps·h`) until `target` steps, or rest
     /// with `stop_at_rest`, or divergence, noting rest in `tally` as the generic path does.
-    /// `rows` and `steps` are left at the last state taken.
+    /// `rows`, `steps` and the drives' `clock` are left at the last state taken.
     #[allow(clippy::too_many_arguments)]
     pub fn run<const EULER: bool, const MUSCLES: u8>(
         &self,
@@ -357,6 +400,7 @@ impl Compact {
         target: u64,
         stop_at_rest: bool,
         tally: &mut Tally,
+        clock: &mut Clock,
     ) -> Ended {
         let job = Job {
             compact: self,
@@ -367,19 +411,26 @@ impl Compact {
             target,
             stop_at_rest,
             tally,
+            clock,
         };
-        match self.n.div_ceil(8) {
-            1 => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES>(job)),
-            2 => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES>(job)),
-            3 => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES>(job)),
-            _ => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES>(job)),
+        match (self.n.div_ceil(8), self.plain) {
+            (1, true) => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES, true>(job)),
+            (2, true) => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES, true>(job)),
+            (3, true) => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES, true>(job)),
+            (_, true) => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES, true>(job)),
+            (1, false) => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES, false>(job)),
+            (2, false) => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES, false>(job)),
+            (3, false) => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES, false>(job)),
+            (_, false) => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES, false>(job)),
         }
     }
 }
 
 /// [`Compact::run`] on `R` registers.
 #[inline(always)]
-fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) -> Ended {
+fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    job: Job<'_>,
+) -> Ended {
     let Job {
         compact,
         k,
@@ -389,6 +440,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         target,
         stop_at_rest,
         tally,
+        clock,
     } = job;
     let s = compact.v4;
     let n = compact.n;
@@ -400,7 +452,30 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         friction: load(&rows.ledger.friction),
         viscous: load(&rows.ledger.viscous),
         muscle: load(&rows.ledger.muscle),
+        drive: load(&rows.ledger.drive),
     };
+    let nodes = Nodes {
+        free: !Flags::<R>::from_bits(s, compact.pinned),
+        driven: Flags::<R>::from_bits(s, compact.driven),
+    };
+    let drive_lanes: Vec<Flags<R>> = compact
+        .drives
+        .iter()
+        .map(|&bits| Flags::<R>::from_bits(s, bits))
+        .collect();
+    // The drive force on every lane at the clock's step: each drive's value added, in the
+    // model's order, on its nodes (`FixedStep::pass`).
+    let zero = Pair::<R>::splat(s, 0.0);
+    let forces = |clock: &Clock| -> Pair<R> {
+        let mut f = zero;
+        for (lanes, p) in drive_lanes.iter().zip(clock.phasors()) {
+            f = Pair::select(*lanes, f + Pair::splat(s, p.cos), f);
+        }
+        f
+    };
+    if !PLAIN {
+        clock.at(*steps);
+    }
     let c = Broadcast {
         s,
         h: Pair::<R>::splat(s, k.h),
@@ -431,9 +506,11 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         if step_count >= target {
             // The rest test of the state reached: a sliding node settles it; else a pass
             // whose step is thrown away.
-            let zero = Pair::<R>::splat(s, 0.0);
-            let sliding = body.v.ne(zero).any();
-            let at_rest = !sliding && step::<R, EULER, MUSCLES>(&c, &next, &prev, &body).at_rest;
+            let moving = body.v.ne(zero);
+            let sliding = if PLAIN { moving } else { moving & nodes.free }.any();
+            let at_rest = !sliding
+                && step::<R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, forces(clock), &body)
+                    .at_rest;
             note(&mut rest_since, step_count, at_rest);
             break if stop_at_rest && at_rest {
                 Ended::AtRest
@@ -441,7 +518,8 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
                 Ended::Reached
             };
         }
-        let stepped = step::<R, EULER, MUSCLES>(&c, &next, &prev, &body);
+        let drive = if PLAIN { zero } else { forces(clock) };
+        let stepped = step::<R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, drive, &body);
         note(&mut rest_since, step_count, stepped.at_rest);
         if stop_at_rest && stepped.at_rest {
             break Ended::AtRest;
@@ -456,6 +534,9 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
         }
         body = stepped.body;
         step_count += 1;
+        if !PLAIN {
+            clock.step();
+        }
     };
     *steps = step_count;
     tally.steps += step_count - start;
@@ -466,16 +547,20 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8>(job: Job<'_>) ->
     body.friction.store(&mut rows.ledger.friction);
     body.viscous.store(&mut rows.ledger.viscous);
     body.muscle.store(&mut rows.ledger.muscle);
+    body.drive.store(&mut rows.ledger.drive);
     ended
 }
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being
-/// `crate::laws`'s on `R` registers.
+/// `crate::laws`'s on `R` registers. Unless `PLAIN`, `nodes` says which lanes are pinned and
+/// driven, and `drive` is the drive force on each lane.
 #[inline(always)]
-fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
+fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     c: &Broadcast<R>,
     next: &Permutation<R>,
     prev: &Permutation<R>,
+    nodes: &Nodes<R>,
+    drive: Pair<R>,
     body: &Body<R>,
 ) -> Stepped<R> {
     let zero = Pair::<R>::splat(c.s, 0.0);
@@ -489,9 +574,19 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
         tension = tension + u;
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
-    let f = tension - tension.permute(prev);
+    let mut f = tension - tension.permute(prev);
+    if !PLAIN {
+        // Only driven nodes get the sum (`+ 0` would turn a -0 into +0).
+        f = Pair::select(nodes.driven, f + drive, f);
+    }
     let m = laws::motion(v);
-    let fr = laws::friction(&c.band, &m, f);
+    let mut fr = laws::friction(&c.band, &m, f);
+    if !PLAIN {
+        // A pinned node: no acceleration, not sliding (the kernel's `still`).
+        fr.a = Pair::select(nodes.free, fr.a, zero);
+        fr.forward = fr.forward & nodes.free;
+        fr.backward = fr.backward & nodes.free;
+    }
     let at_rest = !fr.sliding().any();
     let raw = v + c.h * fr.a;
     // Without friction nothing stops a node (a loop-invariant branch).
@@ -529,6 +624,11 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
     } else {
         body.muscle
     };
+    let drive = if PLAIN {
+        body.drive
+    } else {
+        Pair::select(nodes.driven, body.drive + drive * sum, body.drive)
+    };
     Stepped {
         body: Body {
             x: x_new,
@@ -537,6 +637,7 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8>(
             friction,
             viscous,
             muscle,
+            drive,
         },
         at_rest,
         suspect,

@@ -29,6 +29,7 @@ impl Compact {
         _: u64,
         _: bool,
         _: &mut Tally,
+        _: &mut crate::laws::drive::Clock,
     ) -> Ended {
         match *self {}
     }

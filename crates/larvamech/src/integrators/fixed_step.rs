@@ -7,6 +7,7 @@ use super::scheme::Scheme;
 use crate::cancel::poll_interval;
 use crate::control::ControlLaw;
 use crate::error::{Field, ParamError, check};
+use crate::laws::drive::Clock;
 use crate::ledger::{Ledger, Tally};
 use crate::model::{Model, State, first_non_finite};
 
@@ -47,6 +48,8 @@ pub struct FixedStep {
     u: Vec<f64>,
     /// Drive force on each node at the start of the step.
     drive: Vec<f64>,
+    /// The drives' phasors, kept at the step count (set with the origin).
+    clock: Option<Clock>,
     /// The body with its nodes in vector lanes, where the shape and the CPU allow
     /// (`src/compact.rs`); the generic kernel otherwise.
     compact: Option<Compact>,
@@ -80,6 +83,7 @@ impl FixedStep {
             next: Rows::zeros(&shape, ()),
             u: vec![0.0; shape.segments()],
             drive: vec![0.0; shape.n],
+            clock: None,
             compact: Compact::new(&shape),
             shape,
         })
@@ -105,10 +109,11 @@ impl FixedStep {
                     *f = 0.0;
                 }
             }
-            for drive in model.drives() {
-                let f = drive.force(t);
-                for &i in &drive.nodes {
-                    self.drive[i] += f;
+            // The drives at this step (`laws::drive`: exact every 256 steps, turned between).
+            let clock = self.clock.as_mut().expect("set by advance");
+            for (nodes, p) in self.shape.drive_nodes.iter().zip(clock.at(self.n)) {
+                for &i in nodes {
+                    self.drive[i] += p.cos;
                 }
             }
         }
@@ -162,6 +167,7 @@ impl FixedStep {
         let compact = self.compact.as_ref()?;
         let euler = self.scheme == Scheme::Euler;
         let (k, rows, n) = (&self.coefficients, &mut self.now, &mut self.n);
+        let clock = self.clock.as_mut().expect("set by advance");
         let ended = match (euler, self.law) {
             (true, ControlLaw::Passive) => compact.run::<true, { muscles::NONE }>(
                 k,
@@ -171,6 +177,7 @@ impl FixedStep {
                 target,
                 stop_at_rest,
                 tally,
+                clock,
             ),
             (false, ControlLaw::Passive) => compact.run::<false, { muscles::NONE }>(
                 k,
@@ -180,6 +187,7 @@ impl FixedStep {
                 target,
                 stop_at_rest,
                 tally,
+                clock,
             ),
             (true, ControlLaw::StrainRateFeedback { .. }) => compact
                 .run::<true, { muscles::FEEDBACK }>(
@@ -190,6 +198,7 @@ impl FixedStep {
                     target,
                     stop_at_rest,
                     tally,
+                    clock,
                 ),
             (false, ControlLaw::StrainRateFeedback { .. }) => compact
                 .run::<false, { muscles::FEEDBACK }>(
@@ -200,6 +209,7 @@ impl FixedStep {
                     target,
                     stop_at_rest,
                     tally,
+                    clock,
                 ),
             (_, ControlLaw::General) => return None,
         };
@@ -267,6 +277,9 @@ impl Integrator for FixedStep {
         stop_at_rest: bool,
     ) -> Advance {
         let origin = *self.origin.get_or_insert(state.t);
+        let dt = self.dt;
+        self.clock
+            .get_or_insert_with(|| Clock::new(system.model, origin, dt));
         let target = ((t_target - origin) / self.dt).round().max(0.0) as u64;
         self.law = system.controller.law();
         let beta = match self.law {
@@ -350,8 +363,8 @@ impl Integrator for FixedStep {
 mod tests {
     use super::*;
     use crate::{
-        BodyParams, Controller, FrictionParams, ModelParams, NoRecord, Passive, PositiveFeedback,
-        RunResult, RunSettings, Simulation, Topology,
+        BodyParams, Controller, Drive, FrictionParams, ModelParams, NoRecord, Passive,
+        PositiveFeedback, RunResult, RunSettings, Simulation, Topology,
     };
 
     /// Runs `model` from a compressed head, on the compact path if `compact`, else on the
@@ -368,6 +381,11 @@ mod tests {
         x[n / 2] = 0.4;
         let mut v = vec![0.0; n];
         v[1] = 0.7;
+        for i in 0..n {
+            if model.is_pinned(i) {
+                v[i] = 0.0;
+            }
+        }
         let initial = State::new(model, x, v).unwrap();
         let settings = RunSettings {
             scheme,
@@ -387,44 +405,79 @@ mod tests {
         (sim.run(&mut NoRecord), had)
     }
 
+    /// The drives of the comparison below: two, overlapping on the last node, with their own
+    /// frequencies and phases.
+    fn drives(n: usize) -> Vec<Drive> {
+        vec![
+            Drive {
+                nodes: vec![0, n - 1],
+                amplitude: 0.6,
+                omega: 1.1,
+                phase: 0.3,
+            },
+            Drive {
+                nodes: vec![n - 1],
+                amplitude: 0.25,
+                omega: 3.7,
+                phase: -1.0,
+            },
+        ]
+    }
+
     #[test]
     fn compact_path_gives_the_generic_kernels_bits() {
         let feedback = PositiveFeedback::new(0.2).unwrap();
         let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
         let mut compared = 0;
         let sizes = [2, 3, 5, 8, 9, 11, 16, 17, 21, 24, 25, 32];
+        // Pinned and driven bodies on a few sizes (one, two, three and four registers).
+        let layouts = |n: usize| -> Vec<(Vec<usize>, Vec<Drive>)> {
+            let mut l = vec![(vec![], vec![])];
+            if [3, 11, 17, 32].contains(&n) {
+                l.push((vec![n / 2], vec![]));
+                l.push((vec![], drives(n)));
+                l.push((vec![0, n / 2], drives(n)));
+            }
+            l
+        };
+        let mut expected = 0;
         for n in sizes {
             for topology in [Topology::Ring, Topology::Open] {
                 if n < topology.min_nodes() {
                     continue;
                 }
-                for (gamma, zeta) in [(0.9, 0.0), (0.5, 0.3), (0.0, 0.1)] {
-                    let model = Model::new(ModelParams {
-                        body: BodyParams {
-                            nodes: n,
-                            topology,
-                            pinned: vec![],
-                        },
-                        friction: FrictionParams {
-                            gamma,
-                            gamma_fb: 0.4,
-                            gamma_ks: 0.1,
-                        },
-                        zeta,
-                        muscle_limit: 0.3,
-                        ..ModelParams::default()
-                    })
-                    .unwrap();
-                    for controller in controllers {
-                        for scheme in Scheme::FIXED_STEP {
-                            let (fast, had) = run_with(&model, controller, scheme, true);
-                            let (slow, _) = run_with(&model, controller, scheme, false);
-                            assert_eq!(
-                                format!("{fast:?}"),
-                                format!("{slow:?}"),
-                                "n = {n}, {topology}, γ = {gamma}, ζ = {zeta}, {scheme}"
-                            );
-                            compared += usize::from(had);
+                for (pinned, drives) in layouts(n) {
+                    for (gamma, zeta) in [(0.9, 0.0), (0.5, 0.3), (0.0, 0.1)] {
+                        let model = Model::new(ModelParams {
+                            body: BodyParams {
+                                nodes: n,
+                                topology,
+                                pinned: pinned.clone(),
+                            },
+                            friction: FrictionParams {
+                                gamma,
+                                gamma_fb: 0.4,
+                                gamma_ks: 0.1,
+                            },
+                            zeta,
+                            muscle_limit: 0.3,
+                            drives: drives.clone(),
+                        })
+                        .unwrap();
+                        for controller in controllers {
+                            for scheme in Scheme::FIXED_STEP {
+                                let (fast, had) = run_with(&model, controller, scheme, true);
+                                let (slow, _) = run_with(&model, controller, scheme, false);
+                                assert_eq!(
+                                    format!("{fast:?}"),
+                                    format!("{slow:?}"),
+                                    "n = {n}, {topology}, pinned {pinned:?}, {} drives, γ = {gamma}, \
+                                 ζ = {zeta}, {scheme}",
+                                    drives.len()
+                                );
+                                compared += usize::from(had);
+                                expected += 1;
+                            }
                         }
                     }
                 }
@@ -437,9 +490,8 @@ mod tests {
             eprintln!("compact path (AVX-512) compared with the generic kernel: {compared} runs");
         }
         if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_some() {
-            // Every size with both topologies but the 2-node ring, 3 frictions, 2 controllers,
-            // 2 schemes.
-            assert_eq!(compared, (sizes.len() * 2 - 1) * 3 * 2 * 2);
+            // Every one: the compact path takes every ring and open body of up to 32 nodes.
+            assert_eq!(compared, expected);
         }
     }
 }

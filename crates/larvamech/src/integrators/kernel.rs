@@ -63,6 +63,8 @@ pub(crate) struct Shape {
     pub pinned: Vec<bool>,
     /// Whether each node receives a drive force.
     pub driven: Vec<bool>,
+    /// The nodes of each drive, in the model's order.
+    pub drive_nodes: Vec<Vec<usize>>,
     /// No node is pinned or driven: the pass need not look.
     pub plain: bool,
 }
@@ -85,6 +87,7 @@ impl Shape {
             plain: !pinned.iter().chain(&driven).any(|&b| b),
             pinned,
             driven,
+            drive_nodes: model.drives().iter().map(|d| d.nodes.clone()).collect(),
         }
     }
     /// Segment count.

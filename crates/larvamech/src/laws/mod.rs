@@ -17,7 +17,11 @@
 //!   clamp of Eq. 7 into `[0, d]` (a NaN stays NaN, so that a divergence is caught);
 //! * [`motion`] and [`friction`] — the friction table of Eq. 5 (docs/model.md §2);
 //! * [`stops`] — the stick rule (docs/model.md §4);
-//! * [`starts`] — the movement-start rule (docs/model.md §5).
+//! * [`starts`] — the movement-start rule (docs/model.md §5);
+//! * [`drive`] — the sinusoidal drive `F cos(ωt + φ)` (docs/model.md §2), exact at its anchors
+//!   and turned by `ωh` between them.
+
+pub(crate) mod drive;
 
 use crate::simd::Lane;
 

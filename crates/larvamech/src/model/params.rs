@@ -200,10 +200,12 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// The force at time `t`.
+    /// The force at time `t`, `F cos(ωt + φ)`, with the rounding of `ωt` corrected for (so
+    /// that it stays exact late in a long run; docs/model.md §2). The fixed-step schemes give
+    /// this value every 256 steps and turn it by `ωh` in between (docs/model.md §4).
     #[inline]
     pub fn force(&self, t: f64) -> f64 {
-        self.amplitude * (self.omega * t + self.phase).cos()
+        crate::laws::drive::Phasor::anchor(&self.into(), t).cos
     }
 }
 
