@@ -463,16 +463,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         .iter()
         .map(|&bits| Flags::<R>::from_bits(s, bits))
         .collect();
-    // The drive force on every lane at the clock's step: each drive's value added, in the
-    // model's order, on its nodes (`FixedStep::pass`).
     let zero = Pair::<R>::splat(s, 0.0);
-    let forces = |clock: &Clock| -> Pair<R> {
-        let mut f = zero;
-        for (lanes, p) in drive_lanes.iter().zip(clock.phasors()) {
-            f = Pair::select(*lanes, f + Pair::splat(s, p.cos), f);
-        }
-        f
-    };
     if !PLAIN {
         clock.at(*steps);
     }
@@ -509,8 +500,15 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
             let moving = body.v.ne(zero);
             let sliding = if PLAIN { moving } else { moving & nodes.free }.any();
             let at_rest = !sliding
-                && step::<R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, forces(clock), &body)
-                    .at_rest;
+                && step::<R, EULER, MUSCLES, PLAIN>(
+                    &c,
+                    &next,
+                    &prev,
+                    &nodes,
+                    drive_forces(s, &drive_lanes, clock),
+                    &body,
+                )
+                .at_rest;
             note(&mut rest_since, step_count, at_rest);
             break if stop_at_rest && at_rest {
                 Ended::AtRest
@@ -518,7 +516,11 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
                 Ended::Reached
             };
         }
-        let drive = if PLAIN { zero } else { forces(clock) };
+        let drive = if PLAIN {
+            zero
+        } else {
+            drive_forces(s, &drive_lanes, clock)
+        };
         let stepped = step::<R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, drive, &body);
         note(&mut rest_since, step_count, stepped.at_rest);
         if stop_at_rest && stepped.at_rest {
@@ -549,6 +551,18 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
     body.muscle.store(&mut rows.ledger.muscle);
     body.drive.store(&mut rows.ledger.drive);
     ended
+}
+
+/// The drive force on every lane at the clock's step: each drive's value added, in the model's
+/// order, on its nodes (`FixedStep::pass`). A function, not a closure, so that it is compiled
+/// inside the AVX-512 function.
+#[inline(always)]
+fn drive_forces<const R: usize>(s: V4, lanes: &[Flags<R>], clock: &Clock) -> Pair<R> {
+    let mut f = Pair::<R>::splat(s, 0.0);
+    for (lanes, p) in lanes.iter().zip(clock.phasors()) {
+        f = Pair::select(*lanes, f + Pair::splat(s, p.cos), f);
+    }
+    f
 }
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being

@@ -144,8 +144,18 @@ impl<L: Lane> Friction<L> {
 #[inline(always)]
 pub(crate) fn friction<L: Lane>(band: &Band<L>, m: &Motion<L::Mask>, f: L) -> Friction<L> {
     let zero = L::splat(f.ctx(), 0.0);
-    let forward = m.forward | f.and_gt(m.rest, band.forward_static);
-    let backward = m.backward | f.and_lt(m.rest, band.neg_backward_static);
+    // (`#[inline(always)]`: a closure must be compiled inside the vectorised function that runs
+    // it, with its instruction set.)
+    let forward = L::or_else(
+        m.forward,
+        #[inline(always)]
+        || f.and_gt(m.rest, band.forward_static),
+    );
+    let backward = L::or_else(
+        m.backward,
+        #[inline(always)]
+        || f.and_lt(m.rest, band.neg_backward_static),
+    );
     let a = L::select(
         forward,
         f + band.neg_forward_kinetic,
@@ -164,7 +174,11 @@ pub(crate) fn friction<L: Lane>(band: &Band<L>, m: &Motion<L::Mask>, f: L) -> Fr
 #[inline(always)]
 pub(crate) fn stops_sliding<L: Lane>(m: &Motion<L::Mask>, raw: L) -> L::Mask {
     let zero = L::splat(raw.ctx(), 0.0);
-    raw.and_not_gt(m.forward, zero) | raw.and_ge(m.backward, zero)
+    L::or_else(
+        raw.and_not_gt(m.forward, zero),
+        #[inline(always)]
+        || raw.and_ge(m.backward, zero),
+    )
 }
 
 /// [`stops_sliding`] on the lanes with friction (`stick`): without friction nothing stops a

@@ -80,6 +80,13 @@ pub(crate) trait Lane:
     fn and_not_gt(self, m: Self::Mask, o: Self) -> Self::Mask {
         m & !self.gt(o)
     }
+    /// `m | then()`: for one lane `then` is evaluated only if `m` is not set, so that the laws
+    /// become branches the predictor gets right (a node keeps sliding or stays stuck for many
+    /// steps); for many lanes both are.
+    #[inline(always)]
+    fn or_else(m: Self::Mask, then: impl FnOnce() -> Self::Mask) -> Self::Mask {
+        m | then()
+    }
 }
 
 // One body: plain comparisons; `select` is an `if`, which the compiler turns into a branch or a
@@ -129,5 +136,23 @@ impl Lane for f64 {
     #[inline(always)]
     fn and_lt(self, m: bool, o: Self) -> bool {
         m && self < o
+    }
+    #[inline(always)]
+    fn and_ge(self, m: bool, o: Self) -> bool {
+        m && self >= o
+    }
+    #[inline(always)]
+    fn and_ne(self, m: bool, o: Self) -> bool {
+        m && self != o
+    }
+    // "Not greater" on purpose: true with a NaN (the stick rule stops a NaN).
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    #[inline(always)]
+    fn and_not_gt(self, m: bool, o: Self) -> bool {
+        m && !(self > o)
+    }
+    #[inline(always)]
+    fn or_else(m: bool, then: impl FnOnce() -> bool) -> bool {
+        m || then()
     }
 }
