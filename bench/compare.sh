@@ -9,7 +9,9 @@
 # the new side is this tree as it stands. ROUNDS (default 2) rounds; each runs every benchmark group (one_body, batched, exact) old then new,
 # the next round new then old, and so on. Prints, per benchmark, both means (over the rounds) and
 # new/old: below 1 the new tree is faster. Criterion's output goes to target/compare/criterion.
-# MEASURE (seconds per benchmark, default 5) and WARMUP (default 1) set criterion's times.
+# MEASURE (seconds per benchmark, default 5) and WARMUP (default 1) set criterion's times;
+# FILTER (a criterion regex, e.g. '^one_body/symplectic_steps/(51|101)$') runs only the matching
+# benchmarks, as one group.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rev=${1:?usage: bench/compare.sh <old-rev> [<new-rev>]}
@@ -65,13 +67,18 @@ fi
 [ -x "$old" ] && [ -x "$new" ] || { echo "build failed (old: '$old', new: '$new')" >&2; exit 1; }
 
 rm -rf "$out"
-run_side() { # side round group
+run_side() { # side round filter
     # Criterion writes under CRITERION_HOME; each side and round gets its own.
     CRITERION_HOME=$out/$1-r$2 "$([ "$1" = old ] && echo "$old" || echo "$new")" \
-        --bench "^$3/" --warm-up-time "$warmup" --measurement-time "$measure" >&2
+        --bench "$3" --warm-up-time "$warmup" --measurement-time "$measure" >&2
 }
+if [ -n "${FILTER:-}" ]; then
+    groups=("$FILTER")
+else
+    groups=("^one_body/" "^batched/" "^exact/")
+fi
 for r in $(seq 1 "$rounds"); do
-    for g in one_body batched exact; do
+    for g in "${groups[@]}"; do
         if [ $((r % 2)) = 1 ]; then
             order="old new"
         else

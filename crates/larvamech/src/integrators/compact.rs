@@ -3,10 +3,12 @@
 //! pinned nodes and any drives), where a step is a few dozen vector instructions and the whole
 //! run between two samples stays in registers.
 //!
-//! A pinned node is a lane whose friction table is replaced by "no acceleration, not sliding",
-//! as the kernel's `still`; a driven node's force gets the sum of its drives' values, which
-//! come from the drive clock (`laws::drive`) one scalar phasor per drive, broadcast into the
-//! lanes of the drive's nodes. A body with neither runs a loop without those selects.
+//! A pinned node is a lane whose static friction limits are `±∞`: its velocity is 0 (a pinned
+//! node's always is), so the friction table holds it with `ẍ = +0` and it never slides — what
+//! the kernel's `still` gives, at no cost in the loop. A driven node's force gets the sum of its
+//! drives' values, which come from the drive clock (`laws::drive`), one scalar phasor per drive
+//! broadcast into the lanes of the drive's nodes; a body without drives runs a loop without
+//! them.
 //!
 //! Node `i` is lane `i % 8` of register `i / 8` of `R = ⌈N / 8⌉` registers (lanes `N..8R` are
 //! padding that stays zero).
@@ -266,11 +268,9 @@ struct Body<const R: usize> {
     drive: Pair<R>,
 }
 
-/// Which lanes are pinned and driven, as masks.
+/// Which lanes are driven, as masks.
 #[derive(Clone, Copy)]
 struct Nodes<const R: usize> {
-    /// Lanes the friction table sees (not pinned).
-    free: Flags<R>,
     /// Lanes driven by at least one drive.
     driven: Flags<R>,
 }
@@ -300,7 +300,7 @@ struct Stepped<const R: usize> {
 pub(crate) struct Compact {
     v4: V4,
     n: usize,
-    /// No node pinned or driven: the loop without their selects.
+    /// No drive: the loop without the drive forces.
     plain: bool,
     /// Bit `i`: node `i` is pinned; is driven; is driven by each drive.
     pinned: u32,
@@ -366,7 +366,7 @@ impl Compact {
         Some(Compact {
             v4,
             n,
-            plain: shape.plain,
+            plain: shape.drive_nodes.is_empty(),
             pinned: bits(&mut (0..n).filter(|&i| shape.pinned[i])),
             driven: bits(&mut (0..n).filter(|&i| shape.driven[i])),
             drives: shape
@@ -455,7 +455,6 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         drive: load(&rows.ledger.drive),
     };
     let nodes = Nodes {
-        free: !Flags::<R>::from_bits(s, compact.pinned),
         driven: Flags::<R>::from_bits(s, compact.driven),
     };
     let drive_lanes: Vec<Flags<R>> = compact
@@ -473,7 +472,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         two_zeta: Pair::<R>::splat(s, k.two_zeta),
         neg_beta: Pair::<R>::splat(s, k.neg_beta),
         limit: Pair::<R>::splat(s, k.limit),
-        band: Band::splat(s, &k.band),
+        band: pinned_band(s, &k.band, compact.pinned, n),
         stick: k.stick,
     };
     let (next, prev) = (
@@ -497,8 +496,8 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         if step_count >= target {
             // The rest test of the state reached: a sliding node settles it; else a pass
             // whose step is thrown away.
-            let moving = body.v.ne(zero);
-            let sliding = if PLAIN { moving } else { moving & nodes.free }.any();
+            // (A pinned node's velocity is 0.)
+            let sliding = body.v.ne(zero).any();
             let at_rest = !sliding
                 && step::<R, EULER, MUSCLES, PLAIN>(
                     &c,
@@ -553,6 +552,24 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
     ended
 }
 
+/// The friction band on every lane: `band`, but on the pinned lanes (bits of `pinned`) static
+/// limits of `±∞`, which hold a node at rest whatever its force.
+#[inline(always)]
+fn pinned_band<const R: usize>(s: V4, band: &Band<f64>, pinned: u32, n: usize) -> Band<Pair<R>> {
+    let lanes = |pin: f64, free: f64| -> Pair<R> {
+        let values: Vec<f64> = (0..n)
+            .map(|i| if pinned >> i & 1 == 1 { pin } else { free })
+            .collect();
+        Pair::load(s, &values)
+    };
+    Band {
+        forward_static: lanes(f64::INFINITY, band.forward_static),
+        neg_backward_static: lanes(f64::NEG_INFINITY, band.neg_backward_static),
+        neg_forward_kinetic: Pair::splat(s, band.neg_forward_kinetic),
+        backward_kinetic: Pair::splat(s, band.backward_kinetic),
+    }
+}
+
 /// The drive force on every lane at the clock's step: each drive's value added, in the model's
 /// order, on its nodes (`FixedStep::pass`). A function, not a closure, so that it is compiled
 /// inside the AVX-512 function.
@@ -594,13 +611,8 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
         f = Pair::select(nodes.driven, f + drive, f);
     }
     let m = laws::motion(v);
-    let mut fr = laws::friction(&c.band, &m, f);
-    if !PLAIN {
-        // A pinned node: no acceleration, not sliding (the kernel's `still`).
-        fr.a = Pair::select(nodes.free, fr.a, zero);
-        fr.forward = fr.forward & nodes.free;
-        fr.backward = fr.backward & nodes.free;
-    }
+    // (Pinned lanes: held, `ẍ = +0`, by their infinite band.)
+    let fr = laws::friction(&c.band, &m, f);
     let at_rest = !fr.sliding().any();
     let raw = v + c.h * fr.a;
     // Without friction nothing stops a node (a loop-invariant branch).
@@ -638,10 +650,12 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
     } else {
         body.muscle
     };
+    // An undriven lane adds `+0 · sum = ±0` to its `+0`: it stays `+0`, as the kernel leaves
+    // it (a sum that is not finite is never taken: the step is a divergence).
     let drive = if PLAIN {
         body.drive
     } else {
-        Pair::select(nodes.driven, body.drive + drive * sum, body.drive)
+        body.drive + drive * sum
     };
     Stepped {
         body: Body {

@@ -55,8 +55,9 @@ impl Band<f64> {
     }
 }
 
+#[cfg(test)]
 impl<L: Lane> Band<L> {
-    /// Every lane `band`.
+    /// Every lane `band` (the lane types' test; the paths build their bands lane by lane).
     #[inline(always)]
     pub fn splat(ctx: L::Ctx, band: &Band<f64>) -> Self {
         Band {
