@@ -11,7 +11,8 @@
 # new/old: below 1 the new tree is faster. Criterion's output goes to target/compare/criterion.
 # MEASURE (seconds per benchmark, default 5) and WARMUP (default 1) set criterion's times;
 # FILTER (a criterion regex, e.g. '^one_body/symplectic_steps/(51|101)$') runs only the matching
-# benchmarks, as one group.
+# benchmarks, as one group. NEW_BENCH=1 builds the old commit with this tree's bench file
+# (benchmarks added since, on the old code; the library's API must not have changed in between).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rev=${1:?usage: bench/compare.sh <old-rev> [<new-rev>]}
@@ -36,6 +37,12 @@ export_rev() {
 }
 base=$(export_rev "$rev")
 short=$(basename "$base")
+bench_file=crates/larvamech/benches/step.rs
+if [ -n "${NEW_BENCH:-}" ]; then
+    cp "$bench_file" "$base/src/$bench_file"
+else
+    git show "$(git rev-parse --verify "$rev^{commit}"):$bench_file" > "$base/src/$bench_file"
+fi
 
 # The path of the bench executable cargo builds (from its JSON messages).
 bench_exe() {

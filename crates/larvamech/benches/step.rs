@@ -96,8 +96,14 @@ fn one_body(c: &mut Criterion) {
             })
         });
     }
+    let with_drive = driven(0.1, 1.0, 1.0, 0.0);
+    // The same body without its drive: what the drive itself costs.
+    let mut p = with_drive.params().clone();
+    p.drives.clear();
+    let without = Model::new(p).unwrap();
     for (name, m) in [
-        ("driven_steps", driven(0.1, 1.0, 1.0, 0.0)),
+        ("driven_steps", with_drive),
+        ("friction_steps", without),
         ("pinned_steps", pinned()),
     ] {
         let s = start(&m);
