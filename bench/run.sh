@@ -76,4 +76,12 @@ for case in ["fig4a_gfb0.9_to_rest", "fig4a_gfb0.4_to_rest", "fig6_40_time_units
     e = ns_per_iter("exact", "exact", case) * 1e-3
     f = ns_per_iter("exact", "symplectic_dt1e-3", case) * 1e-3
     print(f"| {case} | {e:.0f} | {f:.0f} | {f / e:.1f}x |")
+print()
+print("| N | one body, ns per step | one body, ns per node-step | batched (64 bodies, one core), node-steps/s |")
+print("|---|---|---|---|")
+SCALING = 2_000
+for n in [5, 11, 21, 32, 33, 51, 101, 201, 501, 1001]:
+    one = ns_per_iter("scaling", "one_body", n) / SCALING
+    rate = SCALING * 64 * n / (ns_per_iter("scaling", "batched_64", n) * 1e-9)
+    print(f"| {n} | {one:.1f} | {one / n:.2f} | {rate:.3g} |")
 PY

@@ -276,5 +276,47 @@ fn exact_vs_fixed_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_body, batched, exact_vs_fixed_step);
+/// Steps per iteration of the `scaling` group: fewer, so that N = 1001 fits.
+const SCALING_STEPS: u64 = 2_000;
+
+/// How the cost of a step grows with the node count (#15 target 3): the frictionless ring of
+/// `one_body`, one body and 64 bodies batched, N from 5 to 1001 (33 is the first size past the
+/// compact one-body path).
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaling");
+    g.sample_size(10);
+    let short = RunSettings {
+        t_end: SCALING_STEPS as f64 * 1e-3,
+        record_every: SCALING_STEPS,
+        ..settings()
+    };
+    for n in [5, 11, 21, 32, 33, 51, 101, 201, 501, 1001] {
+        let m = model(n, 0.01);
+        let s = start(&m);
+        g.throughput(Throughput::Elements(SCALING_STEPS * n as u64));
+        g.bench_with_input(BenchmarkId::new("one_body", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(
+                    run(&m, &Passive, s.clone(), short, &mut NoRecord)
+                        .unwrap()
+                        .steps,
+                )
+            })
+        });
+        let bodies = 64;
+        let models: Vec<Model> = (0..bodies)
+            .map(|k| model(n, 0.01 + 1e-4 * k as f64))
+            .collect();
+        let refs: Vec<&Model> = models.iter().collect();
+        let ctrls: Vec<&dyn Controller> = vec![&Passive; bodies];
+        let states: Vec<State> = models.iter().map(start).collect();
+        g.throughput(Throughput::Elements(SCALING_STEPS * (bodies * n) as u64));
+        g.bench_with_input(BenchmarkId::new("batched_64", n), &n, |b, _| {
+            b.iter(|| black_box(run_batch(&refs, &ctrls, &states, short).unwrap().len()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, one_body, batched, exact_vs_fixed_step, scaling);
 criterion_main!(benches);
