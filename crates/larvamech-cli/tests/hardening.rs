@@ -851,7 +851,42 @@ mod reproduce_params {
                 vec![lo.to_string(), k.to_string(), hi.to_string()]
             }
             Allowed::Scheme => ["euler", "symplectic", "exact"].map(String::from).to_vec(),
+            Allowed::Choice(_) => choices(allowed),
+            Allowed::Each { lo, hi, infinite } => {
+                let span = if hi.is_finite() { hi - lo } else { 1e9 };
+                let a = lo + (0.001 + 0.998 * f) * span;
+                let b = lo + (0.999 - 0.998 * f) * span;
+                let mut texts = vec![format!("{a}"), format!("{a}, {b}"), format!(" {b},{a} ")];
+                if hi.is_finite() {
+                    texts.push(format!("{hi}"));
+                }
+                if infinite {
+                    texts.push(format!("{lo}, inf"));
+                }
+                texts
+            }
         }
+    }
+
+    /// The names a choice's description lists ("one of a, b, c" or "a or b"): every one of them
+    /// must be accepted, so that the refusal message lists only values that work.
+    fn choices(allowed: Allowed) -> Vec<String> {
+        let Allowed::Choice(what) = allowed else {
+            return Vec::new();
+        };
+        what.trim_start_matches("one of ")
+            .split(", ")
+            .flat_map(|part| part.split(" or "))
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect()
+    }
+
+    /// A list parameter's values as numbers.
+    fn list(text: &str) -> Vec<f64> {
+        text.split(',')
+            .map(|v| v.trim().parse::<f64>().unwrap())
+            .collect()
     }
 
     /// Texts `allowed` refuses; `f` in [0, 1) picks how far outside, `garbage` is no number.
@@ -897,9 +932,29 @@ mod reproduce_params {
             Allowed::Scheme => {
                 texts.extend(["1", "Euler", "rk4", "exact "].map(String::from));
             }
+            Allowed::Choice(_) => {
+                texts.extend(["1", "inf", "Rigid", "ring,open", "tuned literal"].map(String::from));
+            }
+            Allowed::Each { lo, hi, infinite } => {
+                // "1,5" is a list, and may well be a valid one.
+                texts.retain(|t| t != "1,5");
+                texts.extend(["NaN", "-inf", "1,,2", "1;2", "[1, 2]"].map(String::from));
+                let beyond = |end: f64| (1.0 + f) * end.abs().max(1.0);
+                texts.push(format!("{}", lo - beyond(lo)));
+                if !infinite {
+                    texts.push(format!("{lo}"));
+                    texts.push("inf".into());
+                }
+                if hi.is_finite() {
+                    texts.push(format!("{}, {}", lo + 0.5 * (hi - lo), hi + beyond(hi)));
+                }
+            }
         }
-        // " exact " trims to a scheme name: not refused.
+        // " exact " trims to a scheme name: not refused; nor is garbage that happens to be a
+        // choice's name.
+        let valid = choices(allowed);
         texts.retain(|t| !(allowed == Allowed::Scheme && t == "exact "));
+        texts.retain(|t| !valid.iter().any(|v| v == t.trim()));
         texts
     }
 
@@ -940,7 +995,8 @@ mod reproduce_params {
                     // The value set is the value written (numbers exactly).
                     let value = shown(&p, name);
                     match allowed {
-                        Allowed::Scheme => prop_assert_eq!(value, text.trim()),
+                        Allowed::Scheme | Allowed::Choice(_) => prop_assert_eq!(value, text.trim()),
+                        Allowed::Each { .. } => prop_assert_eq!(list(&value), list(&text), "{}", name),
                         _ => prop_assert_eq!(
                             value.parse::<f64>().unwrap(),
                             text.trim().parse::<f64>().unwrap(),
