@@ -574,13 +574,15 @@ mod signals {
         }
     }
 
-    /// A sweep of one chunk whose fifth run is long (2 s here) and the others instant: a signal
-    /// once it has started lands inside that run, with the first four finished.
+    /// A sweep of one chunk whose fifth run is long (10⁸ steps: seconds even on the compact
+    /// path, where 1.6·10⁷ steps once took 2 s and now take less than the test's 300 ms wait)
+    /// and the others instant: a signal once it has started lands inside that run, with the
+    /// first four finished.
     fn one_chunk_sweep(dir: &Path) -> PathBuf {
         write(
             dir,
             "chunk.toml",
-            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nrecord_every = 1000\n[sweep]\nmode = \"zip\"\n\"run.t_end\" = [1.0, 1.0, 1.0, 1.0, 16000.0, 1.0, 1.0, 1.0]\n",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nrecord_every = 10000\n[sweep]\nmode = \"zip\"\n\"run.t_end\" = [1.0, 1.0, 1.0, 1.0, 100000.0, 1.0, 1.0, 1.0]\n",
         )
     }
 
@@ -689,7 +691,7 @@ mod signals {
         let file = write(
             tmp.path(),
             "batch.toml",
-            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nt_end = 4000.0\n[sweep]\n\"damping.zeta\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]\n",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nt_end = 12000.0\n[sweep]\n\"damping.zeta\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]\n",
         );
         let out = tmp.path().join("out");
         let record = out.join("runs.sweep.json");
