@@ -582,7 +582,7 @@ mod signals {
         write(
             dir,
             "chunk.toml",
-            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nrecord_every = 10000\n[sweep]\nmode = \"zip\"\n\"run.t_end\" = [1.0, 1.0, 1.0, 1.0, 100000.0, 1.0, 1.0, 1.0]\n",
+            "[friction]\ngamma = 0.0\n[initial]\nx = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -2.0]\n[run]\ndt = 1e-3\nrecord_every = 10000\n[sweep]\nmode = \"zip\"\n\"run.t_end\" = [10.0, 10.0, 10.0, 10.0, 100000.0, 10.0, 10.0, 10.0]\n",
         )
     }
 
