@@ -364,7 +364,7 @@ proptest::proptest! {
         let (low, high) = model.friction().static_band();
         for k in 0..traj.len() - 1 {
             let (x, v, u) = (traj.x_at(k), traj.v_at(k), traj.u_at(k));
-            let v_next = traj.v_at(k + 1);
+            let (x_next, v_next) = (traj.x_at(k + 1), traj.v_at(k + 1));
             let mut f = forces(&model, x, v, u);
             for d in model.drives() {
                 for &i in &d.nodes {
@@ -376,9 +376,12 @@ proptest::proptest! {
                     Some((a, b)) if i == a || i == b => 0.5 * (f[a] + f[b]),
                     _ => f[i],
                 };
-                // At rest from one sample to the next: held, so inside the band. (A node at rest
-                // at a sample may be breaking away at that instant, as at t = 0.)
-                if v[i] == 0.0 && v_next[i] == 0.0 && !model.is_pinned(i) {
+                // At rest and in place from one sample to the next: held, so inside the band.
+                // (A node at rest at a sample may be breaking away at that instant, as at
+                // t = 0, and may stop again before the next sample: with γ_ks = 1 a tail whose
+                // force leaves the band by 4e-4 at t = 0 slides 2e-11 and is still by t = 0.01,
+                // in the exact and the fixed-step schemes alike. Its position tells.)
+                if v[i] == 0.0 && v_next[i] == 0.0 && x[i] == x_next[i] && !model.is_pinned(i) {
                     proptest::prop_assert!(
                         low - 1e-9 <= fi && fi <= high + 1e-9,
                         "t {}: node {i} at rest under {fi}, band [{low}, {high}]", traj.t[k]
