@@ -26,6 +26,9 @@ def main(binary: str) -> None:
 
         summary = json.loads((out / "summary.json").read_text())
         n = summary["config"]["body"]["nodes"]
+        # A ring has a segment per node; the rigid and open bodies one fewer (docs/model.md §1).
+        topology = summary["config"]["body"]["topology"]
+        segments = n if topology in ("ring", "ring-passive-link") else n - 1
         samples = summary["samples"]
 
         frame = pd.read_csv(out / "trajectory.csv")
@@ -38,13 +41,13 @@ def main(binary: str) -> None:
         assert data["t"].shape == (samples,)
         assert data["x"].shape == (samples, n)
         assert data["v"].shape == (samples, n)
-        assert data["u"].shape == (samples, n)  # a ring has as many segments as nodes
+        assert data["u"].shape == (samples, segments), (data["u"].shape, topology)
         np.testing.assert_array_equal(data["x"], frame[[f"x{i}" for i in range(n)]].to_numpy())
         np.testing.assert_array_equal(data["x"][-1], np.array(summary["x_final"]))
         assert (data["u"] >= 0).all() and (data["u"] <= 0.1).all(), "tensions lie in [0, d]"
 
         tensions = pd.read_csv(out / "tensions.csv")
-        np.testing.assert_array_equal(tensions[[f"u{j}" for j in range(n)]].to_numpy(), data["u"])
+        np.testing.assert_array_equal(tensions[[f"u{j}" for j in range(segments)]].to_numpy(), data["u"])
 
         # A sweep's table, as CSV and as Parquet.
         sweep = (ROOT / "examples" / "sweep_damping_friction.toml").read_text()

@@ -7,7 +7,7 @@
 
 use larvamech::{
     BodyParams, Controller, DimensionalParams, Drive, Field, FrictionParams, Model, ModelParams,
-    ParamError, Passive, PositiveFeedback, RunSettings, Scheme, State, Topology,
+    ParamError, Passive, PositiveFeedback, RunSettings, State,
 };
 use miette::{Diagnostic, NamedSource, SourceSpan};
 use serde::{Deserialize, Serialize};
@@ -22,18 +22,18 @@ const MESSAGE_MAX: usize = 400;
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
-    /// `[body]`
+    /// `[body]`: node count, topology (default `rigid`, the paper's text) and pinned nodes.
     #[serde(default)]
-    pub body: BodyConfig,
+    pub body: BodyParams,
     /// `[friction]` (nondimensional; exclusive with `[dimensional]`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub friction: Option<FrictionConfig>,
+    pub friction: Option<FrictionParams>,
     /// `[damping]` (nondimensional; exclusive with `[dimensional]`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping: Option<DampingConfig>,
     /// `[dimensional]`: physical parameters, reduced to `ζ, γ, γ_fb, γ_ks, d` (docs/model.md §2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dimensional: Option<DimensionalConfig>,
+    pub dimensional: Option<DimensionalParams>,
     /// `[initial]`
     #[serde(default)]
     pub initial: InitialConfig,
@@ -42,57 +42,10 @@ pub struct Config {
     pub control: ControlConfig,
     /// `[[drive]]`, zero or more.
     #[serde(default, rename = "drive", skip_serializing_if = "Vec::is_empty")]
-    pub drives: Vec<DriveConfig>,
-    /// `[run]`
+    pub drives: Vec<Drive>,
+    /// `[run]`: scheme, time step, duration, recording and stopping.
     #[serde(default)]
-    pub run: RunConfig,
-}
-
-/// `[body]`
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BodyConfig {
-    /// Node count `N` (default 11).
-    pub nodes: usize,
-    /// `rigid` (default: the paper's text), `ring`, `ring-passive-link` or `open`.
-    pub topology: Topology,
-    /// Nodes held at rest (default none).
-    pub pinned: Vec<usize>,
-}
-
-impl Default for BodyConfig {
-    fn default() -> Self {
-        let b = BodyParams::default();
-        BodyConfig {
-            nodes: b.nodes,
-            // The paper's text (docs/model.md §1), whatever the library's body default.
-            topology: larvamech::Topology::default(),
-            pinned: b.pinned,
-        }
-    }
-}
-
-/// `[friction]`
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FrictionConfig {
-    /// `γ` (default 0.9; 0 = no friction).
-    pub gamma: f64,
-    /// `γ_fb` (default 0.9).
-    pub gamma_fb: f64,
-    /// `γ_ks` (default 0.1).
-    pub gamma_ks: f64,
-}
-
-impl Default for FrictionConfig {
-    fn default() -> Self {
-        let f = FrictionParams::default();
-        FrictionConfig {
-            gamma: f.gamma,
-            gamma_fb: f.gamma_fb,
-            gamma_ks: f.gamma_ks,
-        }
-    }
+    pub run: RunSettings,
 }
 
 /// `[damping]`
@@ -101,31 +54,6 @@ impl Default for FrictionConfig {
 pub struct DampingConfig {
     /// `ζ` (default 0).
     pub zeta: f64,
-}
-
-/// `[dimensional]`: the model in physical units (any consistent unit system).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct DimensionalConfig {
-    /// Node mass.
-    pub m: f64,
-    /// Segment stiffness.
-    pub k: f64,
-    /// Segment damping constant.
-    pub eta: f64,
-    /// Static friction coefficient.
-    pub mu: f64,
-    /// Gravitational acceleration.
-    pub g: f64,
-    /// Muscle gain (the force unit).
-    pub b: f64,
-    /// Forward/backward friction ratio.
-    pub mu_fb: f64,
-    /// Kinetic/static friction ratio.
-    pub mu_ks: f64,
-    /// Largest muscle force (omit for none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub d: Option<f64>,
 }
 
 /// `[initial]`
@@ -163,53 +91,6 @@ pub struct ControlConfig {
     /// Muscle limit `d` (omit, or `inf`, for no saturation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub d: Option<f64>,
-}
-
-/// `[[drive]]`
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct DriveConfig {
-    /// Nodes the force acts on.
-    pub nodes: Vec<usize>,
-    /// `F`.
-    pub amplitude: f64,
-    /// `ω`.
-    pub omega: f64,
-    /// `φ` (default 0).
-    #[serde(default)]
-    pub phase: f64,
-}
-
-/// `[run]`
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RunConfig {
-    /// `euler`, `symplectic` (default) or `exact`.
-    pub scheme: Scheme,
-    /// Time step (default 1e-3).
-    pub dt: f64,
-    /// Duration (default 40).
-    pub t_end: f64,
-    /// Recording stride in steps (default 10).
-    pub record_every: u64,
-    /// Stop once the body is at rest (default false).
-    pub stop_at_rest: bool,
-    /// `exact` only: stop after this many events (default 10⁷).
-    pub max_events: u64,
-}
-
-impl Default for RunConfig {
-    fn default() -> Self {
-        let r = RunSettings::default();
-        RunConfig {
-            scheme: r.scheme,
-            dt: r.dt,
-            t_end: r.t_end,
-            record_every: r.record_every,
-            stop_at_rest: r.stop_at_rest,
-            max_events: r.max_events,
-        }
-    }
 }
 
 /// A config turned into the library's validated nouns.
@@ -310,54 +191,21 @@ impl Config {
 
         let (friction, zeta, muscle_limit) = match &self.dimensional {
             Some(dim) => {
-                let nd = DimensionalParams {
-                    m: dim.m,
-                    k: dim.k,
-                    eta: dim.eta,
-                    mu: dim.mu,
-                    g: dim.g,
-                    b: dim.b,
-                    mu_fb: dim.mu_fb,
-                    mu_ks: dim.mu_ks,
-                    d: dim.d.unwrap_or(f64::INFINITY),
-                }
-                .to_nondimensional()
-                .map_err(fail)?;
+                let nd = dim.to_nondimensional().map_err(fail)?;
                 (nd.friction, nd.zeta, nd.muscle_limit)
             }
             None => {
-                let f = *self.friction.get_or_insert_with(FrictionConfig::default);
+                let f = *self.friction.get_or_insert_with(FrictionParams::default);
                 let z = self.damping.get_or_insert_with(DampingConfig::default).zeta;
-                (
-                    FrictionParams {
-                        gamma: f.gamma,
-                        gamma_fb: f.gamma_fb,
-                        gamma_ks: f.gamma_ks,
-                    },
-                    z,
-                    self.control.d.unwrap_or(f64::INFINITY),
-                )
+                (f, z, self.control.d.unwrap_or(f64::INFINITY))
             }
         };
         let model = Model::new(ModelParams {
-            body: BodyParams {
-                nodes: self.body.nodes,
-                topology: self.body.topology,
-                pinned: self.body.pinned.clone(),
-            },
+            body: self.body.clone(),
             friction,
             zeta,
             muscle_limit,
-            drives: self
-                .drives
-                .iter()
-                .map(|d| Drive {
-                    nodes: d.nodes.clone(),
-                    amplitude: d.amplitude,
-                    omega: d.omega,
-                    phase: d.phase,
-                })
-                .collect(),
+            drives: self.drives.clone(),
         })
         .map_err(fail)?;
 
@@ -372,15 +220,7 @@ impl Config {
                 PositiveFeedback::new(self.control.beta.unwrap_or(f64::NAN)).map_err(fail)?,
             ),
         };
-        let r = self.run;
-        let settings = RunSettings {
-            scheme: r.scheme,
-            dt: r.dt,
-            t_end: r.t_end,
-            record_every: r.record_every,
-            stop_at_rest: r.stop_at_rest,
-            max_events: r.max_events,
-        };
+        let settings = self.run;
         settings.validate().map_err(fail)?;
         Ok(Resolved {
             config: self,

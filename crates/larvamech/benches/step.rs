@@ -34,6 +34,7 @@ fn model(n: usize, zeta: f64) -> Model {
 /// decision and the muscle clamp in play.
 fn crawling() -> Model {
     let mut p = ModelParams::default();
+    p.body.topology = Topology::Ring;
     p.friction.gamma_fb = 0.4;
     p.muscle_limit = 0.1;
     Model::new(p).unwrap()
@@ -44,6 +45,7 @@ fn crawling() -> Model {
 /// `F cos(ωt + φ)`.
 fn driven(zeta: f64, amplitude: f64, omega: f64, phase: f64) -> Model {
     let mut p = ModelParams::default();
+    p.body.topology = Topology::Ring;
     p.friction.gamma_fb = 0.4;
     p.zeta = zeta;
     p.drives = vec![Drive {
@@ -231,11 +233,13 @@ fn exact_vs_fixed_step(c: &mut Criterion) {
     g.sample_size(20);
     let fig4a = |gamma_fb: f64| {
         let mut p = ModelParams::default();
+        p.body.topology = Topology::Ring;
         p.friction.gamma_fb = gamma_fb;
         Model::new(p).unwrap()
     };
     let fig6 = {
         let mut p = ModelParams::default();
+        p.body.topology = Topology::Ring;
         p.friction.gamma_fb = 0.4;
         p.muscle_limit = 0.1;
         Model::new(p).unwrap()

@@ -42,7 +42,7 @@
 //!
 //! ```
 //! use larvamech::*;
-//! let model = Model::new(ModelParams::default())?;            // Fig. 4A: N = 11 ring
+//! let model = Model::new(ModelParams::default())?;            // Fig. 4A: N = 11, rigid link
 //! let mut x = vec![0.0; 11];
 //! x[10] = -2.0;                                               // head segment compressed
 //! let initial = State::new(&model, x, vec![0.0; 11])?;

@@ -9,6 +9,11 @@ use serde::de::{self, Visitor};
 use serde::{Deserializer, Serializer};
 use std::fmt;
 
+/// `∞`: the serde default of a limit that is absent (no saturation).
+pub fn infinity() -> f64 {
+    f64::INFINITY
+}
+
 /// Writes `v` as a number, or as `"inf"`, `"-inf"`, `"nan"`.
 pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
     if v.is_finite() {

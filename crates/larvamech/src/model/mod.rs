@@ -342,7 +342,7 @@ mod tests {
             (Box::new(|p| p.muscle_limit = f64::NAN), "control.d = NaN"),
             (
                 Box::new(|p| p.body.nodes = 2),
-                "body.nodes = 2 is not allowed: the ring topology needs at least 3 nodes",
+                "body.nodes = 2 is not allowed: the rigid topology needs at least 3 nodes",
             ),
             (
                 Box::new(|p| p.body.pinned = vec![3, 11]),

@@ -105,7 +105,7 @@ impl FromStr for Topology {
 pub struct BodyParams {
     /// Node count `N` (head, tail and the segment boundaries). Default 11.
     pub nodes: usize,
-    /// Head–tail coupling. Default [`Topology::Ring`].
+    /// Head–tail coupling. Default [`Topology::Rigid`], the paper's text (docs/model.md §1).
     pub topology: Topology,
     /// Indices of nodes held at rest (`ẍ_i = ẋ_i = 0`). Default none.
     pub pinned: Vec<usize>,
@@ -115,7 +115,7 @@ impl Default for BodyParams {
     fn default() -> Self {
         BodyParams {
             nodes: 11,
-            topology: Topology::Ring,
+            topology: Topology::default(),
             pinned: Vec::new(),
         }
     }
@@ -263,8 +263,12 @@ pub struct DimensionalParams {
     pub mu_fb: f64,
     /// Kinetic/static friction ratio `μ_ks ∈ [0, 1]`.
     pub mu_ks: f64,
-    /// Largest muscle force `d_dim ≥ 0` (a force; may be infinite).
-    #[cfg_attr(feature = "serde", serde(with = "crate::serde_float"))]
+    /// Largest muscle force `d_dim ≥ 0` (a force; may be infinite, which is what an omitted
+    /// `d` reads as with serde).
+    #[cfg_attr(
+        feature = "serde",
+        serde(with = "crate::serde_float", default = "crate::serde_float::infinity")
+    )]
     pub d: f64,
 }
 
