@@ -106,7 +106,8 @@ enum Command {
         /// Node count N.
         #[arg(long, default_value_t = 11)]
         nodes: usize,
-        /// ring, rigid or open.
+        /// ring (default: its modes have the closed form 2 sin(πk/N)), rigid, open or
+        /// ring-passive-link (the same modes as ring).
         #[arg(long, default_value = "ring")]
         topology: larvamech::Topology,
         /// Nodes held at rest, e.g. --pinned 0,5.

@@ -56,7 +56,8 @@ def test_shapes_and_dtypes():
 def test_energy_ledger_balances_and_frictionless_momentum_is_conserved():
     # No friction, no damping, no muscles: K + U is conserved up to the integrator, and the
     # total momentum (unit masses) is exactly that of the start (internal forces only).
-    m = lm.Model(nodes=11, gamma=0.0, zeta=0.0)
+    # The ring: every node moves on its own (the rigid link would tie v[0] to v[10]).
+    m = lm.Model(nodes=11, topology="ring", gamma=0.0, zeta=0.0)
     v0 = np.linspace(-0.3, 0.5, 11)
     r = lm.simulate(m, x0=[0.0] * 10 + [-1.0], v0=v0, t_end=5.0)
     assert r.ledger["balance_error"] < 1e-3
@@ -66,12 +67,12 @@ def test_energy_ledger_balances_and_frictionless_momentum_is_conserved():
 
 def test_modes_equal_the_cli_and_the_closed_form(cli):
     # A free ring of N unit masses and unit springs: omega_k = 2 sin(pi k / N), each twice.
-    omega, shapes = lm.modes(lm.Model(nodes=11))
+    omega, shapes = lm.modes(lm.Model(nodes=11, topology="ring"))
     k = np.arange(11)
     expected = np.sort(2 * np.abs(np.sin(np.pi * k / 11)))
     assert np.allclose(omega, expected, atol=1e-12)
     assert shapes.shape == (11, 11)
-    done = run_cli(cli, "modes", "--nodes", "11", "--json")
+    done = run_cli(cli, "modes", "--nodes", "11", "--topology", "ring", "--json")
     doc = json.loads(done.stdout)
     assert omega.tolist() == doc["omega"] and shapes.tolist() == doc["shapes"]
 
