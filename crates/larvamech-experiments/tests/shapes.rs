@@ -39,7 +39,10 @@ fn frictionless_resonance_peaks_sit_within_2_percent_of_the_normal_modes() {
         .filter(|&k| power[k] > power[k - 1] && power[k] >= power[k + 1] && power[k] > 0.02 * top)
         .map(|k| omega[k])
         .collect();
-    let model = Model::new(ModelParams::default()).unwrap();
+    // The modes of the body the figure drives: the ring.
+    let mut params = ModelParams::default();
+    params.body.topology = larvamech::Topology::Ring;
+    let model = Model::new(params).unwrap();
     let modes: Vec<f64> = normal_modes(&model)
         .omega
         .into_iter()
