@@ -3,7 +3,10 @@
 //! feedback with and without saturation, random starts), each run exactly; prints every run
 //! that hits the event limit or whose ledger is off by more than 1e-9, then the worst ledger.
 //!
-//! `cargo run --release -p larvamech --example exact_stress -- [CASES] [SEED]`
+//! `cargo run --release -p larvamech --example exact_stress -- [CASES] [SEED] [digest]`
+//!
+//! With `digest`, every run's result is printed in full (shortest round-trip decimals, so every
+//! bit), to compare two builds of the scheme run for run.
 
 use larvamech::*;
 
@@ -11,6 +14,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let cases: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(3000);
     let mut seed: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(12345);
+    let digest = args.next().as_deref() == Some("digest");
     // xorshift64: deterministic, no dependency.
     let mut rnd = move || {
         seed ^= seed << 13;
@@ -77,6 +81,9 @@ fn main() {
             ..RunSettings::default()
         };
         let r = run(&model, &controller, initial, settings, &mut NoRecord).expect("valid");
+        if digest {
+            println!("case {case}: {r:?}");
+        }
         events += r.events;
         let limit = matches!(r.termination, Termination::TooManyEvents { .. });
         if r.divergence().is_none() {

@@ -185,6 +185,9 @@ pub struct Exact {
     /// velocity or force can move over the span.
     tails: (f64, f64),
     tension: Vec<f64>,
+    /// Kinetic friction of each node under the current modes, NaN for a node that does not
+    /// move (filled by [`Exact::series`]).
+    kinetic_of_node: Vec<f64>,
     z: Vec<f64>,
     coeffs: Vec<f64>,
     coeffs2: Vec<f64>,
@@ -276,6 +279,7 @@ impl Exact {
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
             tension: vec![0.0; segments],
+            kinetic_of_node: vec![0.0; n],
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
@@ -296,24 +300,41 @@ impl Exact {
 
     /// Non-friction force on every node of the augmented vector `w` (spring, damper, muscle,
     /// drive), as in `FixedStep` (docs/model.md §2), into `f`.
+    ///
+    /// Segment `j` joins node `j` (its tail) to node `j + 1` (its head), the link `N - 1` node
+    /// `N - 1` to node 0. Each node's force is formed in the order a scatter over the segments
+    /// would form it from zero (`0 - T_{i-1} + T_i`, the link last), so that it is the same
+    /// floating-point number, signed zeros included.
     fn force_of(&self, w: &[f64], f: &mut [f64], tension: &mut [f64]) {
-        let n = self.n;
+        let (n, segments) = (self.n, self.segments);
         let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
-        for j in 0..self.segments {
-            let (t, h) = (j, if j + 1 == n { 0 } else { j + 1 });
-            let rate = v[h] - v[t];
-            let u = match self.muscle[j] {
+        let (tension, muscle) = (&mut tension[..segments], &self.muscle[..segments]);
+        let f = &mut f[..n];
+        let (neg_beta, two_zeta, saturated) = (-self.beta, self.two_zeta, self.limit * c);
+        let tension_of = |mode: MuscleMode, strain: f64, rate: f64| {
+            let u = match mode {
                 MuscleMode::Off => 0.0,
-                MuscleMode::Linear => laws::feedback_command(-self.beta, rate),
-                MuscleMode::Saturated => self.limit * c,
+                MuscleMode::Linear => laws::feedback_command(neg_beta, rate),
+                MuscleMode::Saturated => saturated,
             };
-            tension[j] = laws::segment(x[h] - x[t], rate, self.two_zeta).0 + u;
+            laws::segment(strain, rate, two_zeta).0 + u
+        };
+        let inner = n - 1;
+        for j in 0..inner.min(segments) {
+            tension[j] = tension_of(muscle[j], x[j + 1] - x[j], v[j + 1] - v[j]);
         }
-        f.fill(0.0);
-        for j in 0..self.segments {
-            let (t, h) = (j, if j + 1 == n { 0 } else { j + 1 });
-            f[t] += tension[j];
-            f[h] -= tension[j];
+        let link = segments == n;
+        if link {
+            tension[inner] = tension_of(muscle[inner], x[0] - x[inner], v[0] - v[inner]);
+        }
+        f[0] = 0.0 + tension[0];
+        for i in 1..inner {
+            f[i] = (0.0 - tension[i - 1]) + tension[i];
+        }
+        f[inner] = 0.0 - tension[inner - 1];
+        if link {
+            f[inner] += tension[inner];
+            f[0] -= tension[inner];
         }
         for (d, drive) in self.drives.iter().enumerate() {
             let force = drive.amplitude * w[2 * n + 1 + 2 * d];
@@ -341,38 +362,6 @@ impl Exact {
         }
     }
 
-    /// `out = A w`, given the forces `f` of `w`.
-    fn apply(&self, w: &[f64], f: &[f64], out: &mut [f64]) {
-        let n = self.n;
-        let c = w[2 * n];
-        for i in 0..n {
-            let mode = self.node[i];
-            out[i] = if mode.moving() { w[n + i] } else { 0.0 };
-            out[n + i] = if mode.moving() {
-                f[i] + self.kinetic(mode) * c
-            } else {
-                0.0
-            };
-        }
-        if let Some((p, q)) = self.pair {
-            let mode = self.node[p];
-            let a = if mode.moving() {
-                0.5 * (f[p] + f[q]) + self.kinetic(mode) * c
-            } else {
-                0.0
-            };
-            out[n + p] = a;
-            out[n + q] = a;
-        }
-        out[2 * n] = 0.0;
-        for (d, drive) in self.drives.iter().enumerate() {
-            let omega = drive.omega;
-            let (ci, si) = (2 * n + 1 + 2 * d, 2 * n + 2 + 2 * d);
-            out[ci] = -omega * w[si];
-            out[si] = omega * w[ci];
-        }
-    }
-
     /// Loads `w_0` from the state.
     fn load(&mut self, state: &State) {
         let n = self.n;
@@ -388,11 +377,29 @@ impl Exact {
 
     /// Taylor terms `w_k = (hA)^k w_0 / k!` for `k < limit`, stopping early once they no longer
     /// change the sum; returns whether the series converged.
+    ///
+    /// `w_k = (A w_{k-1}) · (h/k)`: a moving node's position term is its velocity term, its
+    /// velocity term its force plus its kinetic friction on the constant state (for the rigid
+    /// pair, the pair's average force), a node that does not move has none, and each drive's
+    /// oscillator turns by `ω`.
     fn series(&mut self, h: f64, limit: usize) -> bool {
         let (dim, n) = (self.dim, self.n);
         let mut w = std::mem::take(&mut self.w);
         let mut f = std::mem::take(&mut self.f);
         let mut tension = std::mem::take(&mut self.tension);
+        let mut kinetic = std::mem::take(&mut self.kinetic_of_node);
+        for (k, &mode) in kinetic.iter_mut().zip(&self.node) {
+            // NaN marks a node that does not move.
+            *k = if mode.moving() {
+                self.kinetic(mode)
+            } else {
+                f64::NAN
+            };
+        }
+        let pair = self
+            .pair
+            .filter(|&(p, _)| self.node[p].moving())
+            .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
         self.force_of(&w[..dim], &mut f[..n], &mut tension);
         let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
@@ -402,16 +409,41 @@ impl Exact {
         while k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
-            self.apply(prev, &f[(k - 1) * n..k * n], next);
-            let factor = h / k as f64;
-            for z in next.iter_mut() {
-                *z *= factor;
-            }
-            let size = max_abs(next);
             let (fd, fr) = f.split_at_mut(k * n);
-            let _ = fd;
-            self.force_of(&w[k * dim..(k + 1) * dim], &mut fr[..n], &mut tension);
-            tail_v += max_abs(&w[k * dim + n..k * dim + 2 * n]);
+            let fp = &fd[(k - 1) * n..];
+            let factor = h / k as f64;
+            let c = prev[2 * n];
+            {
+                let (nx, nv) = next[..2 * n].split_at_mut(n);
+                let pv = &prev[n..2 * n];
+                for i in 0..n {
+                    let g = kinetic[i];
+                    let (a, b) = if g.is_nan() {
+                        (0.0, 0.0)
+                    } else {
+                        (pv[i], fp[i] + g * c)
+                    };
+                    nx[i] = a * factor;
+                    nv[i] = b * factor;
+                }
+            }
+            // A pair at rest has no terms (both its nodes do not move, above).
+            if let Some((p, q, g)) = pair {
+                let a = 0.5 * (fp[p] + fp[q]) + g * c;
+                next[n + p] = a * factor;
+                next[n + q] = a * factor;
+            }
+            next[2 * n] = 0.0 * factor;
+            for (d, drive) in self.drives.iter().enumerate() {
+                let omega = drive.omega;
+                let (ci, si) = (2 * n + 1 + 2 * d, 2 * n + 2 + 2 * d);
+                next[ci] = (-omega * prev[si]) * factor;
+                next[si] = (omega * prev[ci]) * factor;
+            }
+            let speed = max_abs(&next[n..2 * n]);
+            let size = larger(larger(max_abs(&next[..n]), speed), max_abs(&next[2 * n..]));
+            self.force_of(next, &mut fr[..n], &mut tension);
+            tail_v += speed;
             tail_f += max_abs(&fr[..n]);
             k += 1;
             if size + previous <= TRUNCATION * scale {
@@ -426,6 +458,7 @@ impl Exact {
         self.w = w;
         self.f = f;
         self.tension = tension;
+        self.kinetic_of_node = kinetic;
         converged || limit < MAX_TERMS
     }
 
@@ -912,6 +945,12 @@ fn max_abs(xs: &[f64]) -> f64 {
         let a = z.abs();
         if a > m { a } else { m }
     })
+}
+
+/// The larger of two magnitudes from [`max_abs`]: `max_abs` of a concatenation.
+#[inline]
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
 }
 
 /// Whether an event function with Taylor coefficients `a` (in `σ`) is on its boundary and about
