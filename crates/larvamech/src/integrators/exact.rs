@@ -184,7 +184,6 @@ pub struct Exact {
     /// `Σ_{k≥1} max_i |ẋ_i|` and `Σ_{k≥1} max_i |F_i|` of the current terms: how far any
     /// velocity or force can move over the span.
     tails: (f64, f64),
-    tension: Vec<f64>,
     /// Kinetic friction of each node under the current modes, NaN for a node that does not
     /// move (filled by [`Exact::series`]).
     kinetic_of_node: Vec<f64>,
@@ -278,7 +277,6 @@ impl Exact {
             terms: 0,
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
-            tension: vec![0.0; segments],
             kinetic_of_node: vec![0.0; n],
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
@@ -305,36 +303,40 @@ impl Exact {
     /// `N - 1` to node 0. Each node's force is formed in the order a scatter over the segments
     /// would form it from zero (`0 - T_{i-1} + T_i`, the link last), so that it is the same
     /// floating-point number, signed zeros included.
-    fn force_of(&self, w: &[f64], f: &mut [f64], tension: &mut [f64]) {
+    fn force_of(&self, w: &[f64], f: &mut [f64]) {
         let (n, segments) = (self.n, self.segments);
         let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
-        let (tension, muscle) = (&mut tension[..segments], &self.muscle[..segments]);
+        let muscle = &self.muscle[..segments];
         let f = &mut f[..n];
         let (neg_beta, two_zeta, saturated) = (-self.beta, self.two_zeta, self.limit * c);
-        let tension_of = |mode: MuscleMode, strain: f64, rate: f64| {
-            let u = match mode {
-                MuscleMode::Off => 0.0,
-                MuscleMode::Linear => laws::feedback_command(neg_beta, rate),
-                MuscleMode::Saturated => saturated,
+        // Written out, not a closure: the compiler would not inline one into the loop.
+        macro_rules! tension {
+            ($j:expr, $head:expr) => {
+                segment_tension(
+                    muscle[$j],
+                    x[$head] - x[$j],
+                    v[$head] - v[$j],
+                    neg_beta,
+                    two_zeta,
+                    saturated,
+                )
             };
-            laws::segment(strain, rate, two_zeta).0 + u
-        };
+        }
+        // Segments `0 … N-2` join neighbours; a ring's link `N - 1` closes it (no other count).
         let inner = n - 1;
-        for j in 0..inner.min(segments) {
-            tension[j] = tension_of(muscle[j], x[j + 1] - x[j], v[j + 1] - v[j]);
-        }
-        let link = segments == n;
-        if link {
-            tension[inner] = tension_of(muscle[inner], x[0] - x[inner], v[0] - v[inner]);
-        }
-        f[0] = 0.0 + tension[0];
+        debug_assert!(segments == inner || segments == n);
+        let mut behind = tension!(0, 1);
+        f[0] = 0.0 + behind;
         for i in 1..inner {
-            f[i] = (0.0 - tension[i - 1]) + tension[i];
+            let ahead = tension!(i, i + 1);
+            f[i] = (0.0 - behind) + ahead;
+            behind = ahead;
         }
-        f[inner] = 0.0 - tension[inner - 1];
-        if link {
-            f[inner] += tension[inner];
-            f[0] -= tension[inner];
+        f[inner] = 0.0 - behind;
+        if segments == n {
+            let link = tension!(inner, 0);
+            f[inner] += link;
+            f[0] -= link;
         }
         for (d, drive) in self.drives.iter().enumerate() {
             let force = drive.amplitude * w[2 * n + 1 + 2 * d];
@@ -386,7 +388,6 @@ impl Exact {
         let (dim, n) = (self.dim, self.n);
         let mut w = std::mem::take(&mut self.w);
         let mut f = std::mem::take(&mut self.f);
-        let mut tension = std::mem::take(&mut self.tension);
         let mut kinetic = std::mem::take(&mut self.kinetic_of_node);
         for (k, &mode) in kinetic.iter_mut().zip(&self.node) {
             // NaN marks a node that does not move.
@@ -400,7 +401,7 @@ impl Exact {
             .pair
             .filter(|&(p, _)| self.node[p].moving())
             .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
-        self.force_of(&w[..dim], &mut f[..n], &mut tension);
+        self.force_of(&w[..dim], &mut f[..n]);
         let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
@@ -442,7 +443,7 @@ impl Exact {
             }
             let speed = max_abs(&next[n..2 * n]);
             let size = larger(larger(max_abs(&next[..n]), speed), max_abs(&next[2 * n..]));
-            self.force_of(next, &mut fr[..n], &mut tension);
+            self.force_of(next, &mut fr[..n]);
             tail_v += speed;
             tail_f += max_abs(&fr[..n]);
             k += 1;
@@ -457,7 +458,6 @@ impl Exact {
         self.span_of_terms = h;
         self.w = w;
         self.f = f;
-        self.tension = tension;
         self.kinetic_of_node = kinetic;
         converged || limit < MAX_TERMS
     }
@@ -796,8 +796,8 @@ impl Exact {
                 }
                 let inner: f64 = b
                     .iter()
-                    .enumerate()
-                    .map(|(l, bl)| bl * powers[k + l + 1])
+                    .zip(&powers[k + 1..k + 1 + b.len()])
+                    .map(|(bl, p)| bl * p)
                     .sum();
                 total += ak * inner;
             }
@@ -945,6 +945,25 @@ fn max_abs(xs: &[f64]) -> f64 {
         let a = z.abs();
         if a > m { a } else { m }
     })
+}
+
+/// A segment's tension `s + 2ζ ṡ + u` (docs/model.md §2) with its muscle in `mode`: `u = 0`,
+/// `-β ṡ` or the limit `d` (on the constant state, `saturated`).
+#[inline(always)]
+fn segment_tension(
+    mode: MuscleMode,
+    strain: f64,
+    rate: f64,
+    neg_beta: f64,
+    two_zeta: f64,
+    saturated: f64,
+) -> f64 {
+    let u = match mode {
+        MuscleMode::Off => 0.0,
+        MuscleMode::Linear => laws::feedback_command(neg_beta, rate),
+        MuscleMode::Saturated => saturated,
+    };
+    laws::segment(strain, rate, two_zeta).0 + u
 }
 
 /// The larger of two magnitudes from [`max_abs`]: `max_abs` of a concatenation.
