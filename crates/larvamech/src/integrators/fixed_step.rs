@@ -3,6 +3,7 @@
 use super::api::{Advance, Integrator, System};
 use super::compact::{Compact, Ended};
 use super::kernel::{self, Coefficients, Outcome, Rows, Shape, muscles};
+use super::long::Long;
 use super::scheme::Scheme;
 use crate::cancel::poll_interval;
 use crate::control::ControlLaw;
@@ -53,6 +54,9 @@ pub struct FixedStep {
     /// The body with its nodes in vector lanes, where the shape and the CPU allow
     /// (`src/compact.rs`); the generic kernel otherwise.
     compact: Option<Compact>,
+    /// A body the compact path does not take, with its nodes vectorised across registers
+    /// (`src/long.rs`), where the shape and the CPU allow.
+    long: Option<Long>,
 }
 
 impl FixedStep {
@@ -71,6 +75,12 @@ impl FixedStep {
             "must be finite and > 0",
         )?;
         let shape = Shape::of(model);
+        let compact = Compact::new(&shape);
+        let long = if compact.is_none() {
+            Long::new(&shape)
+        } else {
+            None
+        };
         Ok(FixedStep {
             scheme,
             dt,
@@ -84,7 +94,8 @@ impl FixedStep {
             u: vec![0.0; shape.segments()],
             drive: vec![0.0; shape.n],
             clock: None,
-            compact: Compact::new(&shape),
+            compact,
+            long,
             shape,
         })
     }
@@ -156,7 +167,7 @@ impl FixedStep {
         !sliding && self.pass(sys, t, memory).at_rest
     }
 
-    /// Advances on the compact path, if this body and controller have one.
+    /// Advances on the compact or the long-body path, if this body and controller have one.
     fn advance_compact(
         &mut self,
         origin: f64,
@@ -164,53 +175,45 @@ impl FixedStep {
         stop_at_rest: bool,
         tally: &mut Tally,
     ) -> Option<Advance> {
-        let compact = self.compact.as_ref()?;
         let euler = self.scheme == Scheme::Euler;
         let (k, rows, n) = (&self.coefficients, &mut self.now, &mut self.n);
         let clock = self.clock.as_mut().expect("set by advance");
+        // One arm per scheme and controller law, for whichever path the body has.
+        macro_rules! on_path {
+            ($euler:literal, $muscles:expr) => {
+                if let Some(compact) = &self.compact {
+                    compact.run::<$euler, { $muscles }>(
+                        k,
+                        rows,
+                        origin,
+                        n,
+                        target,
+                        stop_at_rest,
+                        tally,
+                        clock,
+                    )
+                } else {
+                    self.long.as_ref()?.run::<$euler, { $muscles }>(
+                        k,
+                        rows,
+                        origin,
+                        n,
+                        target,
+                        stop_at_rest,
+                        tally,
+                        clock,
+                    )
+                }
+            };
+        }
+        if self.compact.is_none() && self.long.is_none() {
+            return None;
+        }
         let ended = match (euler, self.law) {
-            (true, ControlLaw::Passive) => compact.run::<true, { muscles::NONE }>(
-                k,
-                rows,
-                origin,
-                n,
-                target,
-                stop_at_rest,
-                tally,
-                clock,
-            ),
-            (false, ControlLaw::Passive) => compact.run::<false, { muscles::NONE }>(
-                k,
-                rows,
-                origin,
-                n,
-                target,
-                stop_at_rest,
-                tally,
-                clock,
-            ),
-            (true, ControlLaw::StrainRateFeedback { .. }) => compact
-                .run::<true, { muscles::FEEDBACK }>(
-                    k,
-                    rows,
-                    origin,
-                    n,
-                    target,
-                    stop_at_rest,
-                    tally,
-                    clock,
-                ),
-            (false, ControlLaw::StrainRateFeedback { .. }) => compact
-                .run::<false, { muscles::FEEDBACK }>(
-                    k,
-                    rows,
-                    origin,
-                    n,
-                    target,
-                    stop_at_rest,
-                    tally,
-                    clock,
-                ),
+            (true, ControlLaw::Passive) => on_path!(true, muscles::NONE),
+            (false, ControlLaw::Passive) => on_path!(false, muscles::NONE),
+            (true, ControlLaw::StrainRateFeedback { .. }) => on_path!(true, muscles::FEEDBACK),
+            (false, ControlLaw::StrainRateFeedback { .. }) => on_path!(false, muscles::FEEDBACK),
             (_, ControlLaw::General) => return None,
         };
         Some(match ended {
@@ -234,7 +237,9 @@ impl FixedStep {
         if system.cancel.is_none() {
             return self.advance_compact(origin, target, stop_at_rest, tally);
         }
-        self.compact.as_ref()?;
+        if self.compact.is_none() && self.long.is_none() {
+            return None;
+        }
         let every = poll_interval(self.shape.n);
         loop {
             if system.cancelled() {
@@ -400,6 +405,7 @@ mod tests {
         let had = integrator.compact.is_some();
         if !compact {
             integrator.compact = None;
+            integrator.long = None;
         }
         sim.replace_integrator(Box::new(integrator));
         (sim.run(&mut NoRecord), had)
@@ -492,6 +498,220 @@ mod tests {
         if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_some() {
             // Every one: the compact path takes every ring and open body of up to 32 nodes.
             assert_eq!(compared, expected);
+        }
+    }
+
+    /// A model for the long-body comparisons.
+    #[allow(clippy::too_many_arguments)]
+    fn long_model(
+        n: usize,
+        topology: Topology,
+        pinned: Vec<usize>,
+        drives: Vec<Drive>,
+        gamma: f64,
+        gamma_fb: f64,
+        zeta: f64,
+        limit: f64,
+    ) -> Model {
+        Model::new(ModelParams {
+            body: BodyParams {
+                nodes: n,
+                topology,
+                pinned,
+            },
+            friction: FrictionParams {
+                gamma,
+                gamma_fb,
+                gamma_ks: 0.1,
+            },
+            zeta,
+            muscle_limit: limit,
+            drives,
+        })
+        .unwrap()
+    }
+
+    /// Runs `model` from `x`, `v` (pinned velocities zeroed, the rigid head given the tail's)
+    /// on the long-body path and on the generic kernel, and says whether the first took it.
+    fn long_against_generic(
+        model: &Model,
+        controller: &dyn Controller,
+        scheme: Scheme,
+        mut x: Vec<f64>,
+        mut v: Vec<f64>,
+        t_end: f64,
+        stop_at_rest: bool,
+    ) -> (String, String, bool) {
+        let n = model.nodes();
+        for i in 0..n {
+            if model.is_pinned(i) {
+                v[i] = 0.0;
+                x[i] = 0.0;
+            }
+        }
+        if let Some((tail, head)) = model.rigid_pair() {
+            v[head] = v[tail];
+        }
+        let initial = State::new(model, x, v).unwrap();
+        let settings = RunSettings {
+            scheme,
+            dt: 1e-3,
+            t_end,
+            record_every: 37,
+            stop_at_rest,
+            ..RunSettings::default()
+        };
+        let go = |fast: bool| {
+            let mut sim = Simulation::new(model, controller, initial.clone(), settings).unwrap();
+            let mut integrator = FixedStep::new(scheme, model, settings.dt).unwrap();
+            let had = integrator.long.is_some();
+            if !fast {
+                integrator.compact = None;
+                integrator.long = None;
+            }
+            sim.replace_integrator(Box::new(integrator));
+            (format!("{:?}", sim.run(&mut NoRecord)), had)
+        };
+        let ((fast, had), (slow, _)) = (go(true), go(false));
+        (fast, slow, had)
+    }
+
+    #[test]
+    fn long_path_gives_the_generic_kernels_bits() {
+        let feedback = PositiveFeedback::new(0.3).unwrap();
+        let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
+        let (mut compared, mut expected) = (0, 0);
+        for n in [9, 11, 16, 17, 32, 33, 40, 51, 64, 65, 101, 203] {
+            for topology in Topology::ALL {
+                // Pinned and driven bodies: an interior node, the tail (and with it the rigid
+                // head), drives on both ends and the middle.
+                let layouts: Vec<(Vec<usize>, Vec<Drive>)> = vec![
+                    (vec![], vec![]),
+                    (vec![n / 2], drives(n)),
+                    (vec![0, 7], vec![]),
+                    (
+                        vec![],
+                        vec![Drive {
+                            nodes: vec![1, n / 2, n - 2],
+                            amplitude: 0.4,
+                            omega: 2.0,
+                            phase: 0.1,
+                        }],
+                    ),
+                ];
+                for (pinned, drives) in layouts {
+                    for (gamma, zeta, limit) in [(0.9, 0.0, 0.3), (0.5, 0.3, 0.05), (0.0, 0.1, 0.3)]
+                    {
+                        let model = long_model(
+                            n,
+                            topology,
+                            pinned.clone(),
+                            drives.clone(),
+                            gamma,
+                            0.4,
+                            zeta,
+                            limit,
+                        );
+                        let mut x = vec![0.0; n];
+                        x[n - 1] = -1.3;
+                        x[n / 2] = 0.4;
+                        x[n / 3] = -0.2;
+                        let mut v = vec![0.0; n];
+                        v[1] = 0.7;
+                        v[n - 3] = -0.4;
+                        for controller in controllers {
+                            for scheme in Scheme::FIXED_STEP {
+                                let (fast, slow, had) = long_against_generic(
+                                    &model,
+                                    controller,
+                                    scheme,
+                                    x.clone(),
+                                    v.clone(),
+                                    6.0,
+                                    true,
+                                );
+                                assert_eq!(
+                                    fast,
+                                    slow,
+                                    "n = {n}, {topology}, pinned {pinned:?}, {} drives, γ = {gamma}, \
+                                     ζ = {zeta}, {scheme}",
+                                    drives.len()
+                                );
+                                compared += usize::from(had);
+                                // Every body the compact path does not take (on AVX-512, ring
+                                // and open bodies of up to 32 nodes).
+                                expected += usize::from(Compact::new(&Shape::of(&model)).is_none());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // The path runs on every CPU (AVX-512 registers or the portable arrays).
+        eprintln!("long-body path compared with the generic kernel: {compared} runs");
+        assert_eq!(compared, expected);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+        /// Random long bodies of every topology: friction, damping, feedback and its clamp,
+        /// pinned nodes, drives, both schemes, with and without stopping at rest.
+        #[test]
+        fn random_long_bodies_match_the_generic_kernel(
+            n in 33usize..=300,
+            topology in proptest::sample::select(Topology::ALL.to_vec()),
+            gamma in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.05..1.5f64],
+            gamma_fb in 0.2..1.2f64,
+            zeta in 0.0..1.5f64,
+            limit in proptest::prop_oneof![proptest::strategy::Just(f64::INFINITY), 0.0..1.0f64],
+            beta in proptest::option::of(0.0..0.8f64),
+            pins in proptest::collection::vec(0.0..1.0f64, 0..4),
+            drive in proptest::option::of((0.0..1.5f64, 0.1..4.0f64, -3.0..3.0f64, 0.0..1.0f64)),
+            scheme in proptest::sample::select(Scheme::FIXED_STEP.to_vec()),
+            stop_at_rest in proptest::bool::ANY,
+            seed in 0u64..1000,
+        ) {
+            let at = |f: f64| ((f * n as f64) as usize).min(n - 1);
+            let mut pinned: Vec<usize> = pins.iter().map(|&f| at(f)).collect();
+            pinned.sort_unstable();
+            pinned.dedup();
+            let nodes = |mut v: Vec<usize>| {
+                v.dedup();
+                v
+            };
+            let drives = match drive {
+                Some((amplitude, omega, phase, place)) => vec![
+                    Drive { nodes: nodes(vec![0, at(place)]), amplitude, omega, phase },
+                    Drive {
+                        nodes: nodes(vec![at(place), n - 1]),
+                        amplitude: 0.5 * amplitude,
+                        omega: 1.7 * omega,
+                        phase: -phase,
+                    },
+                ],
+                None => vec![],
+            };
+            let model = long_model(n, topology, pinned, drives, gamma, gamma_fb, zeta, limit);
+            // A pseudo-random start (a fixed LCG from the seed).
+            let mut r = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mut next = || {
+                r = r.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let x: Vec<f64> = (0..n).map(|_| next()).collect();
+            let v: Vec<f64> = (0..n).map(|_| if next() > 0.2 { next() } else { 0.0 }).collect();
+            let feedback;
+            let controller: &dyn Controller = match beta {
+                Some(b) => {
+                    feedback = PositiveFeedback::new(b).unwrap();
+                    &feedback
+                }
+                None => &Passive,
+            };
+            let (fast, slow, _) =
+                long_against_generic(&model, controller, scheme, x, v, 4.0, stop_at_rest);
+            proptest::prop_assert_eq!(fast, slow);
         }
     }
 }

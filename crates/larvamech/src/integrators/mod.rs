@@ -8,6 +8,9 @@
 //!   `f64` and the batch on eight lanes;
 //! * `compact.rs` — the same step for a body whose nodes are the lanes of AVX-512 registers
 //!   (`compact_none.rs` where there are none);
+//! * `long.rs` — the same step for a longer body (or one of another topology), its nodes
+//!   vectorised eight consecutive nodes a register (AVX-512, or the portable arrays under
+//!   run-time dispatch);
 //! * `exact.rs` — [`Exact`], the event-driven closed-form solution.
 //!
 //! Here: [`Scheme::integrator`], which picks an implementor by scheme.
@@ -18,6 +21,7 @@ pub(crate) mod compact;
 mod exact;
 mod fixed_step;
 pub(crate) mod kernel;
+mod long;
 mod scheme;
 
 pub use api::{Advance, Integrator, System};

@@ -43,6 +43,15 @@ impl Z8 {
             cast(hi.v),
         )))
     }
+    /// Lanes `K..8` of `lo` followed by lanes `0..K` of `hi` (one `valignq`): with `K = 1`,
+    /// each lane's right neighbour across two consecutive registers; with `K = 7`, its left.
+    #[inline(always)]
+    pub(crate) fn shift_in<const K: i32>(lo: Z8, hi: Z8) -> Z8 {
+        lo.with(cast(
+            lo.s.avx512f
+                ._mm512_alignr_epi64::<K>(cast(hi.v), cast(lo.v)),
+        ))
+    }
     #[inline(always)]
     fn with(self, v: f64x8) -> Z8 {
         Z8 { s: self.s, v }

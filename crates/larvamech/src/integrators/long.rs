@@ -1,0 +1,770 @@
+//! One long body with its nodes vectorised across AVX-512 registers: the fixed step of
+//! `src/kernel.rs` for a body the compact path (`src/compact.rs`, up to 32 nodes in registers)
+//! does not take — any topology (`ring`, `ring-passive-link`, `rigid`, `open`), from
+//! [`MIN_NODES`] nodes on, passive or under strain-rate feedback, with any pinned nodes and any
+//! drives.
+//!
+//! **Layout.** Node `i` is lane `i % 8` of block `i / 8` of `B = ⌈N / 8⌉` blocks, one aligned
+//! `zmm` row entry each ([`Rows<Z8>`](super::kernel::Rows), two sets swapped by reference as in
+//! the batch); segment `j` (from node `j` to node `j + 1`, the ring's link being `N - 1`) is lane
+//! `j % 8` of block `j / 8` of the segment rows. Padding lanes `N..8B` are held by a friction band
+//! of `±∞` (as a pinned node: `ẍ = +0`, never sliding) and point at themselves.
+//!
+//! **One pass over the blocks.** Block `b`'s right neighbours are one `valignq` of blocks `b` and
+//! `b + 1` (the last block's are one lane permutation with the first block: the ring's head sees
+//! the tail, an `open` or `rigid` head itself), so segment `j`'s tension is in lane `j`; node
+//! `i`'s force `T_i - T_{i-1}` takes its left tension by another `valignq` with the previous
+//! block's tensions, carried in a register (block 0's carry holds the ring's link tension, formed
+//! first as the kernel does, or `+0`). The segment ledgers need the step's `ẋ + ẋ'` of the node to
+//! the right, so block `b`'s are written one block later. The ends: the link's tension (`+0`
+//! unless `ring`; no muscle in `ring-passive-link`) is formed by the same law on `f64`, and the
+//! `rigid` pair's shared force `½ (F_0 + F_{N-1})` is formed before the pass from the tensions of
+//! segments `0` and `N - 2` and put into lanes 0 and `N - 1`, where the friction table sees it
+//! (their velocities are equal, and so are their bands: pinning one pins both).
+//!
+//! Every lane does exactly the operations of [`kernel::step`](crate::kernel) on its node and
+//! segment, in the same order, with the same laws (`crate::laws`): the results are the generic
+//! kernel's to the bit (`integrators::fixed_step::tests` compares the two paths).
+
+use super::compact::Ended;
+use super::kernel::{Accumulators, Coefficients, Rows, Shape, muscles};
+use crate::laws::drive::{Clock, Phasor};
+use crate::laws::{self, Band};
+use crate::ledger::Tally;
+use crate::model::first_non_finite;
+use crate::simd::{Eight, F8, Lane};
+
+/// What the pass needs of an eight-lane type beyond [`Eight`]: the lanes of two consecutive
+/// blocks shifted by one (a node's right and left neighbours), and a lane permutation of two
+/// registers (the last block's right neighbours, the ring's head seeing the tail).
+pub(crate) trait Block: Eight {
+    /// A permutation's index vector.
+    type Index: Copy;
+    /// The index vector of lanes `to` (0–7 the first register, 8–15 the second).
+    fn index(to: [u64; W]) -> Self::Index;
+    /// Lanes `1..8` of `lo`, then lane 0 of `hi`.
+    fn right(lo: Self, hi: Self) -> Self;
+    /// Lane 7 of `prev`, then lanes `0..7` of `cur`.
+    fn left(prev: Self, cur: Self) -> Self;
+    /// Lane `l` of the result is lane `index[l]` of `lo` followed by `hi`.
+    fn permute2(lo: Self, hi: Self, index: Self::Index) -> Self;
+}
+
+/// The portable arrays (AVX2 and older, under `pulp`'s dispatch): plain lane moves, which the
+/// compiler turns into shuffles.
+impl Block for F8 {
+    type Index = [u64; W];
+    #[inline(always)]
+    fn index(to: [u64; W]) -> [u64; W] {
+        to
+    }
+    #[inline(always)]
+    fn right(lo: F8, hi: F8) -> F8 {
+        let mut out = [0.0; W];
+        out[..W - 1].copy_from_slice(&lo.0[1..]);
+        out[W - 1] = hi.0[0];
+        F8(out)
+    }
+    #[inline(always)]
+    fn left(prev: F8, cur: F8) -> F8 {
+        let mut out = [0.0; W];
+        out[0] = prev.0[W - 1];
+        out[1..].copy_from_slice(&cur.0[..W - 1]);
+        F8(out)
+    }
+    #[inline(always)]
+    fn permute2(lo: F8, hi: F8, index: [u64; W]) -> F8 {
+        let mut out = [0.0; W];
+        for l in 0..W {
+            let j = index[l] as usize;
+            out[l] = if j < W { lo.0[j] } else { hi.0[j - W] };
+        }
+        F8(out)
+    }
+}
+
+/// AVX-512 registers: one `valignq` per shift, one `vpermt2pd` per permutation.
+#[cfg(target_arch = "x86_64")]
+impl Block for crate::simd::zmm::Z8 {
+    type Index = std::arch::x86_64::__m512i;
+    #[inline(always)]
+    fn index(to: [u64; W]) -> Self::Index {
+        pulp::cast(to)
+    }
+    #[inline(always)]
+    fn right(lo: Self, hi: Self) -> Self {
+        Self::shift_in::<1>(lo, hi)
+    }
+    #[inline(always)]
+    fn left(prev: Self, cur: Self) -> Self {
+        Self::shift_in::<7>(prev, cur)
+    }
+    #[inline(always)]
+    fn permute2(lo: Self, hi: Self, index: Self::Index) -> Self {
+        Self::permute2(lo, hi, index)
+    }
+}
+
+/// The fewest nodes this path takes (two blocks).
+pub(crate) const MIN_NODES: usize = 9;
+
+/// Lanes of a block.
+const W: usize = 8;
+
+/// The long-body path for one body's shape, if it applies on this CPU.
+#[derive(Debug, Clone)]
+pub(crate) struct Long {
+    /// AVX-512 registers where the CPU has them; the portable arrays otherwise.
+    #[cfg(target_arch = "x86_64")]
+    v4: Option<pulp::x86::V4>,
+    n: usize,
+    ring: bool,
+    passive_link: bool,
+    rigid: bool,
+    /// No drive: the pass without the drive forces.
+    plain: bool,
+    pinned: Vec<bool>,
+    /// Per block, the lanes driven by at least one drive (bit `l`: lane `l`).
+    driven: Vec<u8>,
+    /// Per block and drive (`b * drives + d`), the lanes that drive moves.
+    drive_lanes: Vec<u8>,
+    drives: usize,
+    /// The last block's right neighbours: lane `l` takes lane `right[l]` of the last block
+    /// (0–7) or of the first (8–15).
+    right: [u64; W],
+}
+
+/// What the pass needs besides the rows, for one run.
+struct Consts<L: Block> {
+    s: L::Ctx,
+    n: usize,
+    blocks: usize,
+    ring: bool,
+    passive_link: bool,
+    rigid: bool,
+    /// The scalar coefficients (for the link and the rigid pair).
+    k: Coefficients<f64>,
+    h: L,
+    two_zeta: L,
+    neg_beta: L,
+    limit: L,
+    neg_forward_kinetic: L,
+    backward_kinetic: L,
+    stick: bool,
+    /// Per block, the static limits (`±∞` on pinned and padding lanes).
+    forward_static: Vec<L>,
+    neg_backward_static: Vec<L>,
+    /// Per block, the driven lanes; per block and drive, that drive's lanes.
+    driven: Vec<L::Mask>,
+    drive_lanes: Vec<L::Mask>,
+    drives: usize,
+    right: L::Index,
+    /// Last block: the lanes whose segment has a muscle (all but a passive link).
+    muscled: L::Mask,
+    /// Last block: the lane of a link that is not there (`open`, `rigid`), whose tension is
+    /// `+0`.
+    no_link: L::Mask,
+    /// The rigid pair's lane in the first block and in the last.
+    pair_first: L::Mask,
+    pair_last: L::Mask,
+}
+
+/// What a block leaves for its segment ledgers and its right neighbour.
+#[derive(Clone, Copy)]
+struct Seg<L> {
+    /// Segment tensions (muscle included), damper forces, muscle tensions.
+    t: L,
+    damper: L,
+    u: L,
+    /// Each node's `ẋ + ẋ'`.
+    sum: L,
+}
+
+/// Where a block is: the first, an interior one, the last.
+const FIRST: u8 = 0;
+const MID: u8 = 1;
+const LAST: u8 = 2;
+
+/// Lane `i` of a row of blocks.
+#[inline(always)]
+fn lane<L: Eight>(row: &[L], i: usize) -> f64 {
+    row[i / W].to_array()[i % W]
+}
+
+/// The tension of a segment of strain `strain` and strain rate `rate`: its spring and damper
+/// (Eq. 4) and, under feedback, its clamped muscle (Eq. 7), as `kernel::segment` forms them.
+/// Returns the spring-and-damper tension, the damper's part and the muscle's (`+0` without).
+#[inline(always)]
+fn tension<L: Lane, const MUSCLES: u8>(
+    strain: L,
+    rate: L,
+    two_zeta: L,
+    neg_beta: L,
+    limit: L,
+) -> (L, L, L) {
+    let (t, c) = laws::segment(strain, rate, two_zeta);
+    let u = if MUSCLES == muscles::FEEDBACK {
+        laws::clamp(laws::feedback_command(neg_beta, rate), limit)
+    } else {
+        L::splat(strain.ctx(), 0.0)
+    };
+    (t, c, u)
+}
+
+/// The full tension (muscle included) of the segment from node `a` to node `b` of the rows, on
+/// `f64`: what the pass forms in the segment's lane.
+#[inline(always)]
+fn scalar_tension<L: Eight, const MUSCLES: u8>(
+    k: &Coefficients<f64>,
+    rows: &Rows<L>,
+    a: usize,
+    b: usize,
+) -> f64 {
+    let strain = lane(&rows.x, b) - lane(&rows.x, a);
+    let rate = lane(&rows.v, b) - lane(&rows.v, a);
+    let (t, _, u) = tension::<f64, MUSCLES>(strain, rate, k.two_zeta, k.neg_beta, k.limit);
+    if MUSCLES == muscles::FEEDBACK {
+        t + u
+    } else {
+        t
+    }
+}
+
+/// The drive force on node `i` at this step: each of its drives' values added in the model's
+/// order, from `+0` (`FixedStep::pass`).
+#[inline(always)]
+fn scalar_drive<L: Block>(c: &Consts<L>, phasors: &[Phasor<f64>], i: usize) -> f64 {
+    let mut f = 0.0;
+    for (d, p) in phasors.iter().enumerate().take(c.drives) {
+        if L::get(c.drive_lanes[(i / W) * c.drives + d], i % W) {
+            f += p.cos;
+        }
+    }
+    f
+}
+
+impl Long {
+    /// The long-body path for `shape`, if it has at least [`MIN_NODES`] nodes and the CPU has
+    /// AVX-512.
+    pub fn new(shape: &Shape) -> Option<Long> {
+        if shape.n < MIN_NODES {
+            return None;
+        }
+        let n = shape.n;
+        let blocks = n.div_ceil(W);
+        let bits = |b: usize, f: &dyn Fn(usize) -> bool| -> u8 {
+            (0..W).fold(0u8, |m, l| {
+                let i = b * W + l;
+                if i < n && f(i) { m | 1 << l } else { m }
+            })
+        };
+        let drives = shape.drive_nodes.len();
+        let mut drive_lanes = Vec::with_capacity(blocks * drives);
+        for b in 0..blocks {
+            for nodes in &shape.drive_nodes {
+                drive_lanes.push(bits(b, &|i| nodes.contains(&i)));
+            }
+        }
+        let last = (blocks - 1) * W;
+        let right = std::array::from_fn(|l| {
+            let i = last + l;
+            if i + 1 < n {
+                l as u64 + 1
+            } else if i + 1 == n && shape.ring {
+                W as u64
+            } else {
+                l as u64
+            }
+        });
+        Some(Long {
+            #[cfg(target_arch = "x86_64")]
+            v4: pulp::x86::V4::try_new(),
+            n,
+            ring: shape.ring,
+            passive_link: shape.passive_link,
+            rigid: shape.rigid,
+            plain: drives == 0,
+            pinned: shape.pinned.clone(),
+            driven: (0..blocks).map(|b| bits(b, &|i| shape.driven[i])).collect(),
+            drive_lanes,
+            drives,
+            right,
+        })
+    }
+
+    /// Steps `rows` (state and counts at time `origin + steps·h`) until `target` steps, or rest
+    /// with `stop_at_rest`, or divergence, noting rest in `tally` as the generic path does
+    /// (`Compact::run`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<const EULER: bool, const MUSCLES: u8>(
+        &self,
+        k: &Coefficients<f64>,
+        rows: &mut Rows<f64>,
+        origin: f64,
+        steps: &mut u64,
+        target: u64,
+        stop_at_rest: bool,
+        tally: &mut Tally,
+        clock: &mut Clock,
+    ) -> Ended {
+        let job = Job {
+            long: self,
+            k,
+            rows,
+            origin,
+            steps,
+            target,
+            stop_at_rest,
+            tally,
+            clock,
+        };
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v4) = self.v4 {
+            return self.run_on::<crate::simd::zmm::Z8, EULER, MUSCLES>(v4, job);
+        }
+        self.run_on::<F8, EULER, MUSCLES>((), job)
+    }
+
+    /// [`Long::run`] on lane type `L`, compiled for its instructions.
+    fn run_on<L: Block, const EULER: bool, const MUSCLES: u8>(
+        &self,
+        s: L::Ctx,
+        job: Job<'_>,
+    ) -> Ended {
+        // `#[inline(always)]` on each closure: it must be compiled inside the vectorised
+        // function (with its instruction set), not beside it.
+        if self.plain {
+            L::vectorize(
+                s,
+                #[inline(always)]
+                || run_in::<L, EULER, MUSCLES, true>(s, job),
+            )
+        } else {
+            L::vectorize(
+                s,
+                #[inline(always)]
+                || run_in::<L, EULER, MUSCLES, false>(s, job),
+            )
+        }
+    }
+
+    /// The per-run constants for coefficients `k`.
+    fn consts<L: Block>(&self, s: L::Ctx, k: &Coefficients<f64>) -> Consts<L> {
+        let n = self.n;
+        let blocks = n.div_ceil(W);
+        let mask = |bits: u8| {
+            let mut m = L::flag(s, false);
+            for l in 0..W {
+                L::set(&mut m, l, bits >> l & 1 == 1);
+            }
+            m
+        };
+        // Pinned and padding lanes: static limits of ±∞ hold them.
+        let held = |i: usize| i >= n || self.pinned[i];
+        let band_row = |pin: f64, free: f64| -> Vec<L> {
+            (0..blocks)
+                .map(|b| {
+                    let lanes = std::array::from_fn(|l| if held(b * W + l) { pin } else { free });
+                    L::from_array(s, lanes)
+                })
+                .collect()
+        };
+        let last = n - 1;
+        let last_lane = |i: usize| {
+            let mut m = L::flag(s, false);
+            L::set(&mut m, i % W, true);
+            m
+        };
+        Consts {
+            s,
+            n,
+            blocks,
+            ring: self.ring,
+            passive_link: self.passive_link,
+            rigid: self.rigid,
+            k: *k,
+            h: L::splat(s, k.h),
+            two_zeta: L::splat(s, k.two_zeta),
+            neg_beta: L::splat(s, k.neg_beta),
+            limit: L::splat(s, k.limit),
+            neg_forward_kinetic: L::splat(s, k.band.neg_forward_kinetic),
+            backward_kinetic: L::splat(s, k.band.backward_kinetic),
+            stick: k.stick,
+            forward_static: band_row(f64::INFINITY, k.band.forward_static),
+            neg_backward_static: band_row(f64::NEG_INFINITY, k.band.neg_backward_static),
+            driven: self.driven.iter().map(|&b| mask(b)).collect(),
+            drive_lanes: self.drive_lanes.iter().map(|&b| mask(b)).collect(),
+            drives: self.drives,
+            right: L::index(self.right),
+            muscled: if self.passive_link {
+                !last_lane(last)
+            } else {
+                mask(u8::MAX)
+            },
+            no_link: if self.ring {
+                L::flag(s, false)
+            } else {
+                last_lane(last)
+            },
+            pair_first: if self.rigid {
+                last_lane(0)
+            } else {
+                L::flag(s, false)
+            },
+            pair_last: if self.rigid {
+                last_lane(last)
+            } else {
+                L::flag(s, false)
+            },
+        }
+    }
+}
+
+/// The arguments of [`Long::run`].
+struct Job<'a> {
+    long: &'a Long,
+    k: &'a Coefficients<f64>,
+    rows: &'a mut Rows<f64>,
+    origin: f64,
+    steps: &'a mut u64,
+    target: u64,
+    stop_at_rest: bool,
+    tally: &'a mut Tally,
+    clock: &'a mut Clock,
+}
+
+/// A row of `len` values as blocks (padding lanes 0).
+fn pack<L: Eight>(s: L::Ctx, xs: &[f64], blocks: usize) -> Vec<L> {
+    (0..blocks)
+        .map(|b| {
+            L::from_array(
+                s,
+                std::array::from_fn(|l| xs.get(b * W + l).copied().unwrap_or(0.0)),
+            )
+        })
+        .collect()
+}
+
+/// Blocks back into a row of `xs.len()` values.
+fn unpack<L: Eight>(blocks: &[L], xs: &mut [f64]) {
+    for (i, x) in xs.iter_mut().enumerate() {
+        *x = lane(blocks, i);
+    }
+}
+
+/// The lanes of a row of blocks, the first `n`.
+fn lanes<L: Eight>(blocks: &[L], n: usize) -> Vec<f64> {
+    (0..n).map(|i| lane(blocks, i)).collect()
+}
+
+/// [`Long::run`], compiled for AVX-512.
+#[inline(always)]
+fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    s: L::Ctx,
+    job: Job<'_>,
+) -> Ended {
+    let Job {
+        long,
+        k,
+        rows,
+        origin,
+        steps,
+        target,
+        stop_at_rest,
+        tally,
+        clock,
+    } = job;
+    let n = long.n;
+    let c = long.consts::<L>(s, k);
+    let blocks = c.blocks;
+    let block_rows = |r: &Rows<f64>| Rows {
+        x: pack::<L>(s, &r.x, blocks),
+        v: pack::<L>(s, &r.v, blocks),
+        movements: pack::<L>(s, &r.movements, blocks),
+        ledger: Accumulators {
+            viscous: pack::<L>(s, &r.ledger.viscous, blocks),
+            muscle: pack::<L>(s, &r.ledger.muscle, blocks),
+            friction: pack::<L>(s, &r.ledger.friction, blocks),
+            drive: pack::<L>(s, &r.ledger.drive, blocks),
+        },
+    };
+    // Both sets start equal: the rows a step does not write (drive work of undriven blocks,
+    // muscle work without muscles) stay so.
+    let mut now = block_rows(rows);
+    let mut next = now.clone();
+    if !PLAIN {
+        clock.at(*steps);
+    }
+    let start = *steps;
+    let mut step_count = start;
+    let mut rest_since = tally.rest_since;
+    let time = |steps: u64| origin + steps as f64 * k.h;
+    let note = |rest_since: &mut Option<f64>, steps: u64, at_rest: bool| {
+        if !at_rest {
+            *rest_since = None;
+        } else if rest_since.is_none() {
+            *rest_since = Some(time(steps));
+        }
+    };
+    let zero = L::splat(s, 0.0);
+    let ended = loop {
+        let phasors: &[Phasor<f64>] = if PLAIN { &[] } else { clock.phasors() };
+        if step_count >= target {
+            // The rest test of the state reached: a sliding node settles it; else a pass whose
+            // step is thrown away (pinned and padding lanes have velocity 0).
+            let sliding = now.v.iter().any(|&v| L::any(v.ne(zero)));
+            let at_rest =
+                !sliding && step::<L, EULER, MUSCLES, PLAIN>(&c, phasors, &now, &mut next).0;
+            note(&mut rest_since, step_count, at_rest);
+            break if stop_at_rest && at_rest {
+                Ended::AtRest
+            } else {
+                Ended::Reached
+            };
+        }
+        let (at_rest, probe) = step::<L, EULER, MUSCLES, PLAIN>(&c, phasors, &now, &mut next);
+        note(&mut rest_since, step_count, at_rest);
+        if stop_at_rest && at_rest {
+            break Ended::AtRest;
+        }
+        if L::any(probe.non_finite()) {
+            // Dated by the state that is not finite, one step on.
+            let t = time(step_count + 1);
+            if let Some(d) = first_non_finite(t, &lanes(&next.x, n), &lanes(&next.v, n)) {
+                break Ended::Diverged(d);
+            }
+        }
+        std::mem::swap(&mut now, &mut next);
+        step_count += 1;
+        if !PLAIN {
+            clock.step();
+        }
+    };
+    *steps = step_count;
+    tally.steps += step_count - start;
+    tally.rest_since = rest_since;
+    unpack(&now.x, &mut rows.x);
+    unpack(&now.v, &mut rows.v);
+    unpack(&now.movements, &mut rows.movements);
+    unpack(&now.ledger.friction, &mut rows.ledger.friction);
+    unpack(&now.ledger.viscous, &mut rows.ledger.viscous);
+    unpack(&now.ledger.muscle, &mut rows.ledger.muscle);
+    unpack(&now.ledger.drive, &mut rows.ledger.drive);
+    ended
+}
+
+/// One step from `old` into `new`: whether `old` is at rest, and the probe of the new state
+/// (`kernel::Outcome`).
+#[inline(always)]
+fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    c: &Consts<L>,
+    phasors: &[Phasor<f64>],
+    old: &Rows<L>,
+    new: &mut Rows<L>,
+) -> (bool, L) {
+    let s = c.s;
+    let (n, last) = (c.n, c.blocks - 1);
+    // The link's tension (`kernel::step_with`: formed first), `+0` without a link.
+    let t_link = if !c.ring {
+        0.0
+    } else if c.passive_link {
+        scalar_tension::<L, { muscles::NONE }>(&c.k, old, n - 1, 0)
+    } else {
+        scalar_tension::<L, MUSCLES>(&c.k, old, n - 1, 0)
+    };
+    // The rigid pair's force: the mean of the two ends' forces (docs/model.md §1).
+    let pair = if c.rigid {
+        let mut f0 = scalar_tension::<L, MUSCLES>(&c.k, old, 0, 1) - t_link;
+        let mut f_last = t_link - scalar_tension::<L, MUSCLES>(&c.k, old, n - 2, n - 1);
+        if !PLAIN {
+            if L::get(c.driven[0], 0) {
+                f0 += scalar_drive(c, phasors, 0);
+            }
+            if L::get(c.driven[last], (n - 1) % W) {
+                f_last += scalar_drive(c, phasors, n - 1);
+            }
+        }
+        L::splat(s, 0.5 * (f0 + f_last))
+    } else {
+        L::splat(s, 0.0)
+    };
+    let mut sliding = L::flag(s, false);
+    let mut probe = L::splat(s, 0.0);
+    let (x_first, v_first) = (old.x[0], old.v[0]);
+    let (x1, v1) = (old.x[1], old.v[1]);
+    let first = block::<L, EULER, MUSCLES, PLAIN, FIRST>(
+        c,
+        phasors,
+        0,
+        pair,
+        [
+            x_first,
+            v_first,
+            L::right(x_first, x1),
+            L::right(v_first, v1),
+        ],
+        L::splat(s, t_link),
+        old,
+        new,
+        &mut sliding,
+        &mut probe,
+    );
+    let (mut prev, mut x, mut v) = (first, x1, v1);
+    for b in 1..last {
+        let (x_next, v_next) = (old.x[b + 1], old.v[b + 1]);
+        let seg = block::<L, EULER, MUSCLES, PLAIN, MID>(
+            c,
+            phasors,
+            b,
+            pair,
+            [x, v, L::right(x, x_next), L::right(v, v_next)],
+            prev.t,
+            old,
+            new,
+            &mut sliding,
+            &mut probe,
+        );
+        segment_ledger::<L, MUSCLES>(b - 1, &prev, L::right(prev.sum, seg.sum), old, new);
+        (prev, x, v) = (seg, x_next, v_next);
+    }
+    let seg = block::<L, EULER, MUSCLES, PLAIN, LAST>(
+        c,
+        phasors,
+        last,
+        pair,
+        [
+            x,
+            v,
+            L::permute2(x, x_first, c.right),
+            L::permute2(v, v_first, c.right),
+        ],
+        prev.t,
+        old,
+        new,
+        &mut sliding,
+        &mut probe,
+    );
+    segment_ledger::<L, MUSCLES>(last - 1, &prev, L::right(prev.sum, seg.sum), old, new);
+    segment_ledger::<L, MUSCLES>(
+        last,
+        &seg,
+        L::permute2(seg.sum, first.sum, c.right),
+        old,
+        new,
+    );
+    (!L::any(sliding), probe)
+}
+
+/// The step of block `b`'s nodes (`kernel::advance_node` on each lane), given the block's
+/// state and its right neighbours' (`[x, v, x_right, v_right]`) and the previous block's
+/// tensions: writes the block's state, movements, friction and drive ledgers into `new`, and
+/// returns what its segment ledgers need.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const EDGE: u8>(
+    c: &Consts<L>,
+    phasors: &[Phasor<f64>],
+    b: usize,
+    pair: L,
+    [x, v, x_right, v_right]: [L; 4],
+    t_prev: L,
+    old: &Rows<L>,
+    new: &mut Rows<L>,
+    sliding: &mut L::Mask,
+    probe: &mut L,
+) -> Seg<L> {
+    let s = c.s;
+    let zero = L::splat(s, 0.0);
+    // Segment j in lane j (`kernel::segment`).
+    let rate = v_right - v;
+    let (t, damper, mut u) =
+        tension::<L, MUSCLES>(x_right - x, rate, c.two_zeta, c.neg_beta, c.limit);
+    let mut t = if MUSCLES == muscles::FEEDBACK {
+        if EDGE == LAST && c.passive_link {
+            // The passive link: its spring and damper alone, `u = 0`.
+            let with = L::select(c.muscled, t + u, t);
+            u = L::select(c.muscled, u, zero);
+            with
+        } else {
+            t + u
+        }
+    } else {
+        t
+    };
+    if EDGE == LAST {
+        // No link (`open`, `rigid`): the head's right tension is `+0`.
+        t = L::select(c.no_link, zero, t);
+    }
+    // Node i's force: T_i - T_{i-1}.
+    let mut f = t - L::left(t_prev, t);
+    let driven = !PLAIN && L::any(c.driven[b]);
+    let mut drive = zero;
+    if driven {
+        for (d, p) in phasors.iter().enumerate().take(c.drives) {
+            drive = L::select(
+                c.drive_lanes[b * c.drives + d],
+                drive + L::splat(s, p.cos),
+                drive,
+            );
+        }
+        // Only driven nodes get the sum (`+ 0` would turn a -0 into +0).
+        f = L::select(c.driven[b], f + drive, f);
+    }
+    if c.rigid && EDGE != MID {
+        // The rigid pair's lanes see the pair's force.
+        let lanes = if EDGE == FIRST {
+            c.pair_first
+        } else {
+            c.pair_last
+        };
+        f = L::select(lanes, pair, f);
+    }
+    let m = laws::motion(v);
+    let band = Band {
+        forward_static: c.forward_static[b],
+        neg_backward_static: c.neg_backward_static[b],
+        neg_forward_kinetic: c.neg_forward_kinetic,
+        backward_kinetic: c.backward_kinetic,
+    };
+    // (Pinned and padding lanes: held, `ẍ = +0`, by their infinite band.)
+    let fr = laws::friction(&band, &m, f);
+    *sliding = *sliding | fr.sliding();
+    let raw = v + c.h * fr.a;
+    // Without friction nothing stops a node (a loop-invariant branch).
+    let v_new = if c.stick {
+        L::select(laws::stops_sliding(&m, raw), zero, raw)
+    } else {
+        raw
+    };
+    let x_new = x + c.h * if EULER { v } else { v_new };
+    new.x[b] = x_new;
+    new.v[b] = v_new;
+    *probe = *probe + if EULER { x_new + v_new } else { x_new };
+    let started = laws::starts(&m, v_new);
+    let count = old.movements[b];
+    new.movements[b] = L::select(started, count + L::splat(s, 1.0), count);
+    let sum = v + v_new;
+    new.ledger.friction[b] = old.ledger.friction[b] - ((v_new - v) - c.h * f) * sum;
+    if driven {
+        let work = old.ledger.drive[b];
+        new.ledger.drive[b] = L::select(c.driven[b], work + drive * sum, work);
+    }
+    Seg { t, damper, u, sum }
+}
+
+/// The ledgers of block `b`'s segments (`SegmentLedger::add`), whose head nodes' `ẋ + ẋ'` are
+/// `sum_right`.
+#[inline(always)]
+fn segment_ledger<L: Block, const MUSCLES: u8>(
+    b: usize,
+    seg: &Seg<L>,
+    sum_right: L,
+    old: &Rows<L>,
+    new: &mut Rows<L>,
+) {
+    let rate = sum_right - seg.sum;
+    new.ledger.viscous[b] = old.ledger.viscous[b] + seg.damper * rate;
+    if MUSCLES != muscles::NONE {
+        new.ledger.muscle[b] = old.ledger.muscle[b] - seg.u * rate;
+    }
+}
