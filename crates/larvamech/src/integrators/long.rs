@@ -83,6 +83,34 @@ impl Block for F8 {
     }
 }
 
+/// AVX2 registers: two lane moves per register per shift.
+#[cfg(target_arch = "x86_64")]
+impl Block for crate::simd::ymm::Y8 {
+    type Index = [u64; W];
+    #[inline(always)]
+    fn index(to: [u64; W]) -> [u64; W] {
+        to
+    }
+    #[inline(always)]
+    fn right(lo: Self, hi: Self) -> Self {
+        Self::right(lo, hi)
+    }
+    #[inline(always)]
+    fn left(prev: Self, cur: Self) -> Self {
+        Self::left(prev, cur)
+    }
+    #[inline(always)]
+    fn permute2(lo: Self, hi: Self, index: [u64; W]) -> Self {
+        let (a, b) = (lo.to_array(), hi.to_array());
+        let mut out = [0.0; W];
+        for l in 0..W {
+            let j = index[l] as usize;
+            out[l] = if j < W { a[j] } else { b[j - W] };
+        }
+        Self::from_array(lo.ctx(), out)
+    }
+}
+
 /// AVX-512 registers: one `valignq` per shift, one `vpermt2pd` per permutation.
 #[cfg(target_arch = "x86_64")]
 impl Block for crate::simd::zmm::Z8 {
@@ -117,6 +145,9 @@ pub(crate) struct Long {
     /// AVX-512 registers where the CPU has them; the portable arrays otherwise.
     #[cfg(target_arch = "x86_64")]
     v4: Option<pulp::x86::V4>,
+    /// AVX2 registers where the CPU has them (and no AVX-512).
+    #[cfg(target_arch = "x86_64")]
+    v3: Option<pulp::x86::V3>,
     n: usize,
     ring: bool,
     passive_link: bool,
@@ -279,6 +310,8 @@ impl Long {
         Some(Long {
             #[cfg(target_arch = "x86_64")]
             v4: pulp::x86::V4::try_new(),
+            #[cfg(target_arch = "x86_64")]
+            v3: pulp::x86::V3::try_new(),
             n,
             ring: shape.ring,
             passive_link: shape.passive_link,
@@ -321,6 +354,10 @@ impl Long {
         #[cfg(target_arch = "x86_64")]
         if let Some(v4) = self.v4 {
             return self.run_on::<crate::simd::zmm::Z8, EULER, MUSCLES>(v4, job);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.v3 {
+            return self.run_on::<crate::simd::ymm::Y8, EULER, MUSCLES>(v3, job);
         }
         self.run_on::<F8, EULER, MUSCLES>((), job)
     }

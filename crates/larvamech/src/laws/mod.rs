@@ -399,6 +399,14 @@ mod tests {
             None => eprintln!("AVX-512 is not available on this CPU: the Z8 lane type was skipped"),
         }
         #[cfg(target_arch = "x86_64")]
+        match crate::simd::ymm::Y8::available() {
+            Some(ctx) => {
+                check_lane_type("Y8", eight::<crate::simd::ymm::Y8>(ctx));
+                exercised.push("Y8 (AVX2)");
+            }
+            None => eprintln!("AVX2 is not available on this CPU: the Y8 lane type was skipped"),
+        }
+        #[cfg(target_arch = "x86_64")]
         {
             use crate::integrators::compact::OneRegister;
             match OneRegister::available() {

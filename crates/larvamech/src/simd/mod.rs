@@ -6,6 +6,9 @@
 //! * `Z8` (`zmm.rs`, x86-64) — eight bodies in one AVX-512 register, with `k`-register masks
 //!   and one-instruction masked compares.
 //!
+//! * `Y8` (`ymm.rs`, x86-64) — eight lanes in two AVX2 registers, masks as their bit patterns
+//!   (the long-body path where there is no AVX-512).
+//!
 //! (The compact one-body path, `integrators/compact.rs`, adds a fourth: one to four AVX-512
 //! registers whose lanes are the nodes of one body.)
 //!
@@ -15,6 +18,8 @@
 //! that decide with them are in `crate::laws`, once.
 
 mod f8;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod ymm;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod zmm;
 

@@ -1,0 +1,242 @@
+//! Eight `f64` lanes in two AVX2 registers, through `pulp`'s safe intrinsics: the long-body
+//! path's lane type (`integrators/long.rs`) on a CPU with AVX2 but not AVX-512.
+//!
+//! The portable [`F8`](super::F8) compiled for AVX2 spends much of a step converting its masks
+//! between vector bit patterns and flags; here a mask is the bit pattern a `vcmppd` writes, kept
+//! as such (`and`, `or`, `xor` and `vblendvpd` take it directly). Every lane does the IEEE
+//! operation of the other lane types (no fused multiply–add), so results stay bit-identical.
+
+use super::{Eight, Lane};
+use pulp::cast;
+use pulp::x86::V3;
+use std::arch::x86_64::{
+    __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_UNORD_Q,
+};
+use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
+
+/// Eight lanes in two `ymm` registers (lanes 0–3, 4–7), with the token that proves AVX2 is
+/// there. Aligned to its size, so that rows in memory never straddle a cache line.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+pub(crate) struct Y8 {
+    s: V3,
+    lo: __m256d,
+    hi: __m256d,
+}
+
+/// Eight flags as the all-ones or all-zeros lanes of two `ymm` registers.
+#[derive(Clone, Copy)]
+pub(crate) struct YM {
+    s: V3,
+    lo: __m256d,
+    hi: __m256d,
+}
+
+impl Y8 {
+    #[inline(always)]
+    fn with(self, lo: __m256d, hi: __m256d) -> Y8 {
+        Y8 { s: self.s, lo, hi }
+    }
+    #[inline(always)]
+    fn cmp<const OP: i32>(self, o: Y8) -> YM {
+        let a = self.s.avx;
+        YM {
+            s: self.s,
+            lo: a._mm256_cmp_pd::<OP>(self.lo, o.lo),
+            hi: a._mm256_cmp_pd::<OP>(self.hi, o.hi),
+        }
+    }
+    /// `[a1, a2, a3, b0]`: one register's lanes moved down by one, the next one's first after.
+    #[inline(always)]
+    fn down(s: V3, a: __m256d, b: __m256d) -> __m256d {
+        let t = s.avx._mm256_permute2f128_pd::<0x21>(a, b);
+        s.avx._mm256_shuffle_pd::<0b0101>(a, t)
+    }
+    /// `[a3, b0, b1, b2]`: one register's last lane, then the next one's moved up by one.
+    #[inline(always)]
+    fn up(s: V3, a: __m256d, b: __m256d) -> __m256d {
+        let t = s.avx._mm256_permute2f128_pd::<0x21>(a, b);
+        s.avx._mm256_shuffle_pd::<0b0101>(t, b)
+    }
+    /// Lanes `1..8` of `lo`, then lane 0 of `hi`.
+    #[inline(always)]
+    pub(crate) fn right(lo: Y8, hi: Y8) -> Y8 {
+        let s = lo.s;
+        lo.with(Y8::down(s, lo.lo, lo.hi), Y8::down(s, lo.hi, hi.lo))
+    }
+    /// Lane 7 of `prev`, then lanes `0..7` of `cur`.
+    #[inline(always)]
+    pub(crate) fn left(prev: Y8, cur: Y8) -> Y8 {
+        let s = cur.s;
+        cur.with(Y8::up(s, prev.hi, cur.lo), Y8::up(s, cur.lo, cur.hi))
+    }
+}
+
+macro_rules! arithmetic {
+    ($trait:ident, $method:ident, $op:ident) => {
+        impl $trait for Y8 {
+            type Output = Y8;
+            #[inline(always)]
+            fn $method(self, o: Y8) -> Y8 {
+                let a = self.s.avx;
+                self.with(a.$op(self.lo, o.lo), a.$op(self.hi, o.hi))
+            }
+        }
+    };
+}
+arithmetic!(Add, add, _mm256_add_pd);
+arithmetic!(Sub, sub, _mm256_sub_pd);
+arithmetic!(Mul, mul, _mm256_mul_pd);
+
+impl Neg for Y8 {
+    type Output = Y8;
+    #[inline(always)]
+    fn neg(self) -> Y8 {
+        let a = self.s.avx;
+        let sign = a._mm256_set1_pd(-0.0);
+        self.with(
+            a._mm256_xor_pd(self.lo, sign),
+            a._mm256_xor_pd(self.hi, sign),
+        )
+    }
+}
+
+macro_rules! logic {
+    ($trait:ident, $method:ident, $op:ident) => {
+        impl $trait for YM {
+            type Output = YM;
+            #[inline(always)]
+            fn $method(self, o: YM) -> YM {
+                let a = self.s.avx;
+                YM {
+                    s: self.s,
+                    lo: a.$op(self.lo, o.lo),
+                    hi: a.$op(self.hi, o.hi),
+                }
+            }
+        }
+    };
+}
+logic!(BitAnd, bitand, _mm256_and_pd);
+logic!(BitOr, bitor, _mm256_or_pd);
+logic!(BitXor, bitxor, _mm256_xor_pd);
+
+impl Not for YM {
+    type Output = YM;
+    #[inline(always)]
+    fn not(self) -> YM {
+        self ^ Y8::flag(self.s, true)
+    }
+}
+
+impl Lane for Y8 {
+    type Mask = YM;
+    type Ctx = V3;
+    #[inline(always)]
+    fn ctx(self) -> V3 {
+        self.s
+    }
+    #[inline(always)]
+    fn splat(s: V3, v: f64) -> Y8 {
+        let x = s.avx._mm256_set1_pd(v);
+        Y8 { s, lo: x, hi: x }
+    }
+    #[inline(always)]
+    fn flag(s: V3, b: bool) -> YM {
+        let x: __m256d = cast([if b { u64::MAX } else { 0 }; 4]);
+        YM { s, lo: x, hi: x }
+    }
+    #[inline(always)]
+    fn gt(self, o: Y8) -> YM {
+        self.cmp::<_CMP_GT_OQ>(o)
+    }
+    #[inline(always)]
+    fn lt(self, o: Y8) -> YM {
+        self.cmp::<_CMP_LT_OQ>(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Y8) -> YM {
+        self.cmp::<_CMP_EQ_OQ>(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Y8) -> YM {
+        self.cmp::<_CMP_NEQ_UQ>(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Y8) -> YM {
+        self.cmp::<_CMP_GE_OQ>(o)
+    }
+    #[inline(always)]
+    fn select(m: YM, t: Y8, f: Y8) -> Y8 {
+        let a = t.s.avx;
+        t.with(
+            a._mm256_blendv_pd(f.lo, t.lo, m.lo),
+            a._mm256_blendv_pd(f.hi, t.hi, m.hi),
+        )
+    }
+}
+
+impl YM {
+    /// The flags as bits (lane `l`: bit `l`).
+    #[inline(always)]
+    fn bits(self) -> u32 {
+        let a = self.s.avx;
+        (a._mm256_movemask_pd(self.lo) | a._mm256_movemask_pd(self.hi) << 4) as u32
+    }
+}
+
+impl Eight for Y8 {
+    fn available() -> Option<V3> {
+        V3::try_new()
+    }
+    #[inline(always)]
+    fn from_array(s: V3, lanes: [f64; 8]) -> Y8 {
+        let [a, b, c, d, e, f, g, h] = lanes;
+        Y8 {
+            s,
+            lo: cast([a, b, c, d]),
+            hi: cast([e, f, g, h]),
+        }
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; 8] {
+        let lo: [f64; 4] = cast(self.lo);
+        let hi: [f64; 4] = cast(self.hi);
+        [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+    }
+    #[inline(always)]
+    fn is_nan(self) -> YM {
+        self.cmp::<_CMP_UNORD_Q>(self)
+    }
+    #[inline(always)]
+    fn non_finite(self) -> YM {
+        // `x - x` is 0 for a finite `x` and NaN for an infinite or NaN one.
+        let d = self - self;
+        d.cmp::<_CMP_UNORD_Q>(d)
+    }
+    #[inline(always)]
+    fn any(m: YM) -> bool {
+        m.bits() != 0
+    }
+    #[inline(always)]
+    fn get(m: YM, l: usize) -> bool {
+        m.bits() >> l & 1 == 1
+    }
+    #[inline(always)]
+    fn set(m: &mut YM, l: usize, flag: bool) {
+        let mut lo: [u64; 4] = cast(m.lo);
+        let mut hi: [u64; 4] = cast(m.hi);
+        let word = if flag { u64::MAX } else { 0 };
+        if l < 4 {
+            lo[l] = word;
+        } else {
+            hi[l - 4] = word;
+        }
+        m.lo = cast(lo);
+        m.hi = cast(hi);
+    }
+    #[inline(always)]
+    fn vectorize<R>(s: V3, f: impl FnOnce() -> R) -> R {
+        s.vectorize(f)
+    }
+}
