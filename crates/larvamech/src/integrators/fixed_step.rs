@@ -581,7 +581,7 @@ mod tests {
         let feedback = PositiveFeedback::new(0.3).unwrap();
         let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
         let (mut compared, mut expected) = (0, 0);
-        for n in [9, 11, 16, 17, 32, 33, 40, 51, 64, 65, 101, 203] {
+        for n in [11, 17, 24, 32, 33, 40, 51, 64, 65, 101, 203] {
             for topology in Topology::ALL {
                 // Pinned and driven bodies: an interior node, the tail (and with it the rigid
                 // head), drives on both ends and the middle.
@@ -638,9 +638,13 @@ mod tests {
                                     drives.len()
                                 );
                                 compared += usize::from(had);
-                                // Every body the compact path does not take (on AVX-512, ring
-                                // and open bodies of up to 32 nodes).
-                                expected += usize::from(Compact::new(&Shape::of(&model)).is_none());
+                                // Every body of 17 nodes or more that the compact path does
+                                // not take (on AVX-512, it takes ring and open bodies of up to
+                                // 32 nodes).
+                                expected += usize::from(
+                                    Compact::new(&Shape::of(&model)).is_none()
+                                        && n >= super::super::long::MIN_NODES,
+                                );
                             }
                         }
                     }

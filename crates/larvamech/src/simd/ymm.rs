@@ -211,6 +211,7 @@ impl Eight for Y8 {
     #[inline(always)]
     fn non_finite(self) -> YM {
         // `x - x` is 0 for a finite `x` and NaN for an infinite or NaN one.
+        #[allow(clippy::eq_op)]
         let d = self - self;
         d.cmp::<_CMP_UNORD_Q>(d)
     }
