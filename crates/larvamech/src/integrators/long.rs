@@ -310,8 +310,11 @@ impl Long {
             }
         });
         Some(Long {
+            // The Z8 (AVX-512) version has not yet run on an AVX-512 machine (the project's
+            // machine has had AVX2 only since session 6): until its bit-identity tests have
+            // passed there, AVX-512 CPUs take the Y8 version (AVX2), which they also have.
             #[cfg(target_arch = "x86_64")]
-            v4: pulp::x86::V4::try_new(),
+            v4: None,
             #[cfg(target_arch = "x86_64")]
             v3: pulp::x86::V3::try_new(),
             n,
