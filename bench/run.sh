@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=target/bench-venv
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check numpy scipy
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check numpy scipy matplotlib
 cargo bench -p larvamech --bench step -- --warm-up-time 1 --measurement-time 5 >&2
 # The plain C loop (bench/baseline.c), built here with the system compiler.
 rm -f target/bench-c.json
@@ -85,3 +85,5 @@ for n in [5, 11, 21, 32, 33, 51, 101, 201, 501, 1001]:
     rate = SCALING * 64 * n / (ns_per_iter("scaling", "batched_64", n) * 1e-9)
     print(f"| {n} | {one:.1f} | {one / n:.2f} | {rate:.3g} |")
 PY
+# The log-log plot of the scaling table (BENCHMARKS.md shows it).
+"$venv/bin/python" bench/plot_scaling.py bench/scaling.svg >&2
