@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import threading
+import subprocess
 import time
 
 import numpy as np
@@ -120,11 +119,15 @@ def test_divergence_raises_with_time_and_node():
 
 def test_ctrl_c_interrupts_a_long_run_promptly():
     m = lm.Model()
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    # The signal comes from another process, as a user's Ctrl-C does: a Python thread would need
+    # the GIL to send it, and on a loaded machine it can wait for it longer than the whole run
+    # (seen in CI: a `threading.Timer` of 0.5 s fired only after the run had ended).
+    killer = subprocess.Popen(["sh", "-c", f"sleep 0.5; kill -INT {os.getpid()}"])
     start = time.monotonic()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        # About a minute of engine time if it were not interrupted.
-        lm.simulate(m, x0=[0.0] * 10 + [-2.0], t_end=3e6, dt=1e-3, record_every=100_000_000)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            # Minutes of engine time if it were not interrupted.
+            lm.simulate(m, x0=[0.0] * 10 + [-2.0], t_end=3e6, dt=1e-3, record_every=100_000_000)
+    finally:
+        killer.wait()
     assert time.monotonic() - start < 10.0
-    timer.join()
