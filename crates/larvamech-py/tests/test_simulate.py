@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import time
 
@@ -119,9 +120,12 @@ def test_divergence_raises_with_time_and_node():
 
 def test_ctrl_c_interrupts_a_long_run_promptly():
     m = lm.Model()
-    # The signal comes from another process, as a user's Ctrl-C does: a Python thread would need
-    # the GIL to send it, and on a loaded machine it can wait for it longer than the whole run
-    # (seen in CI: a `threading.Timer` of 0.5 s fired only after the run had ended).
+    # Python's own Ctrl-C handler, whatever the test was started under: a shell starts a
+    # background job with SIGINT ignored, and Python then installs no handler, so Ctrl-C could
+    # not interrupt anything (seen when CI ran as `.ci/run &`).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    # The signal comes from another process, as a user's Ctrl-C does (a Python thread would need
+    # the GIL to send it).
     killer = subprocess.Popen(["sh", "-c", f"sleep 0.5; kill -INT {os.getpid()}"])
     start = time.monotonic()
     try:
@@ -130,4 +134,5 @@ def test_ctrl_c_interrupts_a_long_run_promptly():
             lm.simulate(m, x0=[0.0] * 10 + [-2.0], t_end=3e6, dt=1e-3, record_every=100_000_000)
     finally:
         killer.wait()
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 10.0
