@@ -119,18 +119,24 @@ fn one_body(c: &mut Criterion) {
             })
         });
     }
-    let m = crawling();
-    let s = start(&m);
     let feedback = PositiveFeedback::new(0.105).unwrap();
-    g.bench_with_input(BenchmarkId::new("crawling_steps", 11), &11, |b, _| {
-        b.iter(|| {
-            black_box(
-                run(&m, &feedback, s.clone(), settings(), &mut NoRecord)
-                    .unwrap()
-                    .steps,
-            )
-        })
-    });
+    // Fig. 6 on the ring, and on the rigid link of the paper's text (the default body).
+    let ring = crawling();
+    let mut p = ring.params().clone();
+    p.body.topology = Topology::Rigid;
+    let rigid = Model::new(p).unwrap();
+    for (name, m) in [("crawling_steps", ring), ("crawling_rigid_steps", rigid)] {
+        let s = start(&m);
+        g.bench_with_input(BenchmarkId::new(name, 11), &11, |b, _| {
+            b.iter(|| {
+                black_box(
+                    run(&m, &feedback, s.clone(), settings(), &mut NoRecord)
+                        .unwrap()
+                        .steps,
+                )
+            })
+        });
+    }
     g.finish();
 }
 

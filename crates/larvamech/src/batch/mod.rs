@@ -181,15 +181,23 @@ fn run_batch_inner(
             (m, c, s)
         };
         let first = models[first];
-        // AVX-512 registers with mask registers where the CPU has them (`src/zmm.rs`);
-        // portable eight-lane arrays under run-time dispatch otherwise. Both give the same
-        // bits.
+        // AVX-512 registers with mask registers where the CPU has them (`simd/zmm.rs`); pairs
+        // of AVX2 registers whose masks stay compare results where it has AVX2 only
+        // (`simd/ymm.rs`: the portable arrays compiled for AVX2 spend much of a step
+        // converting masks); portable eight-lane arrays under run-time dispatch otherwise.
+        // All give the same bits.
         #[cfg(target_arch = "x86_64")]
-        let done = match crate::simd::zmm::Z8::available() {
-            Some(ctx) => {
+        let done = match (
+            crate::simd::zmm::Z8::available(),
+            crate::simd::ymm::Y8::available(),
+        ) {
+            (Some(ctx), _) => {
                 run_chunk::<crate::simd::zmm::Z8>(ctx, first, &m, &c, &s, settings, cancel)
             }
-            None => run_chunk::<F8>((), first, &m, &c, &s, settings, cancel),
+            (None, Some(ctx)) => {
+                run_chunk::<crate::simd::ymm::Y8>(ctx, first, &m, &c, &s, settings, cancel)
+            }
+            (None, None) => run_chunk::<F8>((), first, &m, &c, &s, settings, cancel),
         };
         #[cfg(not(target_arch = "x86_64"))]
         let done = run_chunk::<F8>((), first, &m, &c, &s, settings, cancel);
@@ -873,6 +881,25 @@ mod tests {
                     eprintln!(
                         "AVX-512 is not available on this CPU: the Z8 batch lanes were skipped"
                     );
+                }
+                #[cfg(target_arch = "x86_64")]
+                if let Some(ctx) = crate::simd::ymm::Y8::available() {
+                    let ymm = run_chunk::<crate::simd::ymm::Y8>(
+                        ctx,
+                        refs[0],
+                        &refs,
+                        &controllers,
+                        &states,
+                        settings,
+                        None,
+                    );
+                    assert_eq!(
+                        show(ymm),
+                        one,
+                        "{topology}, pinned {pinned:?}, drive {drive}"
+                    );
+                } else {
+                    eprintln!("AVX2 is not available on this CPU: the Y8 batch lanes were skipped");
                 }
                 #[cfg(target_arch = "x86_64")]
                 if let Some(ctx) = crate::simd::zmm::Z8::available() {

@@ -1,7 +1,13 @@
-//! One body with its nodes in the lanes of AVX-512 registers: the fixed step of `src/kernel.rs`
-//! for the common body (`ring` or `open`, 2–32 nodes, passive or strain-rate feedback, with any
-//! pinned nodes and any drives), where a step is a few dozen vector instructions and the whole
-//! run between two samples stays in registers.
+//! One body with its nodes in the lanes of vector registers: the fixed step of `src/kernel.rs`
+//! for the common body, where a step is a few dozen vector instructions and the whole run
+//! between two samples stays in registers. Two register types:
+//!
+//! * AVX-512 ([`Z8`], eight lanes, up to four registers): `ring` or `open`, 2–32 nodes;
+//! * AVX2 ([`Y4`], four lanes, up to four registers, on a CPU without AVX-512): every topology
+//!   (`ring`, `ring-passive-link`, `rigid`, `open`), 2–16 nodes. (Longer bodies take the long
+//!   path, `src/long.rs`, whose blocks in memory beat registers that would spill.)
+//!
+//! Passive or strain-rate feedback, with any pinned nodes and any drives, on both.
 //!
 //! A pinned node is a lane whose static friction limits are `±∞`: its velocity is 0 (a pinned
 //! node's always is), so the friction table holds it with `ẍ = +0` and it never slides — what
@@ -10,42 +16,88 @@
 //! broadcast into the lanes of the drive's nodes; a body without drives runs a loop without
 //! them.
 //!
-//! Node `i` is lane `i % 8` of register `i / 8` of `R = ⌈N / 8⌉` registers (lanes `N..8R` are
+//! Node `i` is lane `i % W` of register `i / W` of `R = ⌈N / W⌉` registers (lanes `N..WR` are
 //! padding that stays zero).
 //! The ring's stencil is two lane permutations: `next` (lane `i` gets lane `i + 1`, the head
-//! gets the tail for a `ring`, itself for `open`) and `prev` (lane `i` gets lane `i - 1`, the
-//! tail gets the head). With them, segment `j` lives in lane `j`: an `open` body's missing link
-//! joins the head to itself, so its tension is exactly `+0`, which is what the kernel uses for
-//! it. Padding lanes point at themselves and feel no force.
+//! gets the tail for a `ring`, itself otherwise) and `prev` (lane `i` gets lane `i - 1`, the
+//! tail gets the head). With them, segment `j` lives in lane `j`: a body without the link
+//! segment (`open`, `rigid`) has its missing link join the head to itself, so its tension is
+//! exactly `+0`, which is what the kernel uses for it. Padding lanes point at themselves and feel
+//! no force. The `ring-passive-link` link's lane gets no muscle tension (a select, not `+ 0`,
+//! as the kernel: `-0 + 0` is `+0`), and the `rigid` pair's lanes both get the mean of the two
+//! ends' forces, `½ (F_0 + F_{N-1})`, which each then puts through the friction table with its
+//! own (equal) velocity and band: the kernel's one friction law for the pair, twice.
 //!
 //! Every lane does exactly the operations of [`kernel::step`](crate::kernel) on its node and
 //! segment, in the same order, and the ledger is kept per node and segment as there: the results
-//! are the kernel's to the bit (`integrator::tests` compares the two paths). The registers are
-//! the batch's AVX-512 lane type ([`Z8`], `src/zmm.rs`), `R` at a time. A lane's neighbour is
-//! always in its own register or the next one (the last register's next is the first, since the
-//! head is in it), so each permutation is one two-register instruction per register.
+//! are the kernel's to the bit (`fixed_step::tests` compares the two paths on every body this
+//! CPU's path takes). On AVX-512 a lane's neighbour is always in its own register or the next
+//! one (the last register's next is the first, since the head is in it), so each permutation is
+//! one two-register `vpermt2pd` per register. On AVX2 it is the two-instruction shift across two
+//! registers, `[a1, a2, a3, b0]` or `[a3, b0, b1, b2]`, and, in the registers that hold the end
+//! of the body, a blend of the lanes that point at themselves and of the one lane that wraps
+//! around (broadcast by a `vpermps`).
 
 use super::kernel::{Coefficients, Rows, Shape, muscles};
 use crate::laws::drive::Clock;
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::first_non_finite;
+use crate::simd::Lane;
+use crate::simd::ymm::{Y4, Y4M};
 use crate::simd::zmm::{K8, Z8};
-use crate::simd::{Eight, Lane};
-use pulp::x86::V4;
-use std::arch::x86_64::__m512i;
+use pulp::x86::{V3, V4};
+use std::arch::x86_64::{__m256d, __m256i, __m512i};
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
-/// The largest body this path takes (four registers).
+/// The most lanes a body takes (four AVX-512 registers).
 pub(crate) const MAX_NODES: usize = 32;
 
-/// `8R` lanes in `R` registers.
-#[derive(Clone, Copy)]
-pub(crate) struct Pair<const R: usize>([Z8; R]);
+/// Which neighbour a permutation brings to each lane.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) enum Toward {
+    /// Lane `i + 1` (its source is in the lane's register or the next one).
+    Next,
+    /// Lane `i - 1` (in the lane's register or the one before).
+    Prev,
+}
 
-/// `8R` lane flags in `R` mask registers.
+/// A vector register the compact path holds nodes in (module docs): its lanes, masks and the
+/// neighbour permutations of `R` registers.
+pub(crate) trait Register: Lane {
+    /// Lanes per register.
+    const W: usize;
+    /// A neighbour permutation of `R` registers.
+    type Stencil<const R: usize>: Copy;
+    /// The permutation that gives lane `g` the lane `to[g]`, which is the neighbour `toward`
+    /// says, the lane itself, or (on AVX2) one lane shared by every lane that takes neither.
+    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Self::Stencil<R>;
+    /// `regs` permuted by `p`.
+    fn permute<const R: usize>(regs: &[Self; R], p: &Self::Stencil<R>) -> [Self; R];
+    /// Every lane lane `l` of `regs` (lane `l % W` of register `l / W`).
+    fn broadcast<const R: usize>(regs: &[Self; R], l: usize) -> Self;
+    /// A register of the lanes `lanes[0..W]`.
+    fn from_lanes(ctx: Self::Ctx, lanes: &[f64]) -> Self;
+    /// The lanes into `out[0..W]`.
+    fn write_lanes(self, out: &mut [f64]);
+    /// Lanes that are infinite or NaN.
+    fn non_finite(self) -> Self::Mask;
+    /// Whether any flag is set.
+    fn any(m: Self::Mask) -> bool;
+    /// Flag `l`.
+    #[cfg(test)]
+    fn get(m: Self::Mask, l: usize) -> bool;
+    /// Flag `l` set to `flag`.
+    fn set(m: &mut Self::Mask, l: usize, flag: bool);
+}
+
+/// `WR` lanes in `R` registers.
 #[derive(Clone, Copy)]
-pub(crate) struct Flags<const R: usize>([K8; R]);
+pub(crate) struct Pair<Z, const R: usize>([Z; R]);
+
+/// `WR` lane flags in `R` mask registers.
+#[derive(Clone, Copy)]
+pub(crate) struct Flags<Z: Lane, const R: usize>([Z::Mask; R]);
 
 // Every register-wise operation is a plain loop, not `array::from_fn` or `map`: closures are
 // compiled apart from the vectorised function that runs them, without its instruction set, and
@@ -61,155 +113,175 @@ macro_rules! each {
 }
 
 macro_rules! registerwise {
-    ($ty:ident, $trait:ident, $method:ident) => {
-        impl<const R: usize> $trait for $ty<R> {
-            type Output = $ty<R>;
+    ($trait:ident, $method:ident) => {
+        impl<Z: Register, const R: usize> $trait for Pair<Z, R> {
+            type Output = Pair<Z, R>;
             #[inline(always)]
-            fn $method(self, o: $ty<R>) -> $ty<R> {
-                $ty(each!(self.0, |r| self.0[r].$method(o.0[r])))
+            fn $method(self, o: Pair<Z, R>) -> Pair<Z, R> {
+                Pair(each!(self.0, |r| self.0[r].$method(o.0[r])))
             }
         }
     };
 }
-registerwise!(Pair, Add, add);
-registerwise!(Pair, Sub, sub);
-registerwise!(Pair, Mul, mul);
-registerwise!(Flags, BitAnd, bitand);
-registerwise!(Flags, BitOr, bitor);
-registerwise!(Flags, BitXor, bitxor);
+registerwise!(Add, add);
+registerwise!(Sub, sub);
+registerwise!(Mul, mul);
 
-impl<const R: usize> Neg for Pair<R> {
-    type Output = Pair<R>;
+macro_rules! flagwise {
+    ($trait:ident, $method:ident) => {
+        impl<Z: Register, const R: usize> $trait for Flags<Z, R> {
+            type Output = Flags<Z, R>;
+            #[inline(always)]
+            fn $method(self, o: Flags<Z, R>) -> Flags<Z, R> {
+                Flags(each!(self.0, |r| self.0[r].$method(o.0[r])))
+            }
+        }
+    };
+}
+flagwise!(BitAnd, bitand);
+flagwise!(BitOr, bitor);
+flagwise!(BitXor, bitxor);
+
+impl<Z: Register, const R: usize> Neg for Pair<Z, R> {
+    type Output = Pair<Z, R>;
     #[inline(always)]
-    fn neg(self) -> Pair<R> {
+    fn neg(self) -> Pair<Z, R> {
         Pair(each!(self.0, |r| -self.0[r]))
     }
 }
 
-/// `R` registers as one lane type of `8R` lanes, so that the laws (`crate::laws`) run on a
-/// body whose nodes are the lanes; the masked compares are `Z8`'s one-instruction ones.
-impl<const R: usize> Lane for Pair<R> {
-    type Mask = Flags<R>;
-    type Ctx = V4;
+/// `R` registers as one lane type of `WR` lanes, so that the laws (`crate::laws`) run on a
+/// body whose nodes are the lanes; the masked compares are the register's (on AVX-512, the
+/// one-instruction ones).
+impl<Z: Register, const R: usize> Lane for Pair<Z, R> {
+    type Mask = Flags<Z, R>;
+    type Ctx = Z::Ctx;
     #[inline(always)]
-    fn ctx(self) -> V4 {
+    fn ctx(self) -> Z::Ctx {
         self.0[0].ctx()
     }
     #[inline(always)]
-    fn splat(s: V4, v: f64) -> Self {
-        Pair([Z8::splat(s, v); R])
+    fn splat(s: Z::Ctx, v: f64) -> Self {
+        Pair([Z::splat(s, v); R])
     }
     #[inline(always)]
-    fn flag(s: V4, b: bool) -> Flags<R> {
-        Flags([Z8::flag(s, b); R])
+    fn flag(s: Z::Ctx, b: bool) -> Flags<Z, R> {
+        Flags([Z::flag(s, b); R])
     }
     #[inline(always)]
-    fn gt(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].gt(o.0[r])))
+    fn gt(self, o: Self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].gt(o.0[r])))
     }
     #[inline(always)]
-    fn lt(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].lt(o.0[r])))
+    fn lt(self, o: Self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].lt(o.0[r])))
     }
     #[inline(always)]
-    fn eq(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].eq(o.0[r])))
+    fn eq(self, o: Self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].eq(o.0[r])))
     }
     #[inline(always)]
-    fn ne(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].ne(o.0[r])))
+    fn ne(self, o: Self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].ne(o.0[r])))
     }
     #[inline(always)]
-    fn ge(self, o: Self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].ge(o.0[r])))
+    fn ge(self, o: Self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].ge(o.0[r])))
     }
     #[inline(always)]
-    fn select(m: Flags<R>, t: Self, f: Self) -> Self {
-        Pair(each!(t.0, |r| Z8::select(m.0[r], t.0[r], f.0[r])))
+    fn select(m: Flags<Z, R>, t: Self, f: Self) -> Self {
+        Pair(each!(t.0, |r| Z::select(m.0[r], t.0[r], f.0[r])))
     }
     #[inline(always)]
-    fn and_gt(self, m: Flags<R>, o: Self) -> Flags<R> {
+    fn and_gt(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_gt(m.0[r], o.0[r])))
     }
     #[inline(always)]
-    fn and_lt(self, m: Flags<R>, o: Self) -> Flags<R> {
+    fn and_lt(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_lt(m.0[r], o.0[r])))
     }
     #[inline(always)]
-    fn and_ge(self, m: Flags<R>, o: Self) -> Flags<R> {
+    fn and_ge(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_ge(m.0[r], o.0[r])))
     }
     #[inline(always)]
-    fn and_ne(self, m: Flags<R>, o: Self) -> Flags<R> {
+    fn and_ne(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_ne(m.0[r], o.0[r])))
     }
     #[inline(always)]
-    fn and_not_gt(self, m: Flags<R>, o: Self) -> Flags<R> {
+    fn and_not_gt(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_not_gt(m.0[r], o.0[r])))
     }
 }
 
-impl<const R: usize> Not for Flags<R> {
-    type Output = Flags<R>;
+impl<Z: Register, const R: usize> Not for Flags<Z, R> {
+    type Output = Flags<Z, R>;
     #[inline(always)]
-    fn not(self) -> Flags<R> {
+    fn not(self) -> Flags<Z, R> {
         Flags(each!(self.0, |r| !self.0[r]))
     }
 }
 
-impl<const R: usize> Flags<R> {
+impl<Z: Register, const R: usize> Flags<Z, R> {
     /// Lane `i` set where bit `i` of `bits` is.
     #[inline(always)]
-    fn from_bits(s: V4, bits: u32) -> Self {
-        let mut out = [Z8::flag(s, false); R];
+    fn from_bits(s: Z::Ctx, bits: u32) -> Self {
+        let mut out = [Z::flag(s, false); R];
         for (r, k) in out.iter_mut().enumerate() {
-            for l in 0..8 {
-                Z8::set(k, l, bits >> (8 * r + l) & 1 == 1);
+            for l in 0..Z::W {
+                Z::set(k, l, bits >> (Z::W * r + l) & 1 == 1);
             }
         }
         Flags(out)
     }
     #[inline(always)]
     fn any(self) -> bool {
-        let mut any = false;
-        for r in 0..R {
-            any |= Z8::any(self.0[r]);
+        let mut any = self.0[0];
+        for r in 1..R {
+            any = any | self.0[r];
         }
-        any
+        Z::any(any)
     }
 }
 
-impl<const R: usize> Pair<R> {
+impl<Z: Register, const R: usize> Pair<Z, R> {
+    /// No flag set (the start of a register-wise loop).
+    #[inline(always)]
+    fn none(self) -> [Z::Mask; R] {
+        [Z::flag(self.ctx(), false); R]
+    }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
-    fn non_finite(self) -> Flags<R> {
-        Flags(each!([K8::NONE; R], |r| self.0[r].non_finite()))
+    fn non_finite(self) -> Flags<Z, R> {
+        Flags(each!(self.none(), |r| self.0[r].non_finite()))
     }
-    /// Lane `i` of the result is lane `p[i]` of `self`.
+    /// Lane `i` of the result is lane `to[i]` of `self` (the stencil's).
     #[inline(always)]
-    fn permute(self, p: &Permutation<R>) -> Self {
-        Pair(each!(self.0, |r| {
-            let (a, b) = p.sources[r];
-            Z8::permute2(self.0[a], self.0[b], p.index[r])
-        }))
+    fn permute(self, p: &Z::Stencil<R>) -> Self {
+        Pair(Z::permute(&self.0, p))
+    }
+    /// Every lane lane `l`.
+    #[inline(always)]
+    fn broadcast(self, l: usize) -> Self {
+        Pair([Z::broadcast(&self.0, l); R])
     }
     /// The first `xs.len()` lanes from `xs`, zeros after.
     #[inline(always)]
-    fn load(s: V4, xs: &[f64]) -> Self {
+    fn load(s: Z::Ctx, xs: &[f64]) -> Self {
         let mut lanes = [0.0; MAX_NODES];
         lanes[..xs.len()].copy_from_slice(xs);
-        let mut out = [Z8::splat(s, 0.0); R];
+        let mut out = [Z::splat(s, 0.0); R];
         for (r, z) in out.iter_mut().enumerate() {
-            *z = Z8::from_array(s, lanes[8 * r..8 * r + 8].try_into().expect("8 lanes"));
+            *z = Z::from_lanes(s, &lanes[Z::W * r..Z::W * (r + 1)]);
         }
         Pair(out)
     }
-    /// The lanes, in order (the first `8R` of the array).
+    /// The lanes, in order (the first `WR` of the array).
     #[inline(always)]
     fn lanes(self) -> [f64; MAX_NODES] {
         let mut lanes = [0.0; MAX_NODES];
         for (r, z) in self.0.iter().enumerate() {
-            lanes[8 * r..8 * r + 8].copy_from_slice(&z.to_array());
+            z.write_lanes(&mut lanes[Z::W * r..Z::W * (r + 1)]);
         }
         lanes
     }
@@ -221,20 +293,22 @@ impl<const R: usize> Pair<R> {
     }
 }
 
-/// A lane permutation of `R` registers: register `r` of the result is drawn from registers
-/// `sources[r]` (a pair, possibly the same one twice) by the index vector `index[r]` (0–7 the
-/// first, 8–15 the second).
+/// An AVX-512 lane permutation of `R` registers: register `r` of the result is drawn from
+/// registers `sources[r]` (a pair, possibly the same one twice) by the index vector `index[r]`
+/// (0–7 the first, 8–15 the second).
 #[derive(Clone, Copy)]
-struct Permutation<const R: usize> {
+pub(crate) struct Permutation<const R: usize> {
     sources: [(usize, usize); R],
     index: [__m512i; R],
 }
 
-impl<const R: usize> Permutation<R> {
-    /// The permutation that gives lane `g` the lane `to[g]`; each lane's source must lie in
-    /// register `(g / 8 + shift) mod R` or the register after it (`shift` is 0 for `next`,
-    /// `R - 1` for `prev`).
-    fn new(to: &[u64; MAX_NODES], shift: usize) -> Self {
+impl Register for Z8 {
+    const W: usize = 8;
+    type Stencil<const R: usize> = Permutation<R>;
+    /// Each lane's source must lie in register `(g / 8 + shift) mod R` or the register after it
+    /// (`shift` is 0 for `next`, `R - 1` for `prev`).
+    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Permutation<R> {
+        let shift = if toward == Toward::Next { 0 } else { R - 1 };
         let sources: [(usize, usize); R] =
             std::array::from_fn(|r| ((r + shift) % R, (r + shift + 1) % R));
         let index = std::array::from_fn(|r| {
@@ -254,54 +328,210 @@ impl<const R: usize> Permutation<R> {
         });
         Permutation { sources, index }
     }
+    #[inline(always)]
+    fn permute<const R: usize>(regs: &[Z8; R], p: &Permutation<R>) -> [Z8; R] {
+        each!(*regs, |r| {
+            let (a, b) = p.sources[r];
+            Z8::permute2(regs[a], regs[b], p.index[r])
+        })
+    }
+    #[inline(always)]
+    fn broadcast<const R: usize>(regs: &[Z8; R], l: usize) -> Z8 {
+        let z = regs[l / 8];
+        Z8::permute2(z, z, pulp::cast([(l % 8) as u64; 8]))
+    }
+    #[inline(always)]
+    fn from_lanes(s: V4, lanes: &[f64]) -> Z8 {
+        <Z8 as crate::simd::Eight>::from_array(s, lanes.try_into().expect("8 lanes"))
+    }
+    #[inline(always)]
+    fn write_lanes(self, out: &mut [f64]) {
+        out.copy_from_slice(&crate::simd::Eight::to_array(self));
+    }
+    #[inline(always)]
+    fn non_finite(self) -> K8 {
+        crate::simd::Eight::non_finite(self)
+    }
+    #[inline(always)]
+    fn any(m: K8) -> bool {
+        <Z8 as crate::simd::Eight>::any(m)
+    }
+    #[cfg(test)]
+    fn get(m: K8, l: usize) -> bool {
+        <Z8 as crate::simd::Eight>::get(m, l)
+    }
+    #[inline(always)]
+    fn set(m: &mut K8, l: usize, flag: bool) {
+        <Z8 as crate::simd::Eight>::set(m, l, flag);
+    }
+}
+
+/// An AVX2 neighbour permutation of `R` four-lane registers (module docs): the shift across
+/// two registers, then in the registers where some lane points elsewhere, a blend of the lanes
+/// that keep their own value and of the lanes that take the one wrapping lane.
+#[derive(Clone, Copy)]
+pub(crate) struct Shift<const R: usize> {
+    toward: Toward,
+    /// Per register, the lanes that keep their own value, if any.
+    keep: [Option<__m256d>; R],
+    /// Per register, the lanes that take the wrapping lane, if any.
+    wrap: [Option<__m256d>; R],
+    /// The wrapping lane's register and its broadcast index, if any lane takes it.
+    source: Option<(usize, __m256i)>,
+}
+
+impl Register for Y4 {
+    const W: usize = 4;
+    type Stencil<const R: usize> = Shift<R>;
+    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Shift<R> {
+        let lanes = 4 * R;
+        let mut keep = [None; R];
+        let mut wrap = [None; R];
+        let mut source = None;
+        for r in 0..R {
+            let (mut kept, mut wrapped) = ([0u64; 4], [0u64; 4]);
+            for l in 0..4 {
+                let g = 4 * r + l;
+                let natural = match toward {
+                    Toward::Next => (g + 1) % lanes,
+                    Toward::Prev => (g + lanes - 1) % lanes,
+                };
+                let from = to[g] as usize;
+                if from == natural {
+                    continue;
+                }
+                if from == g {
+                    kept[l] = u64::MAX;
+                } else {
+                    // One lane wraps around (the ring's head, or the tail's link).
+                    debug_assert!(source.is_none_or(|(s, _)| s == from), "two wrapping lanes");
+                    source = Some((from, ()));
+                    wrapped[l] = u64::MAX;
+                }
+            }
+            let mask = |m: [u64; 4]| (m != [0; 4]).then(|| pulp::cast::<_, __m256d>(m));
+            keep[r] = mask(kept);
+            wrap[r] = mask(wrapped);
+        }
+        Shift {
+            toward,
+            keep,
+            wrap,
+            source: source.map(|(from, ())| (from / 4, Y4::broadcast_index(from % 4))),
+        }
+    }
+    #[inline(always)]
+    fn permute<const R: usize>(regs: &[Y4; R], p: &Shift<R>) -> [Y4; R] {
+        let wrapped = p.source.map(|(r, index)| regs[r].broadcast(index));
+        each!(*regs, |r| {
+            let mut out = match p.toward {
+                Toward::Next => Y4::down(regs[r], regs[(r + 1) % R]),
+                Toward::Prev => Y4::up(regs[(r + R - 1) % R], regs[r]),
+            };
+            if let Some(m) = p.keep[r] {
+                out = Y4::select(Y4M::from_pattern(out.ctx(), m), regs[r], out);
+            }
+            if let (Some(m), Some(w)) = (p.wrap[r], wrapped) {
+                out = Y4::select(Y4M::from_pattern(out.ctx(), m), w, out);
+            }
+            out
+        })
+    }
+    #[inline(always)]
+    fn broadcast<const R: usize>(regs: &[Y4; R], l: usize) -> Y4 {
+        regs[l / 4].broadcast(Y4::broadcast_index(l % 4))
+    }
+    #[inline(always)]
+    fn from_lanes(s: V3, lanes: &[f64]) -> Y4 {
+        Y4::from_lanes(s, lanes.try_into().expect("4 lanes"))
+    }
+    #[inline(always)]
+    fn write_lanes(self, out: &mut [f64]) {
+        out.copy_from_slice(&self.to_lanes());
+    }
+    #[inline(always)]
+    fn non_finite(self) -> Y4M {
+        Y4::non_finite(self)
+    }
+    #[inline(always)]
+    fn any(m: Y4M) -> bool {
+        m.bits() != 0
+    }
+    #[cfg(test)]
+    fn get(m: Y4M, l: usize) -> bool {
+        m.bits() >> l & 1 == 1
+    }
+    #[inline(always)]
+    fn set(m: &mut Y4M, l: usize, flag: bool) {
+        m.set(l, flag);
+    }
 }
 
 /// A body's rows in lanes.
 #[derive(Clone, Copy)]
-struct Body<const R: usize> {
-    x: Pair<R>,
-    v: Pair<R>,
-    movements: Pair<R>,
-    friction: Pair<R>,
-    viscous: Pair<R>,
-    muscle: Pair<R>,
-    drive: Pair<R>,
+struct Body<Z, const R: usize> {
+    x: Pair<Z, R>,
+    v: Pair<Z, R>,
+    movements: Pair<Z, R>,
+    friction: Pair<Z, R>,
+    viscous: Pair<Z, R>,
+    muscle: Pair<Z, R>,
+    drive: Pair<Z, R>,
 }
 
 /// Which lanes are driven, as masks.
 #[derive(Clone, Copy)]
-struct Nodes<const R: usize> {
+struct Nodes<Z: Lane, const R: usize> {
     /// Lanes driven by at least one drive.
-    driven: Flags<R>,
+    driven: Flags<Z, R>,
 }
 
-/// The per-lane coefficients, broadcast.
+/// The per-lane coefficients, broadcast, and the topology's special lanes.
 #[derive(Clone, Copy)]
-struct Broadcast<const R: usize> {
-    s: V4,
-    h: Pair<R>,
-    two_zeta: Pair<R>,
-    neg_beta: Pair<R>,
-    limit: Pair<R>,
-    band: Band<Pair<R>>,
+struct Broadcast<Z: Register, const R: usize> {
+    s: Z::Ctx,
+    h: Pair<Z, R>,
+    two_zeta: Pair<Z, R>,
+    neg_beta: Pair<Z, R>,
+    limit: Pair<Z, R>,
+    half: Pair<Z, R>,
+    band: Band<Pair<Z, R>>,
     stick: bool,
+    /// `ring-passive-link`: the segments with a muscle (every lane but the link's).
+    muscled: Option<Flags<Z, R>>,
+    /// `rigid`: the pair's lanes (0 and `N - 1`) and the head's lane.
+    pair: Option<(Flags<Z, R>, usize)>,
 }
 
 /// What one step gives.
-struct Stepped<const R: usize> {
-    body: Body<R>,
+struct Stepped<Z, const R: usize> {
+    body: Body<Z, R>,
     at_rest: bool,
     /// The new state has a non-finite entry.
     suspect: bool,
 }
 
+/// The CPU's registers for this path.
+#[derive(Debug, Clone, Copy)]
+enum Cpu {
+    Avx512(V4),
+    Avx2(V3),
+}
+
+/// The most nodes the AVX2 path takes (four registers): from 17 on, the long path (blocks in
+/// memory, `src/long.rs`) is faster than registers that spill.
+pub(crate) const MAX_NODES_AVX2: usize = 16;
+
 /// The compact path for one body's shape, if it applies on this CPU.
 #[derive(Debug, Clone)]
 pub(crate) struct Compact {
-    v4: V4,
+    cpu: Cpu,
     n: usize,
     /// No drive: the loop without the drive forces.
     plain: bool,
+    /// `ring-passive-link`, `rigid`.
+    passive_link: bool,
+    rigid: bool,
     /// Bit `i`: node `i` is pinned; is driven; is driven by each drive.
     pinned: u32,
     driven: u32,
@@ -335,38 +565,54 @@ struct Job<'a> {
 }
 
 /// [`run_in`] on `R` registers, as a function object whose call is inlined into
-/// `vectorize`'s AVX-512 function (a closure's body was not, and every intrinsic became a call).
-struct Run<'a, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(Job<'a>);
+/// `vectorize`'s function for the register's instructions (a closure's body was not, and
+/// every intrinsic became a call).
+struct Run<'a, Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    Job<'a>,
+    Z::Ctx,
+);
 
-impl<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool> pulp::NullaryFnOnce
-    for Run<'_, R, EULER, MUSCLES, PLAIN>
+impl<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
+    pulp::NullaryFnOnce for Run<'_, Z, R, EULER, MUSCLES, PLAIN>
 {
     type Output = Ended;
     #[inline(always)]
     fn call(self) -> Ended {
-        run_in::<R, EULER, MUSCLES, PLAIN>(self.0)
+        run_in::<Z, R, EULER, MUSCLES, PLAIN>(self.0, self.1)
     }
 }
 
 impl Compact {
-    /// The compact path for `shape`, if the shape allows it (`ring` or `open`, 2–32 nodes)
-    /// and the CPU has AVX-512.
+    /// The compact path for `shape`, if this CPU has one for it: with AVX-512, a `ring` or
+    /// `open` body of 2–32 nodes; with AVX2 only, any body of 2–16 nodes.
     pub fn new(shape: &Shape) -> Option<Compact> {
-        // The link without a muscle (`ring-passive-link`) takes the generic kernel.
-        if shape.rigid || shape.passive_link || shape.n > MAX_NODES {
-            return None;
-        }
+        let cpu = if let Some(v4) = V4::try_new() {
+            // The AVX-512 registers take the two topologies whose bits were compared with the
+            // generic kernel on an AVX-512 CPU; the others take the generic kernel there until
+            // they have been.
+            if shape.rigid || shape.passive_link || shape.n > MAX_NODES {
+                return None;
+            }
+            Cpu::Avx512(v4)
+        } else {
+            let v3 = V3::try_new()?;
+            if shape.n > MAX_NODES_AVX2 {
+                return None;
+            }
+            Cpu::Avx2(v3)
+        };
         let bits = |flags: &mut dyn Iterator<Item = usize>| flags.fold(0u32, |b, i| b | 1 << i);
-        let v4 = V4::try_new()?;
         let n = shape.n;
         let lanes = |f: &dyn Fn(usize) -> usize| -> [u64; MAX_NODES] {
             std::array::from_fn(|i| if i < n { f(i) as u64 } else { i as u64 })
         };
         let ring = shape.ring;
         Some(Compact {
-            v4,
+            cpu,
             n,
             plain: shape.drive_nodes.is_empty(),
+            passive_link: shape.passive_link,
+            rigid: shape.rigid,
             pinned: bits(&mut (0..n).filter(|&i| shape.pinned[i])),
             driven: bits(&mut (0..n).filter(|&i| shape.driven[i])),
             drives: shape
@@ -385,6 +631,15 @@ impl Compact {
             }),
             prev: lanes(&|i| if i == 0 { n - 1 } else { i - 1 }),
         })
+    }
+
+    /// The registers this path uses, for the tests' report ("AVX-512" or "AVX2").
+    #[cfg(test)]
+    pub fn registers(&self) -> &'static str {
+        match self.cpu {
+            Cpu::Avx512(_) => "AVX-512",
+            Cpu::Avx2(_) => "AVX2",
+        }
     }
 
     /// Steps `rows` (state and counts at time `t0 + steps·h`) until `target` steps, or rest
@@ -413,23 +668,33 @@ impl Compact {
             tally,
             clock,
         };
-        match (self.n.div_ceil(8), self.plain) {
-            (1, true) => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES, true>(job)),
-            (2, true) => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES, true>(job)),
-            (3, true) => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES, true>(job)),
-            (_, true) => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES, true>(job)),
-            (1, false) => self.v4.vectorize(Run::<'_, 1, EULER, MUSCLES, false>(job)),
-            (2, false) => self.v4.vectorize(Run::<'_, 2, EULER, MUSCLES, false>(job)),
-            (3, false) => self.v4.vectorize(Run::<'_, 3, EULER, MUSCLES, false>(job)),
-            (_, false) => self.v4.vectorize(Run::<'_, 4, EULER, MUSCLES, false>(job)),
+        macro_rules! registers {
+            ($token:expr, $z:ty, $w:expr) => {{
+                let s = $token;
+                match (self.n.div_ceil($w), self.plain) {
+                    (1, true) => s.vectorize(Run::<'_, $z, 1, EULER, MUSCLES, true>(job, s)),
+                    (2, true) => s.vectorize(Run::<'_, $z, 2, EULER, MUSCLES, true>(job, s)),
+                    (3, true) => s.vectorize(Run::<'_, $z, 3, EULER, MUSCLES, true>(job, s)),
+                    (_, true) => s.vectorize(Run::<'_, $z, 4, EULER, MUSCLES, true>(job, s)),
+                    (1, false) => s.vectorize(Run::<'_, $z, 1, EULER, MUSCLES, false>(job, s)),
+                    (2, false) => s.vectorize(Run::<'_, $z, 2, EULER, MUSCLES, false>(job, s)),
+                    (3, false) => s.vectorize(Run::<'_, $z, 3, EULER, MUSCLES, false>(job, s)),
+                    (_, false) => s.vectorize(Run::<'_, $z, 4, EULER, MUSCLES, false>(job, s)),
+                }
+            }};
+        }
+        match self.cpu {
+            Cpu::Avx512(v4) => registers!(v4, Z8, 8),
+            Cpu::Avx2(v3) => registers!(v3, Y4, 4),
         }
     }
 }
 
-/// [`Compact::run`] on `R` registers.
+/// [`Compact::run`] on `R` registers of type `Z`.
 #[inline(always)]
-fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     job: Job<'_>,
+    s: Z::Ctx,
 ) -> Ended {
     let Job {
         compact,
@@ -442,9 +707,8 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         tally,
         clock,
     } = job;
-    let s = compact.v4;
     let n = compact.n;
-    let load = |xs: &[f64]| Pair::<R>::load(s, xs);
+    let load = |xs: &[f64]| Pair::<Z, R>::load(s, xs);
     let mut body = Body {
         x: load(&rows.x),
         v: load(&rows.v),
@@ -455,29 +719,36 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         drive: load(&rows.ledger.drive),
     };
     let nodes = Nodes {
-        driven: Flags::<R>::from_bits(s, compact.driven),
+        driven: Flags::<Z, R>::from_bits(s, compact.driven),
     };
-    let drive_lanes: Vec<Flags<R>> = compact
+    let drive_lanes: Vec<Flags<Z, R>> = compact
         .drives
         .iter()
-        .map(|&bits| Flags::<R>::from_bits(s, bits))
+        .map(|&bits| Flags::<Z, R>::from_bits(s, bits))
         .collect();
-    let zero = Pair::<R>::splat(s, 0.0);
+    let zero = Pair::<Z, R>::splat(s, 0.0);
     if !PLAIN {
         clock.at(*steps);
     }
     let c = Broadcast {
         s,
-        h: Pair::<R>::splat(s, k.h),
-        two_zeta: Pair::<R>::splat(s, k.two_zeta),
-        neg_beta: Pair::<R>::splat(s, k.neg_beta),
-        limit: Pair::<R>::splat(s, k.limit),
+        h: Pair::splat(s, k.h),
+        two_zeta: Pair::splat(s, k.two_zeta),
+        neg_beta: Pair::splat(s, k.neg_beta),
+        limit: Pair::splat(s, k.limit),
+        half: Pair::splat(s, 0.5),
         band: pinned_band(s, &k.band, compact.pinned, n),
         stick: k.stick,
+        muscled: compact
+            .passive_link
+            .then(|| !Flags::from_bits(s, 1 << (n - 1))),
+        pair: compact
+            .rigid
+            .then(|| (Flags::from_bits(s, 1 | 1 << (n - 1)), n - 1)),
     };
     let (next, prev) = (
-        Permutation::<R>::new(&compact.next, 0),
-        Permutation::<R>::new(&compact.prev, R - 1),
+        Z::stencil::<R>(&compact.next, Toward::Next),
+        Z::stencil::<R>(&compact.prev, Toward::Prev),
     );
     // The counters live in registers over the loop and go back to the tally at the end.
     let start = *steps;
@@ -499,7 +770,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
             // (A pinned node's velocity is 0.)
             let sliding = body.v.ne(zero).any();
             let at_rest = !sliding
-                && step::<R, EULER, MUSCLES, PLAIN>(
+                && step::<Z, R, EULER, MUSCLES, PLAIN>(
                     &c,
                     &next,
                     &prev,
@@ -520,7 +791,7 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
         } else {
             drive_forces(s, &drive_lanes, clock)
         };
-        let stepped = step::<R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, drive, &body);
+        let stepped = step::<Z, R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, drive, &body);
         note(&mut rest_since, step_count, stepped.at_rest);
         if stop_at_rest && stepped.at_rest {
             break Ended::AtRest;
@@ -555,8 +826,13 @@ fn run_in<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: boo
 /// The friction band on every lane: `band`, but on the pinned lanes (bits of `pinned`) static
 /// limits of `±∞`, which hold a node at rest whatever its force.
 #[inline(always)]
-fn pinned_band<const R: usize>(s: V4, band: &Band<f64>, pinned: u32, n: usize) -> Band<Pair<R>> {
-    let lanes = |pin: f64, free: f64| -> Pair<R> {
+fn pinned_band<Z: Register, const R: usize>(
+    s: Z::Ctx,
+    band: &Band<f64>,
+    pinned: u32,
+    n: usize,
+) -> Band<Pair<Z, R>> {
+    let lanes = |pin: f64, free: f64| -> Pair<Z, R> {
         let values: Vec<f64> = (0..n)
             .map(|i| if pinned >> i & 1 == 1 { pin } else { free })
             .collect();
@@ -572,10 +848,14 @@ fn pinned_band<const R: usize>(s: V4, band: &Band<f64>, pinned: u32, n: usize) -
 
 /// The drive force on every lane at the clock's step: each drive's value added, in the model's
 /// order, on its nodes (`FixedStep::pass`). A function, not a closure, so that it is compiled
-/// inside the AVX-512 function.
+/// inside the vectorised function.
 #[inline(always)]
-fn drive_forces<const R: usize>(s: V4, lanes: &[Flags<R>], clock: &Clock) -> Pair<R> {
-    let mut f = Pair::<R>::splat(s, 0.0);
+fn drive_forces<Z: Register, const R: usize>(
+    s: Z::Ctx,
+    lanes: &[Flags<Z, R>],
+    clock: &Clock,
+) -> Pair<Z, R> {
+    let mut f = Pair::<Z, R>::splat(s, 0.0);
     for (lanes, p) in lanes.iter().zip(clock.phasors()) {
         f = Pair::select(*lanes, f + Pair::splat(s, p.cos), f);
     }
@@ -586,15 +866,15 @@ fn drive_forces<const R: usize>(s: V4, lanes: &[Flags<R>], clock: &Clock) -> Pai
 /// `crate::laws`'s on `R` registers. Unless `PLAIN`, `nodes` says which lanes are pinned and
 /// driven, and `drive` is the drive force on each lane.
 #[inline(always)]
-fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
-    c: &Broadcast<R>,
-    next: &Permutation<R>,
-    prev: &Permutation<R>,
-    nodes: &Nodes<R>,
-    drive: Pair<R>,
-    body: &Body<R>,
-) -> Stepped<R> {
-    let zero = Pair::<R>::splat(c.s, 0.0);
+fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+    c: &Broadcast<Z, R>,
+    next: &Z::Stencil<R>,
+    prev: &Z::Stencil<R>,
+    nodes: &Nodes<Z, R>,
+    drive: Pair<Z, R>,
+    body: &Body<Z, R>,
+) -> Stepped<Z, R> {
+    let zero = Pair::<Z, R>::splat(c.s, 0.0);
     let (x, v) = (body.x, body.v);
     // Segment j in lane j: tension, damper force and muscle tension (`kernel::segment`).
     let rate = v.permute(next) - v;
@@ -602,13 +882,24 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
     let mut u = zero;
     if MUSCLES == muscles::FEEDBACK {
         u = laws::clamp(laws::feedback_command(c.neg_beta, rate), c.limit);
-        tension = tension + u;
+        if let Some(muscled) = c.muscled {
+            // The passive link: no muscle, its tension left as it is (`+ 0` would turn a -0
+            // into +0), `u = +0` for its ledger.
+            u = Pair::select(muscled, u, zero);
+            tension = Pair::select(muscled, tension + u, tension);
+        } else {
+            tension = tension + u;
+        }
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let mut f = tension - tension.permute(prev);
     if !PLAIN {
         // Only driven nodes get the sum (`+ 0` would turn a -0 into +0).
         f = Pair::select(nodes.driven, f + drive, f);
+    }
+    if let Some((lanes, last)) = c.pair {
+        // The rigid pair: both ends see the mean of their forces.
+        f = Pair::select(lanes, c.half * (f.broadcast(0) + f.broadcast(last)), f);
     }
     let m = laws::motion(v);
     // (Pinned lanes: held, `ẍ = +0`, by their infinite band.)
@@ -672,38 +963,50 @@ fn step<const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
     }
 }
 
-/// One register as an eight-lane type, for the test that pits every lane type against the laws
-/// (`crate::laws`).
+/// The compact path's registers as eight-lane types (one AVX-512 register, two AVX2 ones), for
+/// the test that pits every lane type against the laws (`crate::laws`).
 #[cfg(test)]
-pub(crate) type OneRegister = Pair<1>;
+pub(crate) type OneRegister = Pair<Z8, 1>;
+#[cfg(test)]
+pub(crate) type TwoRegisters = Pair<Y4, 2>;
 
 #[cfg(test)]
-impl crate::simd::Eight for Pair<1> {
-    fn available() -> Option<V4> {
-        V4::try_new()
-    }
-    fn from_array(s: V4, lanes: [f64; 8]) -> Self {
-        Pair([Z8::from_array(s, lanes)])
-    }
-    fn to_array(self) -> [f64; 8] {
-        self.0[0].to_array()
-    }
-    fn is_nan(self) -> Flags<1> {
-        Flags([self.0[0].is_nan()])
-    }
-    fn non_finite(self) -> Flags<1> {
-        Flags([self.0[0].non_finite()])
-    }
-    fn any(m: Flags<1>) -> bool {
-        m.any()
-    }
-    fn get(m: Flags<1>, l: usize) -> bool {
-        Z8::get(m.0[0], l)
-    }
-    fn set(m: &mut Flags<1>, l: usize, flag: bool) {
-        Z8::set(&mut m.0[0], l, flag);
-    }
-    fn vectorize<T>(s: V4, f: impl FnOnce() -> T) -> T {
-        s.vectorize(f)
-    }
+macro_rules! eight_lanes {
+    ($ty:ty, $z:ty, $token:ty, $r:expr) => {
+        impl crate::simd::Eight for $ty {
+            fn available() -> Option<$token> {
+                <$token>::try_new()
+            }
+            fn from_array(s: $token, lanes: [f64; 8]) -> Self {
+                Pair::load(s, &lanes)
+            }
+            fn to_array(self) -> [f64; 8] {
+                self.lanes()[..8].try_into().expect("8 lanes")
+            }
+            fn is_nan(self) -> Flags<$z, $r> {
+                self.ne(self)
+            }
+            fn non_finite(self) -> Flags<$z, $r> {
+                Pair::non_finite(self)
+            }
+            fn any(m: Flags<$z, $r>) -> bool {
+                m.any()
+            }
+            fn get(m: Flags<$z, $r>, l: usize) -> bool {
+                let w = <$z as Register>::W;
+                <$z as Register>::get(m.0[l / w], l % w)
+            }
+            fn set(m: &mut Flags<$z, $r>, l: usize, flag: bool) {
+                let w = <$z as Register>::W;
+                <$z as Register>::set(&mut m.0[l / w], l % w, flag);
+            }
+            fn vectorize<T>(s: $token, f: impl FnOnce() -> T) -> T {
+                s.vectorize(f)
+            }
+        }
+    };
 }
+#[cfg(test)]
+eight_lanes!(OneRegister, Z8, V4, 1);
+#[cfg(test)]
+eight_lanes!(TwoRegisters, Y4, V3, 2);

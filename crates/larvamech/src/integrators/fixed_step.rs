@@ -435,20 +435,46 @@ mod tests {
         let feedback = PositiveFeedback::new(0.2).unwrap();
         let controllers: [&dyn Controller; 2] = [&Passive, &feedback];
         let mut compared = 0;
-        let sizes = [2, 3, 5, 8, 9, 11, 16, 17, 21, 24, 25, 32];
+        // Every padding of one to four registers of both widths (four lanes on AVX2, eight on
+        // AVX-512), and beyond.
+        let sizes = [2, 3, 4, 5, 7, 8, 9, 11, 12, 13, 15, 16, 17, 21, 24, 25, 32];
         // Pinned and driven bodies on a few sizes (one, two, three and four registers).
         let layouts = |n: usize| -> Vec<(Vec<usize>, Vec<Drive>)> {
             let mut l = vec![(vec![], vec![])];
-            if [3, 11, 17, 32].contains(&n) {
+            if [3, 11, 13, 16, 17, 32].contains(&n) {
                 l.push((vec![n / 2], vec![]));
                 l.push((vec![], drives(n)));
                 l.push((vec![0, n / 2], drives(n)));
+                l.push((vec![n - 1], drives(n)));
             }
             l
         };
+        // Which bodies this CPU's compact path takes (`Compact::new`'s rule, restated).
+        let probe = Shape::of(
+            &Model::new(ModelParams {
+                body: BodyParams {
+                    nodes: 3,
+                    topology: Topology::Ring,
+                    pinned: vec![],
+                },
+                ..ModelParams::default()
+            })
+            .unwrap(),
+        );
+        let registers = Compact::new(&probe).map(|c| c.registers());
+        let takes = |n: usize, topology: Topology| match registers {
+            Some("AVX-512") => n <= 32 && matches!(topology, Topology::Ring | Topology::Open),
+            Some(_) => n <= super::super::compact::MAX_NODES_AVX2,
+            None => false,
+        };
         let mut expected = 0;
         for n in sizes {
-            for topology in [Topology::Ring, Topology::Open] {
+            for topology in [
+                Topology::Ring,
+                Topology::Open,
+                Topology::Rigid,
+                Topology::RingPassiveLink,
+            ] {
                 if n < topology.min_nodes() {
                     continue;
                 }
@@ -482,23 +508,25 @@ mod tests {
                                     drives.len()
                                 );
                                 compared += usize::from(had);
-                                expected += 1;
+                                if takes(n, topology) {
+                                    expected += 1;
+                                }
                             }
                         }
                     }
                 }
             }
         }
-        // On a CPU without AVX-512 there is no compact path and nothing was compared: say so.
-        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_none() {
-            eprintln!("AVX-512 is not available on this CPU: the compact path was not compared");
-        } else {
-            eprintln!("compact path (AVX-512) compared with the generic kernel: {compared} runs");
+        match registers {
+            None => eprintln!(
+                "neither AVX-512 nor AVX2 is available on this CPU: the compact path was not compared"
+            ),
+            Some(r) => eprintln!(
+                "compact path ({r} registers) compared with the generic kernel: {compared} runs"
+            ),
         }
-        if Compact::new(&Shape::of(&Model::new(ModelParams::default()).unwrap())).is_some() {
-            // Every one: the compact path takes every ring and open body of up to 32 nodes.
-            assert_eq!(compared, expected);
-        }
+        // Every one the rule says, and no other (`run_with` says whether the fast run took it).
+        assert_eq!(compared, expected);
     }
 
     /// A model for the long-body comparisons.

@@ -418,6 +418,16 @@ mod tests {
                     "AVX-512 is not available on this CPU: the compact path's registers were skipped"
                 ),
             }
+            use crate::integrators::compact::TwoRegisters;
+            match TwoRegisters::available() {
+                Some(ctx) => {
+                    check_lane_type("compact registers", eight::<TwoRegisters>(ctx));
+                    exercised.push("compact registers (AVX2)");
+                }
+                None => eprintln!(
+                    "AVX2 is not available on this CPU: the compact path's AVX2 registers were skipped"
+                ),
+            }
         }
         eprintln!(
             "lane types checked against the laws: {}",

@@ -1,5 +1,6 @@
 //! Eight `f64` lanes in two AVX2 registers, through `pulp`'s safe intrinsics: the long-body
-//! path's lane type (`integrators/long.rs`) on a CPU with AVX2 but not AVX-512.
+//! path's lane type (`integrators/long.rs`) on a CPU with AVX2 but not AVX-512; and [`Y4`], four
+//! lanes in one register, the compact one-body path's (`integrators/compact.rs`).
 //!
 //! The portable [`F8`](super::F8) compiled for AVX2 spends much of a step converting its masks
 //! between vector bit patterns and flags; here a mask is the bit pattern a `vcmppd` writes, kept
@@ -10,7 +11,7 @@ use super::{Eight, Lane};
 use pulp::cast;
 use pulp::x86::V3;
 use std::arch::x86_64::{
-    __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_UNORD_Q,
+    __m256d, __m256i, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_UNORD_Q,
 };
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
@@ -239,5 +240,196 @@ impl Eight for Y8 {
     #[inline(always)]
     fn vectorize<R>(s: V3, f: impl FnOnce() -> R) -> R {
         s.vectorize(f)
+    }
+}
+
+/// Four `f64` lanes in one AVX2 register: the compact one-body path's register on a CPU with
+/// AVX2 but not AVX-512 (`integrators/compact.rs`), where a body of up to 16 nodes is four of
+/// them.
+#[derive(Clone, Copy)]
+pub(crate) struct Y4 {
+    s: V3,
+    v: __m256d,
+}
+
+/// Four flags as the all-ones or all-zeros lanes of one `ymm` register.
+#[derive(Clone, Copy)]
+pub(crate) struct Y4M {
+    s: V3,
+    v: __m256d,
+}
+
+impl Y4 {
+    #[inline(always)]
+    fn with(self, v: __m256d) -> Y4 {
+        Y4 { s: self.s, v }
+    }
+    #[inline(always)]
+    fn cmp<const OP: i32>(self, o: Y4) -> Y4M {
+        Y4M {
+            s: self.s,
+            v: self.s.avx._mm256_cmp_pd::<OP>(self.v, o.v),
+        }
+    }
+    /// The four lanes, from `lanes[0..4]`.
+    #[inline(always)]
+    pub(crate) fn from_lanes(s: V3, lanes: [f64; 4]) -> Y4 {
+        Y4 { s, v: cast(lanes) }
+    }
+    /// The four lanes.
+    #[inline(always)]
+    pub(crate) fn to_lanes(self) -> [f64; 4] {
+        cast(self.v)
+    }
+    /// `[a1, a2, a3, b0]`: each lane's right neighbour across two consecutive registers.
+    #[inline(always)]
+    pub(crate) fn down(a: Y4, b: Y4) -> Y4 {
+        a.with(Y8::down(a.s, a.v, b.v))
+    }
+    /// `[a3, b0, b1, b2]`: each lane of `b`'s left neighbour across two consecutive registers.
+    #[inline(always)]
+    pub(crate) fn up(a: Y4, b: Y4) -> Y4 {
+        b.with(Y8::up(b.s, a.v, b.v))
+    }
+    /// Every lane lane `index` of `self` (an index vector of [`Y4::broadcast_index`]).
+    #[inline(always)]
+    pub(crate) fn broadcast(self, index: __m256i) -> Y4 {
+        let s = self.s;
+        self.with(
+            s.avx._mm256_castps_pd(
+                s.avx2
+                    ._mm256_permutevar8x32_ps(s.avx._mm256_castpd_ps(self.v), index),
+            ),
+        )
+    }
+    /// The index vector that broadcasts lane `l` (its two 32-bit halves into every lane).
+    pub(crate) fn broadcast_index(l: usize) -> __m256i {
+        let (a, b) = (2 * l as u32, 2 * l as u32 + 1);
+        cast([a, b, a, b, a, b, a, b])
+    }
+    /// Lanes that are infinite or NaN.
+    #[inline(always)]
+    pub(crate) fn non_finite(self) -> Y4M {
+        // `x - x` is 0 for a finite `x` and NaN for an infinite or NaN one.
+        #[allow(clippy::eq_op)]
+        let d = self - self;
+        d.cmp::<_CMP_UNORD_Q>(d)
+    }
+}
+
+impl Y4M {
+    /// The flags as bits (lane `l`: bit `l`).
+    #[inline(always)]
+    pub(crate) fn bits(self) -> u32 {
+        self.s.avx._mm256_movemask_pd(self.v) as u32
+    }
+    /// Flag `l` set to `flag`.
+    #[inline(always)]
+    pub(crate) fn set(&mut self, l: usize, flag: bool) {
+        let mut words: [u64; 4] = cast(self.v);
+        words[l] = if flag { u64::MAX } else { 0 };
+        self.v = cast(words);
+    }
+    /// The flags whose bit pattern (the one `vblendvpd` reads) is `v`.
+    #[inline(always)]
+    pub(crate) fn from_pattern(s: V3, v: __m256d) -> Y4M {
+        Y4M { s, v }
+    }
+}
+
+macro_rules! arithmetic4 {
+    ($trait:ident, $method:ident, $op:ident) => {
+        impl $trait for Y4 {
+            type Output = Y4;
+            #[inline(always)]
+            fn $method(self, o: Y4) -> Y4 {
+                self.with(self.s.avx.$op(self.v, o.v))
+            }
+        }
+    };
+}
+arithmetic4!(Add, add, _mm256_add_pd);
+arithmetic4!(Sub, sub, _mm256_sub_pd);
+arithmetic4!(Mul, mul, _mm256_mul_pd);
+
+impl Neg for Y4 {
+    type Output = Y4;
+    #[inline(always)]
+    fn neg(self) -> Y4 {
+        let a = self.s.avx;
+        self.with(a._mm256_xor_pd(self.v, a._mm256_set1_pd(-0.0)))
+    }
+}
+
+macro_rules! logic4 {
+    ($trait:ident, $method:ident, $op:ident) => {
+        impl $trait for Y4M {
+            type Output = Y4M;
+            #[inline(always)]
+            fn $method(self, o: Y4M) -> Y4M {
+                Y4M {
+                    s: self.s,
+                    v: self.s.avx.$op(self.v, o.v),
+                }
+            }
+        }
+    };
+}
+logic4!(BitAnd, bitand, _mm256_and_pd);
+logic4!(BitOr, bitor, _mm256_or_pd);
+logic4!(BitXor, bitxor, _mm256_xor_pd);
+
+impl Not for Y4M {
+    type Output = Y4M;
+    #[inline(always)]
+    fn not(self) -> Y4M {
+        self ^ Y4::flag(self.s, true)
+    }
+}
+
+impl Lane for Y4 {
+    type Mask = Y4M;
+    type Ctx = V3;
+    #[inline(always)]
+    fn ctx(self) -> V3 {
+        self.s
+    }
+    #[inline(always)]
+    fn splat(s: V3, v: f64) -> Y4 {
+        Y4 {
+            s,
+            v: s.avx._mm256_set1_pd(v),
+        }
+    }
+    #[inline(always)]
+    fn flag(s: V3, b: bool) -> Y4M {
+        Y4M {
+            s,
+            v: cast([if b { u64::MAX } else { 0 }; 4]),
+        }
+    }
+    #[inline(always)]
+    fn gt(self, o: Y4) -> Y4M {
+        self.cmp::<_CMP_GT_OQ>(o)
+    }
+    #[inline(always)]
+    fn lt(self, o: Y4) -> Y4M {
+        self.cmp::<_CMP_LT_OQ>(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Y4) -> Y4M {
+        self.cmp::<_CMP_EQ_OQ>(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Y4) -> Y4M {
+        self.cmp::<_CMP_NEQ_UQ>(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Y4) -> Y4M {
+        self.cmp::<_CMP_GE_OQ>(o)
+    }
+    #[inline(always)]
+    fn select(m: Y4M, t: Y4, f: Y4) -> Y4 {
+        t.with(t.s.avx._mm256_blendv_pd(f.v, t.v, m.v))
     }
 }

@@ -28,11 +28,6 @@ pub(crate) struct Z8 {
 #[derive(Clone, Copy)]
 pub(crate) struct K8(b8);
 
-impl K8 {
-    /// No flag set.
-    pub(crate) const NONE: K8 = K8(b8(0));
-}
-
 impl Z8 {
     /// Lane `i` of the result is lane `idx[i]` of `lo` followed by `hi` (indices 0–15).
     #[inline(always)]
