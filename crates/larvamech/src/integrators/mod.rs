@@ -6,8 +6,8 @@
 //!   body;
 //! * `kernel.rs` — the one fixed step, generic over the lane type, that [`FixedStep`] runs on
 //!   `f64` and the batch on eight lanes;
-//! * `compact.rs` — the same step for a body whose nodes are the lanes of AVX-512 registers
-//!   (`compact_none.rs` where there are none);
+//! * `compact.rs` — the same step for a body whose nodes are the lanes of vector registers
+//!   (up to 32 nodes in AVX-512 registers, up to 16 in AVX2 ones; `compact_none.rs` off x86-64);
 //! * `long.rs` — the same step for a longer body (or one of another topology), its nodes
 //!   vectorised eight consecutive nodes a register (AVX-512, or the portable arrays under
 //!   run-time dispatch);

@@ -7,10 +7,11 @@
 //!   and one-instruction masked compares.
 //!
 //! * `Y8` (`ymm.rs`, x86-64) — eight lanes in two AVX2 registers, masks as their bit patterns
-//!   (the long-body path where there is no AVX-512).
+//!   (the batch and the long-body path where there is no AVX-512);
+//! * `Y4` (`ymm.rs`, x86-64) — four lanes in one AVX2 register.
 //!
-//! (The compact one-body path, `integrators/compact.rs`, adds a fourth: one to four AVX-512
-//! registers whose lanes are the nodes of one body.)
+//! (The compact one-body path, `integrators/compact.rs`, adds one more: one to four AVX-512 or
+//! AVX2 registers whose lanes are the nodes of one body.)
 //!
 //! A lane type is primitive operations only: IEEE arithmetic lane by lane (no fused
 //! multiply–add, so that every type gives the same bits), compares that follow Rust's (with a
