@@ -2,6 +2,9 @@
 # CI for the Python package: a virtual environment under target/ (kept between runs), the
 # package installed into it the way the README says (`pip install ./crates/larvamech-py`, a
 # release build), then its pytest suite against the command line built by `cargo test`.
+#
+#   crates/larvamech-py/ci.sh [--setup-only]   (--setup-only: the environment and its packages,
+#                                              no build, no tests; .ci/run starts it early)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -11,6 +14,9 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
   maturin numpy pandas xarray "dask[distributed]" gymnasium tqdm pytest matplotlib
+if [ "${1:-}" = --setup-only ]; then
+  exit 0
+fi
 # The extension's build tree stays under target/ too, so a second run rebuilds only what changed.
 export CARGO_TARGET_DIR="$PWD/target/py"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
