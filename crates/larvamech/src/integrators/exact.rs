@@ -63,6 +63,8 @@ const TRUNCATION: f64 = 1e-17;
 const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
 /// The next span is this many times the time to the last event (or the last span).
 const SPAN_GROWTH: f64 = 2.0;
+/// Segments whose ledger integrals are computed together, one per lane.
+const LANES: usize = 4;
 /// Events at one instant, in a row, after which the run is declared chattering.
 const MAX_STALLED: u32 = 1000;
 /// Iterations of the safe root search on one event function before it settles for a
@@ -192,6 +194,10 @@ pub struct Exact {
     coeffs2: Vec<f64>,
     /// `σ^m / m` for the ledger's integrals.
     powers: Vec<f64>,
+    /// Each node's displacement over the span, for the ledger.
+    change: Vec<f64>,
+    /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
+    rates: Vec<[f64; LANES]>,
     /// Event functions of the current modes.
     list: Vec<EventFn>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
@@ -282,6 +288,8 @@ impl Exact {
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
             powers: vec![0.0; 2 * MAX_TERMS + 3],
+            change: vec![0.0; n],
+            rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             list: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
         })
@@ -776,6 +784,11 @@ impl Exact {
     }
 
     /// The ledger over `σ ∈ [0, s]` of the current span of length `h` (docs/model.md §3).
+    ///
+    /// The work is in two vectorisable passes, each lane doing the operations the scalar
+    /// formulas would, in their order, so that the sums are the same numbers: every node's
+    /// displacement at once, then the dampers' and linear muscles' `∫ ṡ²` four segments at a
+    /// time; the per-node and per-segment results are then added up in node and segment order.
     fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
         let (n, dim, terms) = (self.n, self.dim, self.terms);
         let mut owned = std::mem::take(&mut self.powers);
@@ -803,45 +816,72 @@ impl Exact {
             }
             total
         };
-        // Change of a component over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
-        let change = |w: &[f64], i: usize| {
-            let mut total = 0.0;
-            let mut sk = 1.0;
-            for k in 1..terms {
-                sk *= s;
-                total += w[k * dim + i] * sk;
-            }
-            total
-        };
         let w = &self.w;
+        // Change of every position over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
+        let mut owned_change = std::mem::take(&mut self.change);
+        let mut owned_rates = std::mem::take(&mut self.rates);
+        let change = &mut owned_change[..n];
+        change.fill(0.0);
+        let mut sk = 1.0;
+        for k in 1..terms {
+            sk *= s;
+            for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
+                *c += x * sk;
+            }
+        }
         let ledger = &mut tally.ledger;
         let mut friction = 0.0;
-        for i in 0..n {
-            let g = self.kinetic(self.node[i]);
+        for (&mode, &dx) in self.node.iter().zip(&*change) {
+            let g = self.kinetic(mode);
             if g != 0.0 {
-                friction -= g * change(w, i);
+                friction -= g * dx;
             }
         }
         ledger.friction += friction;
 
         let (mut viscous, mut linear, mut saturated) = (0.0, 0.0, 0.0);
+        let mut group = [0usize; LANES];
+        let mut filled = 0;
+        let rates = &mut owned_rates[..terms];
+        // The integrals of the group's segments, added up in segment order.
+        macro_rules! flush {
+            () => {
+                // The group's strain rates, lane by lane (padding lanes stay zero).
+                for (k, r) in rates.iter_mut().enumerate() {
+                    let v = &w[k * dim + n..k * dim + 2 * n];
+                    *r = [0.0; LANES];
+                    for (l, &g) in group[..filled].iter().enumerate() {
+                        let gh = if g + 1 == n { 0 } else { g + 1 };
+                        r[l] = v[gh] - v[g];
+                    }
+                }
+                let squared = squared_integrals(rates, powers);
+                for (l, &g) in group[..filled].iter().enumerate() {
+                    viscous += squared[l];
+                    if self.muscle[g] == MuscleMode::Linear {
+                        linear += squared[l];
+                    }
+                }
+            };
+        }
         for j in 0..self.segments {
             let head = if j + 1 == n { 0 } else { j + 1 };
             let muscle = self.muscle[j];
             if muscle == MuscleMode::Saturated {
-                saturated += change(w, head) - change(w, j);
+                saturated += change[head] - change[j];
             }
             if self.two_zeta == 0.0 && muscle != MuscleMode::Linear {
                 continue;
             }
-            for k in 0..terms {
-                rate[k] = w[k * dim + n + head] - w[k * dim + n + j];
+            group[filled] = j;
+            filled += 1;
+            if filled == LANES {
+                flush!();
+                filled = 0;
             }
-            let squared = product(&rate[..terms], &rate[..terms], powers);
-            viscous += squared;
-            if muscle == MuscleMode::Linear {
-                linear += squared;
-            }
+        }
+        if filled > 0 {
+            flush!();
         }
         ledger.viscous += h * self.two_zeta * viscous;
         ledger.muscle_work += h * self.beta * linear;
@@ -862,6 +902,8 @@ impl Exact {
         self.coeffs = rate;
         self.coeffs2 = speed;
         self.powers = owned;
+        self.change = owned_change;
+        self.rates = owned_rates;
     }
 
     /// The augmented state at `σ = s` of the current span into `self.z`.
@@ -945,6 +987,28 @@ fn max_abs(xs: &[f64]) -> f64 {
         let a = z.abs();
         if a > m { a } else { m }
     })
+}
+
+/// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
+/// `powers[m] = s^m / m`: for each lane exactly the scalar sum `Σ_k r_k Σ_l r_l powers[k+l+1]`
+/// (inner sums in `l` order, outer in `k` order, a zero `r_k` skipped), so that the vector
+/// loop gives the scalar formula's bits.
+#[inline]
+fn squared_integrals(rates: &[[f64; LANES]], powers: &[f64]) -> [f64; LANES] {
+    let mut total = [0.0; LANES];
+    for (k, a) in rates.iter().enumerate() {
+        let mut inner = [-0.0; LANES];
+        for (r, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+            for l in 0..LANES {
+                inner[l] += r[l] * p;
+            }
+        }
+        for l in 0..LANES {
+            let add = total[l] + a[l] * inner[l];
+            total[l] = if a[l] == 0.0 { total[l] } else { add };
+        }
+    }
+    total
 }
 
 /// A segment's tension `s + 2ζ ṡ + u` (docs/model.md §2) with its muscle in `mode`: `u = 0`,
