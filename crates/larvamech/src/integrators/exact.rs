@@ -164,6 +164,10 @@ pub struct Exact {
     drives: Vec<Drive>,
     /// A bound on `‖A‖∞` of the dynamics, for the span length ([`Exact::max_span`]).
     norm: f64,
+    /// A bound on `‖A w‖∞ / ‖w‖∞` for a `w` whose constant state is zero (every Taylor term
+    /// past the first), under any modes: `norm`'s row sums with every muscle gain and drive
+    /// amplitude included ([`Exact::settle_from_two_terms`]).
+    growth: f64,
     max_events: u64,
 
     node: Vec<NodeMode>,
@@ -200,6 +204,8 @@ pub struct Exact {
     rates: Vec<[f64; LANES]>,
     /// Event functions of the current modes.
     list: Vec<EventFn>,
+    /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
+    heading: Vec<bool>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
     touched: Vec<bool>,
 }
@@ -250,8 +256,18 @@ impl Exact {
         let norm = 1f64
             .max(4.0 * (1.0 + two_zeta) + if muscles { 4.0 * beta } else { 0.0 })
             .max(omega_max);
+        // A node's force takes two tensions, each at most 2|x| + 2(2ζ + β)|ẋ| on a term whose
+        // constant state is zero, plus every drive on it.
+        let drive_sum: f64 = drives
+            .iter()
+            .map(|d| d.amplitude.abs() * d.nodes.len() as f64)
+            .sum();
+        let growth = 1f64
+            .max(4.0 * (1.0 + two_zeta + beta.abs()) + drive_sum)
+            .max(omega_max);
         Ok(Exact {
             n,
+            growth,
             segments,
             dim,
             two_zeta,
@@ -291,6 +307,7 @@ impl Exact {
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             list: Vec::with_capacity(2 * n + 2 * segments),
+            heading: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
         })
     }
@@ -543,10 +560,15 @@ impl Exact {
 
     /// Magnitudes of velocities and forces over the current terms, for tolerances.
     fn scales(&self) -> (f64, f64) {
+        self.scales_with(self.tails.0)
+    }
+
+    /// [`Exact::scales`] with `tail_v` for `Σ_{k≥1} max_i |ẋ_i|` of the terms.
+    fn scales_with(&self, tail_v: f64) -> (f64, f64) {
         let n = self.n;
         let w = &self.w[..self.dim];
-        // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail kept by `series`.
-        let scale_v = max_abs(&w[n..2 * n]) + self.tails.0;
+        // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail.
+        let scale_v = max_abs(&w[n..2 * n]) + tail_v;
         let scale_x = max_abs(&w[..n]);
         let drive: f64 = self
             .drives
@@ -668,11 +690,20 @@ impl Exact {
         let rounds = 4 * (n + self.segments) + 8;
         for _ in 0..rounds {
             self.load(state);
-            self.series(span, PROBE_TERMS);
-            let (scale_v, scale_f) = self.scales();
             let mut flips = std::mem::take(&mut self.list);
             flips.clear();
             self.for_each_event(|e| flips.push(e));
+            if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
+                if flips.is_empty() {
+                    self.list = flips;
+                    break;
+                }
+                self.list = flips;
+                changes += self.switch(state);
+                continue;
+            }
+            self.series(span, PROBE_TERMS);
+            let (scale_v, scale_f) = self.scales();
             flips.retain(|&e| {
                 // Only a function on its boundary can head out: most are far from it.
                 let tol = self.tolerance(e, scale_v, scale_f);
@@ -686,60 +717,8 @@ impl Exact {
                 self.list = flips;
                 break;
             }
-            let mut touched = std::mem::take(&mut self.touched);
-            touched.fill(false);
-            let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
-            for &e in &flips {
-                match e {
-                    EventFn::Velocity(i) => {
-                        if std::mem::replace(&mut touched_nodes[i], true) {
-                            continue;
-                        }
-                        // Comes to rest: exactly zero, then the friction table decides.
-                        let force = self.table_force(&self.f[..n], i);
-                        let rest = self.rest_mode(force);
-                        // A node heading back through zero under a force inside the band sticks;
-                        // outside it reverses. It cannot carry on the way it came.
-                        let mode = if rest == self.node[i] {
-                            NodeMode::Stuck
-                        } else {
-                            rest
-                        };
-                        self.set_node(i, mode, state);
-                        for k in self.pair_of(i) {
-                            state.v[k] = 0.0;
-                            self.counted[k] = false;
-                        }
-                    }
-                    EventFn::BandHigh(i) | EventFn::BandLow(i) => {
-                        if std::mem::replace(&mut touched_nodes[i], true) {
-                            continue;
-                        }
-                        let mode = if matches!(e, EventFn::BandHigh(_)) {
-                            NodeMode::Forward
-                        } else {
-                            NodeMode::Backward
-                        };
-                        self.set_node(i, mode, state);
-                    }
-                    EventFn::MuscleOn(j)
-                    | EventFn::MuscleOff(j)
-                    | EventFn::MuscleSaturate(j)
-                    | EventFn::MuscleRelease(j) => {
-                        if std::mem::replace(&mut touched_muscles[j], true) {
-                            continue;
-                        }
-                        self.muscle[j] = match e {
-                            EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
-                            EventFn::MuscleOff(_) => MuscleMode::Off,
-                            _ => MuscleMode::Saturated,
-                        };
-                    }
-                }
-                changes += 1;
-            }
-            self.touched = touched;
             self.list = flips;
+            changes += self.switch(state);
         }
         self.coeffs = coeffs;
         for i in 0..n {
@@ -752,6 +731,139 @@ impl Exact {
                 self.counted[i] = false;
             }
         }
+        changes
+    }
+
+    /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
+    /// where that decision is certain to be the probe's: if so keeps in `list` the event
+    /// functions heading out and returns `true`; otherwise leaves `list` alone and returns
+    /// `false` (the round then takes the probe's [`PROBE_TERMS`] terms).
+    ///
+    /// The probe's tolerances depend on its terms through `Σ_k max_i |ẋ_i|`, which lies between
+    /// that of the first term and the first term's plus a bound on the later ones (each at most
+    /// `h L / k` times the one before it, `L` from [`Exact::growth`]). A function decided the
+    /// same way under both ends of that range — far from its boundary, or on it with a first
+    /// coefficient clearly of one sign — is decided as the probe would; the rest are left to
+    /// the probe. At an event, every function is one or the other, and the probe's last four
+    /// terms, most of a round's cost, are rarely needed.
+    fn settle_from_two_terms(
+        &mut self,
+        span: f64,
+        list: &mut Vec<EventFn>,
+        coeffs: &mut [f64],
+    ) -> bool {
+        self.series(span, 2);
+        let dim = self.dim;
+        let rho = span * self.growth;
+        let mut term = max_abs(&self.w[dim..2 * dim]);
+        let mut later = 0.0;
+        for k in 2..PROBE_TERMS {
+            term *= rho / k as f64;
+            later += term;
+        }
+        // A generous margin for the rounding of the terms' own arithmetic.
+        let tail_hi = (self.tails.0 + later) * (1.0 + 1e-6);
+        if !tail_hi.is_finite() {
+            return false;
+        }
+        let (v_lo, f_lo) = self.scales();
+        let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let mut heading = std::mem::take(&mut self.heading);
+        heading.clear();
+        let mut certain = true;
+        for &e in list.iter() {
+            let (tol_lo, tol_hi) = (self.tolerance(e, v_lo, f_lo), self.tolerance(e, v_hi, f_hi));
+            // As the probe: a function off its boundary cannot head out.
+            let start = self.start_and_reach(e, 0.0, 0.0).0;
+            if start > tol_hi {
+                heading.push(false);
+                continue;
+            }
+            if !(start <= tol_lo) {
+                certain = false;
+                break;
+            }
+            // As `heads_out` with the probe's tolerance.
+            self.event_coefficients(e, coeffs, v_lo, f_lo);
+            let (a0, a1) = (coeffs[0], coeffs[1]);
+            if a0 < -tol_hi {
+                heading.push(true);
+            } else if a0 >= -tol_lo && a1.abs() > tol_hi {
+                heading.push(a1 < 0.0);
+            } else {
+                certain = false;
+                break;
+            }
+        }
+        if certain {
+            let mut decided = heading.iter();
+            list.retain(|_| *decided.next().expect("one decision per function"));
+        }
+        self.heading = heading;
+        certain
+    }
+
+    /// Switches the component of every event function in `self.list` (which is heading out of
+    /// its region) to the neighbouring mode, each component once; returns the number of
+    /// switches.
+    fn switch(&mut self, state: &mut State) -> u64 {
+        let n = self.n;
+        let mut changes = 0;
+        let flips = std::mem::take(&mut self.list);
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.fill(false);
+        let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
+        for &e in &flips {
+            match e {
+                EventFn::Velocity(i) => {
+                    if std::mem::replace(&mut touched_nodes[i], true) {
+                        continue;
+                    }
+                    // Comes to rest: exactly zero, then the friction table decides.
+                    let force = self.table_force(&self.f[..n], i);
+                    let rest = self.rest_mode(force);
+                    // A node heading back through zero under a force inside the band sticks;
+                    // outside it reverses. It cannot carry on the way it came.
+                    let mode = if rest == self.node[i] {
+                        NodeMode::Stuck
+                    } else {
+                        rest
+                    };
+                    self.set_node(i, mode, state);
+                    for k in self.pair_of(i) {
+                        state.v[k] = 0.0;
+                        self.counted[k] = false;
+                    }
+                }
+                EventFn::BandHigh(i) | EventFn::BandLow(i) => {
+                    if std::mem::replace(&mut touched_nodes[i], true) {
+                        continue;
+                    }
+                    let mode = if matches!(e, EventFn::BandHigh(_)) {
+                        NodeMode::Forward
+                    } else {
+                        NodeMode::Backward
+                    };
+                    self.set_node(i, mode, state);
+                }
+                EventFn::MuscleOn(j)
+                | EventFn::MuscleOff(j)
+                | EventFn::MuscleSaturate(j)
+                | EventFn::MuscleRelease(j) => {
+                    if std::mem::replace(&mut touched_muscles[j], true) {
+                        continue;
+                    }
+                    self.muscle[j] = match e {
+                        EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
+                        EventFn::MuscleOff(_) => MuscleMode::Off,
+                        _ => MuscleMode::Saturated,
+                    };
+                }
+            }
+            changes += 1;
+        }
+        self.touched = touched;
+        self.list = flips;
         changes
     }
 
@@ -1066,6 +1178,19 @@ pub fn first_root(a: &[f64], tol: f64, limit: f64) -> Option<f64> {
     let rest: f64 = a[1..].iter().map(|c| c.abs()).sum();
     if a[0] - rest > tol {
         return None; // |g - a_0| ≤ Σ|a_k| on [0, 1]: no root.
+    }
+    if limit < 1.0 {
+        // The same on [0, limit], where |g - a_0| ≤ Σ|a_k| limit^k: most functions left are
+        // far from a root before the earliest event found so far.
+        let mut reach = 0.0;
+        let mut power = 1.0;
+        for c in &a[1..] {
+            power *= limit;
+            reach += c.abs() * power;
+        }
+        if a[0] - reach > tol {
+            return None;
+        }
     }
     let m2: f64 = a
         .iter()
