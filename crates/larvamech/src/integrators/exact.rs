@@ -128,6 +128,26 @@ enum EventFn {
     MuscleRelease(usize),
 }
 
+/// The roundoff of each kind of event function's value ([`Exact::tolerances`]).
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    velocity: f64,
+    band: f64,
+    muscle: f64,
+    muscle_limit: f64,
+}
+
+impl Tolerances {
+    fn of(&self, e: EventFn) -> f64 {
+        match e {
+            EventFn::Velocity(_) => self.velocity,
+            EventFn::BandHigh(_) | EventFn::BandLow(_) => self.band,
+            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => self.muscle,
+            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => self.muscle_limit,
+        }
+    }
+}
+
 /// The exact event-driven integrator (module docs; docs/model.md §4 `exact`).
 ///
 /// Built for one model and a piecewise-linear controller ([`ControlLaw::Passive`] or
@@ -202,7 +222,10 @@ pub struct Exact {
     change: Vec<f64>,
     /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
     rates: Vec<[f64; LANES]>,
-    /// Event functions of the current modes.
+    /// Event functions of the current modes, kept until a mode changes (`events_valid`).
+    events: Vec<EventFn>,
+    events_valid: bool,
+    /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
     /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
     heading: Vec<bool>,
@@ -306,6 +329,8 @@ impl Exact {
             powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
+            events: Vec::with_capacity(2 * n + 2 * segments),
+            events_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
             heading: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
@@ -487,9 +512,8 @@ impl Exact {
         converged || limit < MAX_TERMS
     }
 
-    /// The polynomial coefficients of event function `e` over the current terms into `out`;
-    /// returns its tolerance (the roundoff of its value, from the magnitudes involved).
-    fn event_coefficients(&self, e: EventFn, out: &mut [f64], scale_v: f64, scale_f: f64) -> f64 {
+    /// The polynomial coefficients of event function `e` over the current terms into `out`.
+    fn event_coefficients(&self, e: EventFn, out: &mut [f64]) {
         let (n, dim) = (self.n, self.dim);
         let c0 = self.idx_const();
         let terms = self.terms;
@@ -538,24 +562,20 @@ impl Exact {
                 }
             }
         }
-        self.tolerance(e, scale_v, scale_f)
     }
 
-    /// The roundoff of event function `e`'s value, from the magnitudes involved.
-    fn tolerance(&self, e: EventFn, scale_v: f64, scale_f: f64) -> f64 {
+    /// The roundoffs of every kind of event function, from the magnitudes involved.
+    fn tolerances(&self, scale_v: f64, scale_f: f64) -> Tolerances {
         // A velocity's Taylor coefficients past the first are the span times forces, so they
         // carry the forces' rounding: at a breakaway with γ_ks = 1 the acceleration is a
         // difference of two equal forces, zero to within the band function's tolerance.
         let velocity = scale_v + self.span_of_terms * scale_f;
-        let magnitude = match e {
-            EventFn::Velocity(_) => velocity,
-            EventFn::BandHigh(_) | EventFn::BandLow(_) => scale_f,
-            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => 2.0 * self.beta * velocity,
-            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => {
-                2.0 * self.beta * velocity + self.limit
-            }
-        };
-        TOL_ULPS * magnitude
+        Tolerances {
+            velocity: TOL_ULPS * velocity,
+            band: TOL_ULPS * scale_f,
+            muscle: TOL_ULPS * (2.0 * self.beta * velocity),
+            muscle_limit: TOL_ULPS * (2.0 * self.beta * velocity + self.limit),
+        }
     }
 
     /// Magnitudes of velocities and forces over the current terms, for tolerances.
@@ -586,6 +606,18 @@ impl Exact {
             + self.band_low.abs()
             + 1e-300;
         (scale_v + 1e-300, scale_f)
+    }
+
+    /// Lists the event functions of the current modes in `self.events`, unless they are
+    /// there already: between events, span after span, the modes do not change.
+    fn refresh_events(&mut self) {
+        if !self.events_valid {
+            let mut events = std::mem::take(&mut self.events);
+            events.clear();
+            self.for_each_event(|e| events.push(e));
+            self.events = events;
+            self.events_valid = true;
+        }
     }
 
     /// Calls `visit` with every event function of the current modes.
@@ -664,6 +696,7 @@ impl Exact {
         for i in 0..n {
             self.counted[i] = state.v[i] != 0.0;
         }
+        self.events_valid = false;
     }
 
     /// The friction table for a node at rest under force `f` (docs/model.md §2).
@@ -690,9 +723,10 @@ impl Exact {
         let rounds = 4 * (n + self.segments) + 8;
         for _ in 0..rounds {
             self.load(state);
+            self.refresh_events();
             let mut flips = std::mem::take(&mut self.list);
             flips.clear();
-            self.for_each_event(|e| flips.push(e));
+            flips.extend_from_slice(&self.events);
             if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
                 if flips.is_empty() {
                     self.list = flips;
@@ -704,13 +738,14 @@ impl Exact {
             }
             self.series(span, PROBE_TERMS);
             let (scale_v, scale_f) = self.scales();
+            let tols = self.tolerances(scale_v, scale_f);
             flips.retain(|&e| {
                 // Only a function on its boundary can head out: most are far from it.
-                let tol = self.tolerance(e, scale_v, scale_f);
+                let tol = tols.of(e);
                 if self.start_and_reach(e, 0.0, 0.0).0 > tol {
                     return false;
                 }
-                let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+                self.event_coefficients(e, &mut coeffs);
                 heads_out(&coeffs[..self.terms], tol)
             });
             if flips.is_empty() {
@@ -768,11 +803,12 @@ impl Exact {
         }
         let (v_lo, f_lo) = self.scales();
         let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
         let mut heading = std::mem::take(&mut self.heading);
         heading.clear();
         let mut certain = true;
         for &e in list.iter() {
-            let (tol_lo, tol_hi) = (self.tolerance(e, v_lo, f_lo), self.tolerance(e, v_hi, f_hi));
+            let (tol_lo, tol_hi) = (lo.of(e), hi.of(e));
             // As the probe: a function off its boundary cannot head out.
             let start = self.start_and_reach(e, 0.0, 0.0).0;
             if start > tol_hi {
@@ -784,7 +820,7 @@ impl Exact {
                 break;
             }
             // As `heads_out` with the probe's tolerance.
-            self.event_coefficients(e, coeffs, v_lo, f_lo);
+            self.event_coefficients(e, coeffs);
             let (a0, a1) = (coeffs[0], coeffs[1]);
             if a0 < -tol_hi {
                 heading.push(true);
@@ -810,6 +846,8 @@ impl Exact {
         let n = self.n;
         let mut changes = 0;
         let flips = std::mem::take(&mut self.list);
+        // Modes change: the event functions are listed again.
+        self.events_valid = false;
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1066,26 +1104,27 @@ impl Exact {
     /// The first event of the current span in `σ ∈ [0, 1]`, if any.
     fn first_event(&mut self) -> Option<f64> {
         let (scale_v, scale_f) = self.scales();
+        let tols = self.tolerances(scale_v, scale_f);
         let mut coeffs = std::mem::take(&mut self.coeffs);
         let mut best: Option<f64> = None;
-        let mut events = std::mem::take(&mut self.list);
-        events.clear();
-        self.for_each_event(|e| events.push(e));
+        self.refresh_events();
+        let events = std::mem::take(&mut self.events);
         let (tail_v, tail_f) = self.tails;
         for &e in &events {
             // Cheap exclusion first: the function's value now, less the most its terms can
             // change it over the span, still above its tolerance means no root.
             let (start, reach) = self.start_and_reach(e, tail_v, tail_f);
-            if start - reach > self.tolerance(e, scale_v, scale_f) {
+            let tol = tols.of(e);
+            if start - reach > tol {
                 continue;
             }
-            let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+            self.event_coefficients(e, &mut coeffs);
             let limit = best.unwrap_or(1.0);
             if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
                 best = Some(best.map_or(s, |b| b.min(s)));
             }
         }
-        self.list = events;
+        self.events = events;
         self.coeffs = coeffs;
         best
     }
