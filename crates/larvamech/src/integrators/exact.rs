@@ -815,7 +815,7 @@ impl Exact {
                 heading.push(false);
                 continue;
             }
-            if !(start <= tol_lo) {
+            if start > tol_lo || start.is_nan() {
                 certain = false;
                 break;
             }
