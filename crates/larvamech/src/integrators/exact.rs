@@ -63,6 +63,8 @@ const TRUNCATION: f64 = 1e-17;
 const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
 /// The next span is this many times the time to the last event (or the last span).
 const SPAN_GROWTH: f64 = 2.0;
+/// Segments whose ledger integrals are computed together, one per lane.
+const LANES: usize = 4;
 /// Events at one instant, in a row, after which the run is declared chattering.
 const MAX_STALLED: u32 = 1000;
 /// Iterations of the safe root search on one event function before it settles for a
@@ -126,6 +128,26 @@ enum EventFn {
     MuscleRelease(usize),
 }
 
+/// The roundoff of each kind of event function's value ([`Exact::tolerances`]).
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    velocity: f64,
+    band: f64,
+    muscle: f64,
+    muscle_limit: f64,
+}
+
+impl Tolerances {
+    fn of(&self, e: EventFn) -> f64 {
+        match e {
+            EventFn::Velocity(_) => self.velocity,
+            EventFn::BandHigh(_) | EventFn::BandLow(_) => self.band,
+            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => self.muscle,
+            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => self.muscle_limit,
+        }
+    }
+}
+
 /// The exact event-driven integrator (module docs; docs/model.md §4 `exact`).
 ///
 /// Built for one model and a piecewise-linear controller ([`ControlLaw::Passive`] or
@@ -162,6 +184,10 @@ pub struct Exact {
     drives: Vec<Drive>,
     /// A bound on `‖A‖∞` of the dynamics, for the span length ([`Exact::max_span`]).
     norm: f64,
+    /// A bound on `‖A w‖∞ / ‖w‖∞` for a `w` whose constant state is zero (every Taylor term
+    /// past the first), under any modes: `norm`'s row sums with every muscle gain and drive
+    /// amplitude included ([`Exact::settle_from_two_terms`]).
+    growth: f64,
     max_events: u64,
 
     node: Vec<NodeMode>,
@@ -192,8 +218,17 @@ pub struct Exact {
     coeffs2: Vec<f64>,
     /// `σ^m / m` for the ledger's integrals.
     powers: Vec<f64>,
-    /// Event functions of the current modes.
+    /// Each node's displacement over the span, for the ledger.
+    change: Vec<f64>,
+    /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
+    rates: Vec<[f64; LANES]>,
+    /// Event functions of the current modes, kept until a mode changes (`events_valid`).
+    events: Vec<EventFn>,
+    events_valid: bool,
+    /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
+    /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
+    heading: Vec<bool>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
     touched: Vec<bool>,
 }
@@ -244,8 +279,18 @@ impl Exact {
         let norm = 1f64
             .max(4.0 * (1.0 + two_zeta) + if muscles { 4.0 * beta } else { 0.0 })
             .max(omega_max);
+        // A node's force takes two tensions, each at most 2|x| + 2(2ζ + β)|ẋ| on a term whose
+        // constant state is zero, plus every drive on it.
+        let drive_sum: f64 = drives
+            .iter()
+            .map(|d| d.amplitude.abs() * d.nodes.len() as f64)
+            .sum();
+        let growth = 1f64
+            .max(4.0 * (1.0 + two_zeta + beta.abs()) + drive_sum)
+            .max(omega_max);
         Ok(Exact {
             n,
+            growth,
             segments,
             dim,
             two_zeta,
@@ -282,7 +327,12 @@ impl Exact {
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
             powers: vec![0.0; 2 * MAX_TERMS + 3],
+            change: vec![0.0; n],
+            rates: vec![[0.0; LANES]; MAX_TERMS + 1],
+            events: Vec::with_capacity(2 * n + 2 * segments),
+            events_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
+            heading: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
         })
     }
@@ -462,9 +512,8 @@ impl Exact {
         converged || limit < MAX_TERMS
     }
 
-    /// The polynomial coefficients of event function `e` over the current terms into `out`;
-    /// returns its tolerance (the roundoff of its value, from the magnitudes involved).
-    fn event_coefficients(&self, e: EventFn, out: &mut [f64], scale_v: f64, scale_f: f64) -> f64 {
+    /// The polynomial coefficients of event function `e` over the current terms into `out`.
+    fn event_coefficients(&self, e: EventFn, out: &mut [f64]) {
         let (n, dim) = (self.n, self.dim);
         let c0 = self.idx_const();
         let terms = self.terms;
@@ -513,32 +562,33 @@ impl Exact {
                 }
             }
         }
-        self.tolerance(e, scale_v, scale_f)
     }
 
-    /// The roundoff of event function `e`'s value, from the magnitudes involved.
-    fn tolerance(&self, e: EventFn, scale_v: f64, scale_f: f64) -> f64 {
+    /// The roundoffs of every kind of event function, from the magnitudes involved.
+    fn tolerances(&self, scale_v: f64, scale_f: f64) -> Tolerances {
         // A velocity's Taylor coefficients past the first are the span times forces, so they
         // carry the forces' rounding: at a breakaway with γ_ks = 1 the acceleration is a
         // difference of two equal forces, zero to within the band function's tolerance.
         let velocity = scale_v + self.span_of_terms * scale_f;
-        let magnitude = match e {
-            EventFn::Velocity(_) => velocity,
-            EventFn::BandHigh(_) | EventFn::BandLow(_) => scale_f,
-            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => 2.0 * self.beta * velocity,
-            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => {
-                2.0 * self.beta * velocity + self.limit
-            }
-        };
-        TOL_ULPS * magnitude
+        Tolerances {
+            velocity: TOL_ULPS * velocity,
+            band: TOL_ULPS * scale_f,
+            muscle: TOL_ULPS * (2.0 * self.beta * velocity),
+            muscle_limit: TOL_ULPS * (2.0 * self.beta * velocity + self.limit),
+        }
     }
 
     /// Magnitudes of velocities and forces over the current terms, for tolerances.
     fn scales(&self) -> (f64, f64) {
+        self.scales_with(self.tails.0)
+    }
+
+    /// [`Exact::scales`] with `tail_v` for `Σ_{k≥1} max_i |ẋ_i|` of the terms.
+    fn scales_with(&self, tail_v: f64) -> (f64, f64) {
         let n = self.n;
         let w = &self.w[..self.dim];
-        // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail kept by `series`.
-        let scale_v = max_abs(&w[n..2 * n]) + self.tails.0;
+        // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail.
+        let scale_v = max_abs(&w[n..2 * n]) + tail_v;
         let scale_x = max_abs(&w[..n]);
         let drive: f64 = self
             .drives
@@ -556,6 +606,18 @@ impl Exact {
             + self.band_low.abs()
             + 1e-300;
         (scale_v + 1e-300, scale_f)
+    }
+
+    /// Lists the event functions of the current modes in `self.events`, unless they are
+    /// there already: between events, span after span, the modes do not change.
+    fn refresh_events(&mut self) {
+        if !self.events_valid {
+            let mut events = std::mem::take(&mut self.events);
+            events.clear();
+            self.for_each_event(|e| events.push(e));
+            self.events = events;
+            self.events_valid = true;
+        }
     }
 
     /// Calls `visit` with every event function of the current modes.
@@ -634,6 +696,7 @@ impl Exact {
         for i in 0..n {
             self.counted[i] = state.v[i] != 0.0;
         }
+        self.events_valid = false;
     }
 
     /// The friction table for a node at rest under force `f` (docs/model.md §2).
@@ -660,78 +723,37 @@ impl Exact {
         let rounds = 4 * (n + self.segments) + 8;
         for _ in 0..rounds {
             self.load(state);
-            self.series(span, PROBE_TERMS);
-            let (scale_v, scale_f) = self.scales();
+            self.refresh_events();
             let mut flips = std::mem::take(&mut self.list);
             flips.clear();
-            self.for_each_event(|e| flips.push(e));
+            flips.extend_from_slice(&self.events);
+            if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
+                if flips.is_empty() {
+                    self.list = flips;
+                    break;
+                }
+                self.list = flips;
+                changes += self.switch(state);
+                continue;
+            }
+            self.series(span, PROBE_TERMS);
+            let (scale_v, scale_f) = self.scales();
+            let tols = self.tolerances(scale_v, scale_f);
             flips.retain(|&e| {
                 // Only a function on its boundary can head out: most are far from it.
-                let tol = self.tolerance(e, scale_v, scale_f);
+                let tol = tols.of(e);
                 if self.start_and_reach(e, 0.0, 0.0).0 > tol {
                     return false;
                 }
-                let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+                self.event_coefficients(e, &mut coeffs);
                 heads_out(&coeffs[..self.terms], tol)
             });
             if flips.is_empty() {
                 self.list = flips;
                 break;
             }
-            let mut touched = std::mem::take(&mut self.touched);
-            touched.fill(false);
-            let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
-            for &e in &flips {
-                match e {
-                    EventFn::Velocity(i) => {
-                        if std::mem::replace(&mut touched_nodes[i], true) {
-                            continue;
-                        }
-                        // Comes to rest: exactly zero, then the friction table decides.
-                        let force = self.table_force(&self.f[..n], i);
-                        let rest = self.rest_mode(force);
-                        // A node heading back through zero under a force inside the band sticks;
-                        // outside it reverses. It cannot carry on the way it came.
-                        let mode = if rest == self.node[i] {
-                            NodeMode::Stuck
-                        } else {
-                            rest
-                        };
-                        self.set_node(i, mode, state);
-                        for k in self.pair_of(i) {
-                            state.v[k] = 0.0;
-                            self.counted[k] = false;
-                        }
-                    }
-                    EventFn::BandHigh(i) | EventFn::BandLow(i) => {
-                        if std::mem::replace(&mut touched_nodes[i], true) {
-                            continue;
-                        }
-                        let mode = if matches!(e, EventFn::BandHigh(_)) {
-                            NodeMode::Forward
-                        } else {
-                            NodeMode::Backward
-                        };
-                        self.set_node(i, mode, state);
-                    }
-                    EventFn::MuscleOn(j)
-                    | EventFn::MuscleOff(j)
-                    | EventFn::MuscleSaturate(j)
-                    | EventFn::MuscleRelease(j) => {
-                        if std::mem::replace(&mut touched_muscles[j], true) {
-                            continue;
-                        }
-                        self.muscle[j] = match e {
-                            EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
-                            EventFn::MuscleOff(_) => MuscleMode::Off,
-                            _ => MuscleMode::Saturated,
-                        };
-                    }
-                }
-                changes += 1;
-            }
-            self.touched = touched;
             self.list = flips;
+            changes += self.switch(state);
         }
         self.coeffs = coeffs;
         for i in 0..n {
@@ -744,6 +766,142 @@ impl Exact {
                 self.counted[i] = false;
             }
         }
+        changes
+    }
+
+    /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
+    /// where that decision is certain to be the probe's: if so keeps in `list` the event
+    /// functions heading out and returns `true`; otherwise leaves `list` alone and returns
+    /// `false` (the round then takes the probe's [`PROBE_TERMS`] terms).
+    ///
+    /// The probe's tolerances depend on its terms through `Σ_k max_i |ẋ_i|`, which lies between
+    /// that of the first term and the first term's plus a bound on the later ones (each at most
+    /// `h L / k` times the one before it, `L` from [`Exact::growth`]). A function decided the
+    /// same way under both ends of that range — far from its boundary, or on it with a first
+    /// coefficient clearly of one sign — is decided as the probe would; the rest are left to
+    /// the probe. At an event, every function is one or the other, and the probe's last four
+    /// terms, most of a round's cost, are rarely needed.
+    fn settle_from_two_terms(
+        &mut self,
+        span: f64,
+        list: &mut Vec<EventFn>,
+        coeffs: &mut [f64],
+    ) -> bool {
+        self.series(span, 2);
+        let dim = self.dim;
+        let rho = span * self.growth;
+        let mut term = max_abs(&self.w[dim..2 * dim]);
+        let mut later = 0.0;
+        for k in 2..PROBE_TERMS {
+            term *= rho / k as f64;
+            later += term;
+        }
+        // A generous margin for the rounding of the terms' own arithmetic.
+        let tail_hi = (self.tails.0 + later) * (1.0 + 1e-6);
+        if !tail_hi.is_finite() {
+            return false;
+        }
+        let (v_lo, f_lo) = self.scales();
+        let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
+        let mut heading = std::mem::take(&mut self.heading);
+        heading.clear();
+        let mut certain = true;
+        for &e in list.iter() {
+            let (tol_lo, tol_hi) = (lo.of(e), hi.of(e));
+            // As the probe: a function off its boundary cannot head out.
+            let start = self.start_and_reach(e, 0.0, 0.0).0;
+            if start > tol_hi {
+                heading.push(false);
+                continue;
+            }
+            if start > tol_lo || start.is_nan() {
+                certain = false;
+                break;
+            }
+            // As `heads_out` with the probe's tolerance.
+            self.event_coefficients(e, coeffs);
+            let (a0, a1) = (coeffs[0], coeffs[1]);
+            if a0 < -tol_hi {
+                heading.push(true);
+            } else if a0 >= -tol_lo && a1.abs() > tol_hi {
+                heading.push(a1 < 0.0);
+            } else {
+                certain = false;
+                break;
+            }
+        }
+        if certain {
+            let mut decided = heading.iter();
+            list.retain(|_| *decided.next().expect("one decision per function"));
+        }
+        self.heading = heading;
+        certain
+    }
+
+    /// Switches the component of every event function in `self.list` (which is heading out of
+    /// its region) to the neighbouring mode, each component once; returns the number of
+    /// switches.
+    fn switch(&mut self, state: &mut State) -> u64 {
+        let n = self.n;
+        let mut changes = 0;
+        let flips = std::mem::take(&mut self.list);
+        // Modes change: the event functions are listed again.
+        self.events_valid = false;
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.fill(false);
+        let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
+        for &e in &flips {
+            match e {
+                EventFn::Velocity(i) => {
+                    if std::mem::replace(&mut touched_nodes[i], true) {
+                        continue;
+                    }
+                    // Comes to rest: exactly zero, then the friction table decides.
+                    let force = self.table_force(&self.f[..n], i);
+                    let rest = self.rest_mode(force);
+                    // A node heading back through zero under a force inside the band sticks;
+                    // outside it reverses. It cannot carry on the way it came.
+                    let mode = if rest == self.node[i] {
+                        NodeMode::Stuck
+                    } else {
+                        rest
+                    };
+                    self.set_node(i, mode, state);
+                    for k in self.pair_of(i) {
+                        state.v[k] = 0.0;
+                        self.counted[k] = false;
+                    }
+                }
+                EventFn::BandHigh(i) | EventFn::BandLow(i) => {
+                    if std::mem::replace(&mut touched_nodes[i], true) {
+                        continue;
+                    }
+                    let mode = if matches!(e, EventFn::BandHigh(_)) {
+                        NodeMode::Forward
+                    } else {
+                        NodeMode::Backward
+                    };
+                    self.set_node(i, mode, state);
+                }
+                EventFn::MuscleOn(j)
+                | EventFn::MuscleOff(j)
+                | EventFn::MuscleSaturate(j)
+                | EventFn::MuscleRelease(j) => {
+                    if std::mem::replace(&mut touched_muscles[j], true) {
+                        continue;
+                    }
+                    self.muscle[j] = match e {
+                        EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
+                        EventFn::MuscleOff(_) => MuscleMode::Off,
+                        _ => MuscleMode::Saturated,
+                    };
+                }
+            }
+            changes += 1;
+        }
+        self.touched = touched;
+        self.list = flips;
         changes
     }
 
@@ -776,6 +934,11 @@ impl Exact {
     }
 
     /// The ledger over `σ ∈ [0, s]` of the current span of length `h` (docs/model.md §3).
+    ///
+    /// The work is in two vectorisable passes, each lane doing the operations the scalar
+    /// formulas would, in their order, so that the sums are the same numbers: every node's
+    /// displacement at once, then the dampers' and linear muscles' `∫ ṡ²` four segments at a
+    /// time; the per-node and per-segment results are then added up in node and segment order.
     fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
         let (n, dim, terms) = (self.n, self.dim, self.terms);
         let mut owned = std::mem::take(&mut self.powers);
@@ -803,45 +966,72 @@ impl Exact {
             }
             total
         };
-        // Change of a component over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
-        let change = |w: &[f64], i: usize| {
-            let mut total = 0.0;
-            let mut sk = 1.0;
-            for k in 1..terms {
-                sk *= s;
-                total += w[k * dim + i] * sk;
-            }
-            total
-        };
         let w = &self.w;
+        // Change of every position over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
+        let mut owned_change = std::mem::take(&mut self.change);
+        let mut owned_rates = std::mem::take(&mut self.rates);
+        let change = &mut owned_change[..n];
+        change.fill(0.0);
+        let mut sk = 1.0;
+        for k in 1..terms {
+            sk *= s;
+            for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
+                *c += x * sk;
+            }
+        }
         let ledger = &mut tally.ledger;
         let mut friction = 0.0;
-        for i in 0..n {
-            let g = self.kinetic(self.node[i]);
+        for (&mode, &dx) in self.node.iter().zip(&*change) {
+            let g = self.kinetic(mode);
             if g != 0.0 {
-                friction -= g * change(w, i);
+                friction -= g * dx;
             }
         }
         ledger.friction += friction;
 
         let (mut viscous, mut linear, mut saturated) = (0.0, 0.0, 0.0);
+        let mut group = [0usize; LANES];
+        let mut filled = 0;
+        let rates = &mut owned_rates[..terms];
+        // The integrals of the group's segments, added up in segment order.
+        macro_rules! flush {
+            () => {
+                // The group's strain rates, lane by lane (padding lanes stay zero).
+                for (k, r) in rates.iter_mut().enumerate() {
+                    let v = &w[k * dim + n..k * dim + 2 * n];
+                    *r = [0.0; LANES];
+                    for (l, &g) in group[..filled].iter().enumerate() {
+                        let gh = if g + 1 == n { 0 } else { g + 1 };
+                        r[l] = v[gh] - v[g];
+                    }
+                }
+                let squared = squared_integrals(rates, powers);
+                for (l, &g) in group[..filled].iter().enumerate() {
+                    viscous += squared[l];
+                    if self.muscle[g] == MuscleMode::Linear {
+                        linear += squared[l];
+                    }
+                }
+            };
+        }
         for j in 0..self.segments {
             let head = if j + 1 == n { 0 } else { j + 1 };
             let muscle = self.muscle[j];
             if muscle == MuscleMode::Saturated {
-                saturated += change(w, head) - change(w, j);
+                saturated += change[head] - change[j];
             }
             if self.two_zeta == 0.0 && muscle != MuscleMode::Linear {
                 continue;
             }
-            for k in 0..terms {
-                rate[k] = w[k * dim + n + head] - w[k * dim + n + j];
+            group[filled] = j;
+            filled += 1;
+            if filled == LANES {
+                flush!();
+                filled = 0;
             }
-            let squared = product(&rate[..terms], &rate[..terms], powers);
-            viscous += squared;
-            if muscle == MuscleMode::Linear {
-                linear += squared;
-            }
+        }
+        if filled > 0 {
+            flush!();
         }
         ledger.viscous += h * self.two_zeta * viscous;
         ledger.muscle_work += h * self.beta * linear;
@@ -862,6 +1052,8 @@ impl Exact {
         self.coeffs = rate;
         self.coeffs2 = speed;
         self.powers = owned;
+        self.change = owned_change;
+        self.rates = owned_rates;
     }
 
     /// The augmented state at `σ = s` of the current span into `self.z`.
@@ -912,26 +1104,27 @@ impl Exact {
     /// The first event of the current span in `σ ∈ [0, 1]`, if any.
     fn first_event(&mut self) -> Option<f64> {
         let (scale_v, scale_f) = self.scales();
+        let tols = self.tolerances(scale_v, scale_f);
         let mut coeffs = std::mem::take(&mut self.coeffs);
         let mut best: Option<f64> = None;
-        let mut events = std::mem::take(&mut self.list);
-        events.clear();
-        self.for_each_event(|e| events.push(e));
+        self.refresh_events();
+        let events = std::mem::take(&mut self.events);
         let (tail_v, tail_f) = self.tails;
         for &e in &events {
             // Cheap exclusion first: the function's value now, less the most its terms can
             // change it over the span, still above its tolerance means no root.
             let (start, reach) = self.start_and_reach(e, tail_v, tail_f);
-            if start - reach > self.tolerance(e, scale_v, scale_f) {
+            let tol = tols.of(e);
+            if start - reach > tol {
                 continue;
             }
-            let tol = self.event_coefficients(e, &mut coeffs, scale_v, scale_f);
+            self.event_coefficients(e, &mut coeffs);
             let limit = best.unwrap_or(1.0);
             if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
                 best = Some(best.map_or(s, |b| b.min(s)));
             }
         }
-        self.list = events;
+        self.events = events;
         self.coeffs = coeffs;
         best
     }
@@ -945,6 +1138,28 @@ fn max_abs(xs: &[f64]) -> f64 {
         let a = z.abs();
         if a > m { a } else { m }
     })
+}
+
+/// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
+/// `powers[m] = s^m / m`: for each lane exactly the scalar sum `Σ_k r_k Σ_l r_l powers[k+l+1]`
+/// (inner sums in `l` order, outer in `k` order, a zero `r_k` skipped), so that the vector
+/// loop gives the scalar formula's bits.
+#[inline]
+fn squared_integrals(rates: &[[f64; LANES]], powers: &[f64]) -> [f64; LANES] {
+    let mut total = [0.0; LANES];
+    for (k, a) in rates.iter().enumerate() {
+        let mut inner = [-0.0; LANES];
+        for (r, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+            for l in 0..LANES {
+                inner[l] += r[l] * p;
+            }
+        }
+        for l in 0..LANES {
+            let add = total[l] + a[l] * inner[l];
+            total[l] = if a[l] == 0.0 { total[l] } else { add };
+        }
+    }
+    total
 }
 
 /// A segment's tension `s + 2ζ ṡ + u` (docs/model.md §2) with its muscle in `mode`: `u = 0`,
@@ -1002,6 +1217,19 @@ pub fn first_root(a: &[f64], tol: f64, limit: f64) -> Option<f64> {
     let rest: f64 = a[1..].iter().map(|c| c.abs()).sum();
     if a[0] - rest > tol {
         return None; // |g - a_0| ≤ Σ|a_k| on [0, 1]: no root.
+    }
+    if limit < 1.0 {
+        // The same on [0, limit], where |g - a_0| ≤ Σ|a_k| limit^k: most functions left are
+        // far from a root before the earliest event found so far.
+        let mut reach = 0.0;
+        let mut power = 1.0;
+        for c in &a[1..] {
+            power *= limit;
+            reach += c.abs() * power;
+        }
+        if a[0] - reach > tol {
+            return None;
+        }
     }
     let m2: f64 = a
         .iter()
