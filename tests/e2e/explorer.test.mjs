@@ -188,8 +188,18 @@ test('a small sweep: progress, heat map, and a cell opened as a run', async () =
   const scale = box.width / 900;
   const cx = box.x + (70 + (gfb.indexOf(best['friction.gamma_fb']) + 0.5) * (720 / 5)) * scale;
   const cy = box.y + (12 + 380 - (zeta.indexOf(best['damping.zeta']) + 0.5) * (380 / 4)) * scale;
+  // The run shown before the click (the page's first run) may share the cell's ζ: wait for a new
+  // run, of the cell's ζ and γ_fb both.
+  await page.evaluate(() => { window.runBeforeClick = window.explorer.lastRun; });
   await page.mouse.click(cx, cy);
-  await page.waitForFunction((z) => window.explorer.lastRun?.summary?.config?.damping?.zeta === z, best['damping.zeta']);
+  await page.waitForFunction(
+    ([z, g]) => {
+      const run = window.explorer.lastRun;
+      const config = run?.summary?.config;
+      return run !== window.runBeforeClick && config?.damping?.zeta === z && config?.friction?.gamma_fb === g;
+    },
+    [best['damping.zeta'], best['friction.gamma_fb']],
+  );
   const summary = await page.evaluate(() => window.explorer.lastRun.summary);
   assert.equal(summary.centre_of_mass_displacement, best.centre_of_mass_displacement);
   assert.equal(summary.movements, best.movements);

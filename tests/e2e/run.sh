@@ -14,10 +14,12 @@ setup() {
     apt-get update
     DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
   fi
-  # playwright-core downloads no browser; the lock file pins it. (Skipped when the lock file's
-  # install is already there.)
-  if ! cmp -s "$here/package-lock.json" "$here/node_modules/.package-lock.json.installed"; then
-    (cd "$here" && npm ci --no-audit --no-fund && cp package-lock.json node_modules/.package-lock.json.installed)
+  # playwright-core downloads no browser; the lock file pins it. (Skipped when node_modules was
+  # installed from this package.json and lock file by this node: the stamp says which.)
+  local stamp
+  stamp=$(cd "$here" && { node --version; cat package.json package-lock.json; } | sha256sum)
+  if [ "$(cat "$here/node_modules/.installed-stamp" 2>/dev/null)" != "$stamp" ]; then
+    (cd "$here" && npm ci --no-audit --no-fund && echo "$stamp" > node_modules/.installed-stamp)
   fi
 }
 if [ "${1:-}" = --setup-only ]; then

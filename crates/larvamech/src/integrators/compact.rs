@@ -26,7 +26,9 @@
 //! no force. The `ring-passive-link` link's lane gets no muscle tension (a select, not `+ 0`,
 //! as the kernel: `-0 + 0` is `+0`), and the `rigid` pair's lanes both get the mean of the two
 //! ends' forces, `½ (F_0 + F_{N-1})`, which each then puts through the friction table with its
-//! own (equal) velocity and band: the kernel's one friction law for the pair, twice.
+//! own velocity and band: the kernel's one friction law for the pair (on the tail's velocity
+//! and pin), twice. They agree because the model keeps the pair's velocities equal
+//! (`State::new`) and pins both ends when one is pinned (`Model::new`).
 //!
 //! Every lane does exactly the operations of [`kernel::step`](crate::kernel) on its node and
 //! segment, in the same order, and the ledger is kept per node and segment as there: the results
@@ -74,7 +76,7 @@ pub(crate) trait Register: Lane {
     fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Self::Stencil<R>;
     /// `regs` permuted by `p`.
     fn permute<const R: usize>(regs: &[Self; R], p: &Self::Stencil<R>) -> [Self; R];
-    /// Every lane lane `l` of `regs` (lane `l % W` of register `l / W`).
+    /// Lane `l` of `regs` (lane `l % W` of register `l / W`) in every lane.
     fn broadcast<const R: usize>(regs: &[Self; R], l: usize) -> Self;
     /// A register of the lanes `lanes[0..W]`.
     fn from_lanes(ctx: Self::Ctx, lanes: &[f64]) -> Self;
@@ -260,7 +262,7 @@ impl<Z: Register, const R: usize> Pair<Z, R> {
     fn permute(self, p: &Z::Stencil<R>) -> Self {
         Pair(Z::permute(&self.0, p))
     }
-    /// Every lane lane `l`.
+    /// Lane `l` in every lane.
     #[inline(always)]
     fn broadcast(self, l: usize) -> Self {
         Pair([Z::broadcast(&self.0, l); R])
@@ -588,8 +590,8 @@ impl Compact {
     pub fn new(shape: &Shape) -> Option<Compact> {
         let cpu = if let Some(v4) = V4::try_new() {
             // The AVX-512 registers take the two topologies whose bits were compared with the
-            // generic kernel on an AVX-512 CPU; the others take the generic kernel there until
-            // they have been.
+            // generic kernel on an AVX-512 CPU; the others take the generic kernel there (the
+            // long path from 17 nodes) until they have been.
             if shape.rigid || shape.passive_link || shape.n > MAX_NODES {
                 return None;
             }

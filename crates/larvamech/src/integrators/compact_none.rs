@@ -1,5 +1,5 @@
-//! The compact one-body path needs AVX-512 (`src/compact.rs`); elsewhere there is none, and
-//! every body takes the generic kernel.
+//! The compact one-body path needs x86-64 registers, AVX-512 or AVX2 (`src/compact.rs`);
+//! elsewhere there is none, and every body takes the generic kernel.
 
 use super::kernel::{Coefficients, Rows, Shape};
 use crate::ledger::Tally;
@@ -15,9 +15,17 @@ pub(crate) enum Ended {
     Diverged(crate::Divergence),
 }
 
+/// No body takes the AVX2 registers here.
+#[cfg(test)]
+pub(crate) const MAX_NODES_AVX2: usize = 0;
+
 impl Compact {
     pub fn new(_: &Shape) -> Option<Compact> {
         None
+    }
+    #[cfg(test)]
+    pub fn registers(&self) -> &'static str {
+        match *self {}
     }
     #[allow(clippy::too_many_arguments)]
     pub fn run<const EULER: bool, const MUSCLES: u8>(

@@ -135,8 +135,9 @@ impl Block for crate::simd::zmm::Z8 {
 
 /// The fewest nodes this path takes (three blocks): below, its fixed cost per step (the link,
 /// the last block's permutation, the rigid pair) is more than the scalar kernel's whole step
-/// (N = 11 on AVX2: 86 ns against 63 ns, in one criterion run), and the compact path's
-/// registers take those bodies (up to 16 nodes on AVX2, 32 on AVX-512).
+/// (N = 11 on AVX2: 86 ns against 63 ns, in one criterion run). The compact path's registers
+/// take the shorter bodies (every topology up to 16 nodes on AVX2; `ring` and `open` up to 32
+/// on AVX-512).
 pub(crate) const MIN_NODES: usize = 17;
 
 /// Lanes of a block.

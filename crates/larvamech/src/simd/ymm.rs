@@ -291,7 +291,8 @@ impl Y4 {
     pub(crate) fn up(a: Y4, b: Y4) -> Y4 {
         b.with(Y8::up(b.s, a.v, b.v))
     }
-    /// Every lane lane `index` of `self` (an index vector of [`Y4::broadcast_index`]).
+    /// The lane of `self` that `index` names (an index vector of [`Y4::broadcast_index`]), in
+    /// every lane.
     #[inline(always)]
     pub(crate) fn broadcast(self, index: __m256i) -> Y4 {
         let s = self.s;
