@@ -876,48 +876,45 @@ mod tests {
                     one,
                     "{topology}, pinned {pinned:?}, drive {drive}"
                 );
+                // Each register type this CPU has, against the one-body bits.
                 #[cfg(target_arch = "x86_64")]
-                if crate::simd::zmm::Z8::available().is_none() {
-                    eprintln!(
-                        "AVX-512 is not available on this CPU: the Z8 batch lanes were skipped"
-                    );
+                macro_rules! same_bits {
+                    ($lanes:ty) => {
+                        if let Some(ctx) = <$lanes>::available() {
+                            let lanes = run_chunk::<$lanes>(
+                                ctx,
+                                refs[0],
+                                &refs,
+                                &controllers,
+                                &states,
+                                settings,
+                                None,
+                            );
+                            assert_eq!(
+                                show(lanes),
+                                one,
+                                "{}: {topology}, pinned {pinned:?}, drive {drive}",
+                                stringify!($lanes)
+                            );
+                        }
+                    };
                 }
                 #[cfg(target_arch = "x86_64")]
-                if let Some(ctx) = crate::simd::ymm::Y8::available() {
-                    let ymm = run_chunk::<crate::simd::ymm::Y8>(
-                        ctx,
-                        refs[0],
-                        &refs,
-                        &controllers,
-                        &states,
-                        settings,
-                        None,
-                    );
-                    assert_eq!(
-                        show(ymm),
-                        one,
-                        "{topology}, pinned {pinned:?}, drive {drive}"
-                    );
-                } else {
-                    eprintln!("AVX2 is not available on this CPU: the Y8 batch lanes were skipped");
-                }
+                same_bits!(crate::simd::ymm::Y8);
                 #[cfg(target_arch = "x86_64")]
-                if let Some(ctx) = crate::simd::zmm::Z8::available() {
-                    let zmm = run_chunk::<crate::simd::zmm::Z8>(
-                        ctx,
-                        refs[0],
-                        &refs,
-                        &controllers,
-                        &states,
-                        settings,
-                        None,
-                    );
-                    assert_eq!(
-                        show(zmm),
-                        one,
-                        "{topology}, pinned {pinned:?}, drive {drive}"
-                    );
-                }
+                same_bits!(crate::simd::zmm::Z8);
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        for (available, name) in [
+            (crate::simd::ymm::Y8::available().is_some(), "AVX2: its Y8"),
+            (
+                crate::simd::zmm::Z8::available().is_some(),
+                "AVX-512: its Z8",
+            ),
+        ] {
+            if !available {
+                eprintln!("not available on this CPU, {name} batch lanes were skipped");
             }
         }
     }
