@@ -702,15 +702,15 @@ pub fn chunk_len() -> usize {
 }
 
 /// The rows of runs `a..b`: on the batched engine when the group can share it (its results
-/// are bit for bit those of the one-body path), else one by one, writing each trajectory into
-/// `keep` if given.
+/// are bit for bit those of the one-body path), else one by one. With `cancel`, the runs stop
+/// once it is set and only the rows finished before are returned (see `rows_at`).
 pub fn group_rows(
     resolved: &[Resolved],
     plan: &Plan,
     (a, b): (usize, usize),
-    keep: Option<&OutDir>,
+    cancel: Option<&Cancel>,
 ) -> Result<Vec<Vec<String>>> {
-    rows_at(&resolved[a..b], a, plan, keep, None)
+    rows_at(&resolved[a..b], a, plan, None, cancel)
 }
 
 /// The rows of `group`, whose first run is run `first` of the sweep. With `cancel`, the runs

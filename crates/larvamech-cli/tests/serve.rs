@@ -586,6 +586,50 @@ fn a_run_whose_client_goes_away_frees_its_slot() {
 }
 
 #[test]
+fn a_cancelled_sweep_frees_its_slot_at_once_not_after_its_chunk() {
+    let s = start(&[
+        "--max-jobs",
+        "1",
+        "--max-steps",
+        "1000000000",
+        "--max-sweep-work",
+        "1e12",
+    ]);
+    let sweeps = format!("{}/api/sweep", s.url);
+    // One chunk of two runs of 10^8 steps each (minutes of work): a cancel that waited for the
+    // chunk to end would hold the only slot that long.
+    let long = json!({
+        "run": { "t_end": 100000.0 },
+        "sweep": { "damping.zeta": [0.0, 0.1] },
+    });
+    let (status, job) = post_json(&sweeps, &long);
+    assert_eq!(status, 202, "{job}");
+    let id = job["id"].as_u64().unwrap();
+    events(&format!("{sweeps}/{id}/events"), Some(1));
+    std::thread::sleep(Duration::from_millis(500));
+    let (status, _, body) = send("DELETE", &format!("{sweeps}/{id}"), None, "");
+    assert_eq!(status, 200, "{body}");
+    // The next job gets the slot at once: the chunk's runs stopped.
+    let started = Instant::now();
+    let (status, _) = post_json(
+        &format!("{}/api/run", s.url),
+        &json!({"run": {"t_end": 1.0}}),
+    );
+    assert_eq!(status, 200);
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "{:?}",
+        started.elapsed()
+    );
+    let evs = events(&format!("{sweeps}/{id}/events"), None);
+    let (_, done) = evs.last().unwrap();
+    assert_eq!(
+        (done["status"].as_str(), done["done"].as_u64()),
+        (Some("cancelled"), Some(0))
+    );
+}
+
+#[test]
 fn a_full_queue_is_a_503_and_a_flood_of_bad_requests_is_survived() {
     let s = start(&[
         "--max-jobs",

@@ -7,7 +7,7 @@ use super::limits::Limits;
 use crate::config::Resolved;
 use crate::sweep_cmd::{self, Plan};
 use axum::http::StatusCode;
-use larvamech::{Observer, Simulation, Termination, Trajectory};
+use larvamech::{Cancel, Observer, Simulation, Termination, Trajectory};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -133,7 +133,7 @@ impl Jobs {
             id,
             header: sweep_cmd::header(&plan),
             total: runs.len(),
-            cancel: AtomicBool::new(false),
+            cancel: Cancel::new(),
             listeners: AtomicUsize::new(0),
             state: Mutex::new(SweepState::default()),
             changed: tx,
@@ -369,7 +369,9 @@ pub struct Sweep {
     pub header: Vec<String>,
     /// Runs in all.
     pub total: usize,
-    cancel: AtomicBool,
+    /// Set when the job ends early; the runs of the chunk in flight poll it, so a cancelled
+    /// sweep frees its slot within milliseconds rather than after its chunk.
+    cancel: Cancel,
     /// Open event streams.
     pub listeners: AtomicUsize,
     state: Mutex<SweepState>,
@@ -377,9 +379,10 @@ pub struct Sweep {
 }
 
 impl Sweep {
-    /// Ends the job now: the chunk it is running is discarded, no further chunk starts.
+    /// Ends the job now: the runs of the chunk in flight stop and are discarded, no further
+    /// chunk starts.
     pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::SeqCst);
+        self.cancel.cancel();
         self.finish(Done::Cancelled);
     }
 
@@ -408,24 +411,25 @@ impl Sweep {
     }
 
     /// Runs the sweep chunk by chunk (the CLI's chunks, groups and batched engine), publishing
-    /// each chunk's rows and checking for cancellation between chunks.
+    /// each chunk's rows. A cancel stops the chunk's runs where they are (they poll the token).
     fn execute(&self, plan: &Plan, runs: &[Resolved]) {
         let chunk = sweep_cmd::chunk_len();
         let mut next = 0;
         while next < runs.len() {
-            if self.cancel.load(Ordering::SeqCst) || self.is_done() {
+            if self.cancel.is_cancelled() || self.is_done() {
                 self.finish(Done::Cancelled);
                 return;
             }
             let upto = (next + chunk).min(runs.len());
             let rows: miette::Result<Vec<Vec<Vec<String>>>> = sweep_cmd::groups(next, upto, false)
                 .into_par_iter()
-                .map(|g| sweep_cmd::group_rows(runs, plan, g, None))
+                .map(|g| sweep_cmd::group_rows(runs, plan, g, Some(&self.cancel)))
                 .collect();
             match rows {
                 Ok(rows) => {
                     let mut st = self.lock();
-                    if st.done.is_some() {
+                    // Cancelled while the chunk ran: its rows may stop short, and are dropped.
+                    if st.done.is_some() || self.cancel.is_cancelled() {
                         return;
                     }
                     st.rows.extend(rows.into_iter().flatten());
