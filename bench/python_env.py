@@ -3,7 +3,7 @@
     python bench/python_env.py        (in a venv with ./crates/larvamech-py and gymnasium)
 
 Prints, from one run: environment steps per second (gymnasium's `env.step`, the default
-CrawlEnv: N = 11, frame_skip = 10, dt = 1e-3), the extension's own step call per second (no
+CrawlEnv on the ring, as in BENCHMARKS.md: N = 11, frame_skip = 10, dt = 1e-3), the extension's own step call per second (no
 Python environment around it), and the engine's cost of one control step (10 engine steps),
 measured from the same call with frame_skip = 10000 so that the call overhead vanishes.
 """
@@ -27,7 +27,7 @@ def rate(fn, seconds=2.0):
             return n / elapsed
 
 
-env = CrawlEnv(max_steps=10**9)
+env = CrawlEnv(topology="ring", max_steps=10**9)
 env.reset(seed=0)
 action = np.full(env.action_space.shape, 0.05)
 env_rate = rate(lambda: env.step(action))

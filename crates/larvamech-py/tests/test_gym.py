@@ -20,8 +20,14 @@ def test_check_env_passes():
 def test_registered():
     env = gym.make("larvamech/Crawl-v0", max_steps=5)
     obs, _ = env.reset(seed=1)
-    assert obs.shape == env.observation_space.shape == (11 + 11 + 11,)
+    # The library's default body: the rigid link, so 10 segments of 11 nodes.
+    assert env.unwrapped.model.topology == lm.Model().topology == "rigid"
+    assert obs.shape == env.observation_space.shape == (10 + 10 + 11,)
+    assert env.action_space.shape == (10,)
     env.close()
+    ring = gym.make("larvamech/Crawl-v0", topology="ring", max_steps=5)
+    assert ring.observation_space.shape == (11 + 11 + 11,)
+    ring.close()
 
 
 def test_reset_is_deterministic():
@@ -31,7 +37,7 @@ def test_reset_is_deterministic():
     c, _ = env.reset(seed=8)
     assert a.tobytes() == b.tobytes() and a.tobytes() != c.tobytes()
     rng = np.random.default_rng(0)
-    actions = rng.uniform(0, 0.1, size=(20, 11))
+    actions = rng.uniform(0, 0.1, size=(20, env.action_space.shape[0]))
     runs = []
     for _ in range(2):
         env.reset(seed=7)
@@ -39,11 +45,17 @@ def test_reset_is_deterministic():
     assert [(o.tobytes(), r) for o, r in runs[0]] == [(o.tobytes(), r) for o, r in runs[1]]
 
 
-def test_observation_and_reward_are_what_the_docs_say():
-    env = lgym.CrawlEnv(init_noise=0.0, work_cost=0.0)
+@pytest.mark.parametrize("topology, s, head", [("rigid", 10, 9), ("ring", 11, 9)])
+def test_observation_and_reward_are_what_the_docs_say(topology, s, head):
+    env = lgym.CrawlEnv(topology=topology, init_noise=0.0, work_cost=0.0)
     obs, _ = env.reset(seed=0)
-    s = 11
-    assert obs[s - 1] == pytest.approx(2.0)            # the head-tail link, head pushed back
+    assert len(env._segments) == s
+    # Strain = x_head - x_tail of each segment: the head node pushed back 2 compresses the
+    # head segment (nodes 9-10) by 2; the ring's link segment (tail 10, head 0) is stretched.
+    assert env._segments[head].tolist() == [9, 10]
+    assert obs[head] == pytest.approx(-2.0)
+    if topology == "ring":
+        assert obs[s - 1] == pytest.approx(2.0)
     assert np.all(obs[2 * s :] == 1.0)                 # everything at rest at the start
     com0 = env.x.mean()
     _, reward, *_ = env.step(np.zeros(s))

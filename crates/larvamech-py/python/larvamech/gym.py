@@ -15,6 +15,10 @@ Reward per step: the forward progress of the centre of mass over the step minus
 ``∫ (B u)ᵀ ẋ dt``). The episode is truncated after ``max_steps`` steps and terminated if the
 state stops being finite.
 
+The body is :class:`larvamech.Model`'s: ``topology=None`` (the default) is the library's default
+body, the rigid head–tail link of the paper's text (``N - 1`` segments); ``"ring"`` adds the link
+as a segment with its own muscle (``N`` segments), as in the paper's circulant Eq. 3.
+
 ``reset(seed=s)`` is deterministic: the body starts in the Fig. 4A pose (head segment
 compressed by ``compression``) plus displacements drawn uniformly from
 ``±init_noise`` with the environment's seeded generator.
@@ -42,7 +46,7 @@ class CrawlEnv(gym.Env):
     def __init__(
         self,
         nodes: int = 11,
-        topology: str = "ring",
+        topology: str | None = None,
         zeta: float = 0.0,
         gamma: float = 0.9,
         gamma_fb: float = 0.9,
