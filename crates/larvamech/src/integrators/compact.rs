@@ -14,7 +14,8 @@
 //! the kernel's `still` gives, at no cost in the loop. A driven node's force gets the sum of its
 //! drives' values, which come from the drive clock (`laws::drive`), one scalar phasor per drive
 //! broadcast into the lanes of the drive's nodes; a body without drives runs a loop without
-//! them.
+//! them, and a body of one drive (the resonance experiments') one that keeps its phasor in
+//! registers ([`One`]) instead of walking the clock's vectors at every step.
 //!
 //! Node `i` is lane `i % W` of register `i / W` of `R = ⌈N / W⌉` registers (lanes `N..WR` are
 //! padding that stays zero).
@@ -36,12 +37,14 @@
 //! CPU's path takes). On AVX-512 a lane's neighbour is always in its own register or the next
 //! one (the last register's next is the first, since the head is in it), so each permutation is
 //! one two-register `vpermt2pd` per register. On AVX2 it is the two-instruction shift across two
-//! registers, `[a1, a2, a3, b0]` or `[a3, b0, b1, b2]`, and, in the registers that hold the end
-//! of the body, a blend of the lanes that point at themselves and of the one lane that wraps
-//! around (broadcast by a `vpermps`).
+//! registers, `[a1, a2, a3, b0]` or `[a3, b0, b1, b2]`, and, in the registers that hold an end
+//! of the body, a `vpermps` and a blend whose lanes were chosen when the run began ([`Shift`]):
+//! the same instructions for every body, so that the loop has no branch on the topology or the
+//! padding (the step is a few hundred instructions on three registers; its tests were a fifth
+//! of them).
 
 use super::kernel::{Coefficients, Rows, Shape, muscles};
-use crate::laws::drive::Clock;
+use crate::laws::drive::{Clock, One};
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::first_non_finite;
@@ -55,27 +58,28 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 /// The most lanes a body takes (four AVX-512 registers).
 pub(crate) const MAX_NODES: usize = 32;
 
-/// Which neighbour a permutation brings to each lane.
-#[derive(Clone, Copy, PartialEq)]
-pub(crate) enum Toward {
-    /// Lane `i + 1` (its source is in the lane's register or the next one).
-    Next,
-    /// Lane `i - 1` (in the lane's register or the one before).
-    Prev,
-}
-
 /// A vector register the compact path holds nodes in (module docs): its lanes, masks and the
 /// neighbour permutations of `R` registers.
 pub(crate) trait Register: Lane {
     /// Lanes per register.
     const W: usize;
-    /// A neighbour permutation of `R` registers.
-    type Stencil<const R: usize>: Copy;
-    /// The permutation that gives lane `g` the lane `to[g]`, which is the neighbour `toward`
-    /// says, the lane itself, or (on AVX2) one lane shared by every lane that takes neither.
-    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Self::Stencil<R>;
+    /// A neighbour permutation of `R` registers: toward lane `i + 1` (`next`, its source in the
+    /// lane's register or the next one) if `NEXT`, else toward lane `i - 1` (`prev`, in the
+    /// lane's register or the one before). The direction is in the type, so that the loop's
+    /// permutations are compiled for it, without a test.
+    type Stencil<const R: usize, const NEXT: bool>: Copy;
+    /// The permutation that gives lane `g` of a body of `n` nodes the lane `to[g]`: the
+    /// neighbour `NEXT` says, the lane itself (padding, the `open` head), or the lane that wraps
+    /// around the ring. Panics on a `to` the register's permutations cannot do.
+    fn stencil<const R: usize, const NEXT: bool>(
+        to: &[u64; MAX_NODES],
+        n: usize,
+    ) -> Self::Stencil<R, NEXT>;
     /// `regs` permuted by `p`.
-    fn permute<const R: usize>(regs: &[Self; R], p: &Self::Stencil<R>) -> [Self; R];
+    fn permute<const R: usize, const NEXT: bool>(
+        regs: &[Self; R],
+        p: &Self::Stencil<R, NEXT>,
+    ) -> [Self; R];
     /// Lane `l` of `regs` (lane `l % W` of register `l / W`) in every lane.
     fn broadcast<const R: usize>(regs: &[Self; R], l: usize) -> Self;
     /// A register of the lanes `lanes[0..W]`.
@@ -259,8 +263,8 @@ impl<Z: Register, const R: usize> Pair<Z, R> {
     }
     /// Lane `i` of the result is lane `to[i]` of `self` (the stencil's).
     #[inline(always)]
-    fn permute(self, p: &Z::Stencil<R>) -> Self {
-        Pair(Z::permute(&self.0, p))
+    fn permute<const NEXT: bool>(self, p: &Z::Stencil<R, NEXT>) -> Self {
+        Pair(Z::permute::<R, NEXT>(&self.0, p))
     }
     /// Lane `l` in every lane.
     #[inline(always)]
@@ -306,11 +310,14 @@ pub(crate) struct Permutation<const R: usize> {
 
 impl Register for Z8 {
     const W: usize = 8;
-    type Stencil<const R: usize> = Permutation<R>;
+    type Stencil<const R: usize, const NEXT: bool> = Permutation<R>;
     /// Each lane's source must lie in register `(g / 8 + shift) mod R` or the register after it
     /// (`shift` is 0 for `next`, `R - 1` for `prev`).
-    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Permutation<R> {
-        let shift = if toward == Toward::Next { 0 } else { R - 1 };
+    fn stencil<const R: usize, const NEXT: bool>(
+        to: &[u64; MAX_NODES],
+        _n: usize,
+    ) -> Permutation<R> {
+        let shift = if NEXT { 0 } else { R - 1 };
         let sources: [(usize, usize); R] =
             std::array::from_fn(|r| ((r + shift) % R, (r + shift + 1) % R));
         let index = std::array::from_fn(|r| {
@@ -331,7 +338,7 @@ impl Register for Z8 {
         Permutation { sources, index }
     }
     #[inline(always)]
-    fn permute<const R: usize>(regs: &[Z8; R], p: &Permutation<R>) -> [Z8; R] {
+    fn permute<const R: usize, const NEXT: bool>(regs: &[Z8; R], p: &Permutation<R>) -> [Z8; R] {
         each!(*regs, |r| {
             let (a, b) = p.sources[r];
             Z8::permute2(regs[a], regs[b], p.index[r])
@@ -368,80 +375,98 @@ impl Register for Z8 {
     }
 }
 
-/// An AVX2 neighbour permutation of `R` four-lane registers (module docs): the shift across
-/// two registers, then in the registers where some lane points elsewhere, a blend of the lanes
-/// that keep their own value and of the lanes that take the one wrapping lane.
+/// An AVX2 neighbour permutation of `R` four-lane registers (module docs). Between the body's
+/// ends it is the shift across two registers; in the registers that hold an end, the same few
+/// instructions whatever the body, their lanes chosen by the masks and index vectors here, so
+/// that the loop has no branch and reads no register by a runtime index:
+///
+/// * `next`, the last register: the first register's lane 0 blended into its lane 0 (the
+///   ring's wrap; no lane for any other body, or for one register), then one `vpermps` that gives
+///   each lane its neighbour, itself (padding, the `open` head) or the wrapped head;
+/// * `prev`, one register: one `vpermps`;
+/// * `prev`, more: the first register's shift takes as the register before it the last one with
+///   the tail's lane in lane 3 (a `vpermps`), and the last register's shift has its padding
+///   lanes blended back to their own values.
 #[derive(Clone, Copy)]
-pub(crate) struct Shift<const R: usize> {
-    toward: Toward,
-    /// Per register, the lanes that keep their own value, if any.
-    keep: [Option<__m256d>; R],
-    /// Per register, the lanes that take the wrapping lane, if any.
-    wrap: [Option<__m256d>; R],
-    /// The wrapping lane's register and its broadcast index, if any lane takes it.
-    source: Option<(usize, __m256i)>,
+pub(crate) struct Shift<const R: usize, const NEXT: bool> {
+    /// `next`: the last register's lanes that take the first register's (the ring's head);
+    /// `prev`: the last register's lanes that keep their own value (padding).
+    blend: __m256d,
+    /// The `vpermps` lanes: `next`, of the last register after the blend; `prev`, of the one
+    /// register, or of the last register for the first one's lane 3.
+    index: __m256i,
 }
 
 impl Register for Y4 {
     const W: usize = 4;
-    type Stencil<const R: usize> = Shift<R>;
-    fn stencil<const R: usize>(to: &[u64; MAX_NODES], toward: Toward) -> Shift<R> {
-        let lanes = 4 * R;
-        let mut keep = [None; R];
-        let mut wrap = [None; R];
-        let mut source = None;
-        for r in 0..R {
-            let (mut kept, mut wrapped) = ([0u64; 4], [0u64; 4]);
-            for l in 0..4 {
-                let g = 4 * r + l;
-                let natural = match toward {
-                    Toward::Next => (g + 1) % lanes,
-                    Toward::Prev => (g + lanes - 1) % lanes,
-                };
-                let from = to[g] as usize;
-                if from == natural {
-                    continue;
-                }
-                if from == g {
-                    kept[l] = u64::MAX;
-                } else {
-                    // One lane wraps around (the ring's head, or the tail's link).
-                    debug_assert!(source.is_none_or(|(s, _)| s == from), "two wrapping lanes");
-                    source = Some((from, ()));
-                    wrapped[l] = u64::MAX;
-                }
+    type Stencil<const R: usize, const NEXT: bool> = Shift<R, NEXT>;
+    fn stencil<const R: usize, const NEXT: bool>(
+        to: &[u64; MAX_NODES],
+        n: usize,
+    ) -> Shift<R, NEXT> {
+        let to = |g: usize| to[g] as usize;
+        let last = 4 * (R - 1);
+        let mask = |lanes: [bool; 4]| pulp::cast(lanes.map(|b| if b { u64::MAX } else { 0u64 }));
+        // The lane of `have` (the global lanes a `vpermps` permutes) that holds global lane `g`.
+        let pick = |have: [usize; 4], g: usize| {
+            have.iter()
+                .position(|&h| h == g)
+                .expect("a neighbour the AVX2 stencil cannot bring")
+        };
+        let shifted = |g: usize, from: usize| {
+            assert_eq!(to(g), if g < n { from } else { g }, "lane {g}: not a shift");
+        };
+        if NEXT {
+            (0..last).for_each(|g| shifted(g, g + 1));
+            // The ring's tail takes the head, global lane 0: it comes in as the last register's
+            // lane 0, which no lane of that register takes (its own lane 0 goes to the register
+            // before; an `open` head there takes itself, but then nothing wraps).
+            let wraps = R > 1 && (last..last + 4).any(|g| to(g) == 0);
+            let have = std::array::from_fn(|j| if j == 0 && wraps { 0 } else { last + j });
+            Shift {
+                blend: mask([wraps, false, false, false]),
+                index: Y4::index(std::array::from_fn(|l| pick(have, to(last + l)))),
             }
-            let mask = |m: [u64; 4]| (m != [0; 4]).then(|| pulp::cast::<_, __m256d>(m));
-            keep[r] = mask(kept);
-            wrap[r] = mask(wrapped);
-        }
-        Shift {
-            toward,
-            keep,
-            wrap,
-            source: source.map(|(from, ())| (from / 4, Y4::broadcast_index(from % 4))),
+        } else if R == 1 {
+            Shift {
+                blend: mask([false; 4]),
+                index: Y4::index(std::array::from_fn(|l| pick([0, 1, 2, 3], to(l)))),
+            }
+        } else {
+            // Lane 0 takes the tail, which is in the last register.
+            let tail = to(0);
+            assert!((last..n).contains(&tail), "the head's prev is not the tail");
+            (1..last + 4).for_each(|g| shifted(g, g - 1));
+            Shift {
+                blend: mask(std::array::from_fn(|l| last + l >= n)),
+                index: Y4::index([tail - last; 4]),
+            }
         }
     }
     #[inline(always)]
-    fn permute<const R: usize>(regs: &[Y4; R], p: &Shift<R>) -> [Y4; R] {
-        let wrapped = p.source.map(|(r, index)| regs[r].broadcast(index));
-        each!(*regs, |r| {
-            let mut out = match p.toward {
-                Toward::Next => Y4::down(regs[r], regs[(r + 1) % R]),
-                Toward::Prev => Y4::up(regs[(r + R - 1) % R], regs[r]),
-            };
-            if let Some(m) = p.keep[r] {
-                out = Y4::select(Y4M::from_pattern(out.ctx(), m), regs[r], out);
+    fn permute<const R: usize, const NEXT: bool>(regs: &[Y4; R], p: &Shift<R, NEXT>) -> [Y4; R] {
+        let blend = Y4M::from_pattern(regs[0].ctx(), p.blend);
+        let last = R - 1;
+        let mut out = *regs;
+        if NEXT {
+            for r in 0..last {
+                out[r] = Y4::down(regs[r], regs[r + 1]);
             }
-            if let (Some(m), Some(w)) = (p.wrap[r], wrapped) {
-                out = Y4::select(Y4M::from_pattern(out.ctx(), m), w, out);
+            out[last] = Y4::select(blend, regs[0], regs[last]).permute(p.index);
+        } else if R == 1 {
+            out[0] = regs[0].permute(p.index);
+        } else {
+            out[0] = Y4::up(regs[last].permute(p.index), regs[0]);
+            for r in 1..R {
+                out[r] = Y4::up(regs[r - 1], regs[r]);
             }
-            out
-        })
+            out[last] = Y4::select(blend, regs[last], out[last]);
+        }
+        out
     }
     #[inline(always)]
     fn broadcast<const R: usize>(regs: &[Y4; R], l: usize) -> Y4 {
-        regs[l / 4].broadcast(Y4::broadcast_index(l % 4))
+        regs[l / 4].permute(Y4::index([l % 4; 4]))
     }
     #[inline(always)]
     fn from_lanes(s: V3, lanes: &[f64]) -> Y4 {
@@ -529,8 +554,6 @@ pub(crate) const MAX_NODES_AVX2: usize = 16;
 pub(crate) struct Compact {
     cpu: Cpu,
     n: usize,
-    /// No drive: the loop without the drive forces.
-    plain: bool,
     /// `ring-passive-link`, `rigid`.
     passive_link: bool,
     rigid: bool,
@@ -541,6 +564,14 @@ pub(crate) struct Compact {
     /// Lane permutations: the lane each lane takes.
     next: [u64; MAX_NODES],
     prev: [u64; MAX_NODES],
+}
+
+/// How many drives a body has, as the loop's constant: none (a loop without them), one (its
+/// clock in registers, [`One`]), or any number (the [`Clock`]'s vectors).
+mod drives {
+    pub const NONE: u8 = 0;
+    pub const ONE: u8 = 1;
+    pub const MANY: u8 = 2;
 }
 
 /// Why a compact run returned.
@@ -569,18 +600,18 @@ struct Job<'a> {
 /// [`run_in`] on `R` registers, as a function object whose call is inlined into
 /// `vectorize`'s function for the register's instructions (a closure's body was not, and
 /// every intrinsic became a call).
-struct Run<'a, Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+struct Run<'a, Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
     Job<'a>,
     Z::Ctx,
 );
 
-impl<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>
-    pulp::NullaryFnOnce for Run<'_, Z, R, EULER, MUSCLES, PLAIN>
+impl<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>
+    pulp::NullaryFnOnce for Run<'_, Z, R, EULER, MUSCLES, DRIVES>
 {
     type Output = Ended;
     #[inline(always)]
     fn call(self) -> Ended {
-        run_in::<Z, R, EULER, MUSCLES, PLAIN>(self.0, self.1)
+        run_in::<Z, R, EULER, MUSCLES, DRIVES>(self.0, self.1)
     }
 }
 
@@ -612,7 +643,6 @@ impl Compact {
         Some(Compact {
             cpu,
             n,
-            plain: shape.drive_nodes.is_empty(),
             passive_link: shape.passive_link,
             rigid: shape.rigid,
             pinned: bits(&mut (0..n).filter(|&i| shape.pinned[i])),
@@ -670,18 +700,32 @@ impl Compact {
             tally,
             clock,
         };
+        let drives = match self.drives.len() {
+            0 => drives::NONE,
+            1 => drives::ONE,
+            _ => drives::MANY,
+        };
         macro_rules! registers {
             ($token:expr, $z:ty, $w:expr) => {{
                 let s = $token;
-                match (self.n.div_ceil($w), self.plain) {
-                    (1, true) => s.vectorize(Run::<'_, $z, 1, EULER, MUSCLES, true>(job, s)),
-                    (2, true) => s.vectorize(Run::<'_, $z, 2, EULER, MUSCLES, true>(job, s)),
-                    (3, true) => s.vectorize(Run::<'_, $z, 3, EULER, MUSCLES, true>(job, s)),
-                    (_, true) => s.vectorize(Run::<'_, $z, 4, EULER, MUSCLES, true>(job, s)),
-                    (1, false) => s.vectorize(Run::<'_, $z, 1, EULER, MUSCLES, false>(job, s)),
-                    (2, false) => s.vectorize(Run::<'_, $z, 2, EULER, MUSCLES, false>(job, s)),
-                    (3, false) => s.vectorize(Run::<'_, $z, 3, EULER, MUSCLES, false>(job, s)),
-                    (_, false) => s.vectorize(Run::<'_, $z, 4, EULER, MUSCLES, false>(job, s)),
+                macro_rules! with {
+                    ($r:expr, $d:expr) => {
+                        s.vectorize(Run::<'_, $z, $r, EULER, MUSCLES, { $d }>(job, s))
+                    };
+                }
+                match (self.n.div_ceil($w), drives) {
+                    (1, drives::NONE) => with!(1, drives::NONE),
+                    (2, drives::NONE) => with!(2, drives::NONE),
+                    (3, drives::NONE) => with!(3, drives::NONE),
+                    (_, drives::NONE) => with!(4, drives::NONE),
+                    (1, drives::ONE) => with!(1, drives::ONE),
+                    (2, drives::ONE) => with!(2, drives::ONE),
+                    (3, drives::ONE) => with!(3, drives::ONE),
+                    (_, drives::ONE) => with!(4, drives::ONE),
+                    (1, _) => with!(1, drives::MANY),
+                    (2, _) => with!(2, drives::MANY),
+                    (3, _) => with!(3, drives::MANY),
+                    (_, _) => with!(4, drives::MANY),
                 }
             }};
         }
@@ -694,7 +738,7 @@ impl Compact {
 
 /// [`Compact::run`] on `R` registers of type `Z`.
 #[inline(always)]
-fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
     job: Job<'_>,
     s: Z::Ctx,
 ) -> Ended {
@@ -729,9 +773,15 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
         .map(|&bits| Flags::<Z, R>::from_bits(s, bits))
         .collect();
     let zero = Pair::<Z, R>::splat(s, 0.0);
-    if !PLAIN {
+    if DRIVES == drives::MANY {
         clock.at(*steps);
     }
+    // One drive: its clock by value, which the loop keeps in registers.
+    let mut one = if DRIVES == drives::ONE {
+        clock.one(*steps)
+    } else {
+        One::IDLE
+    };
     let c = Broadcast {
         s,
         h: Pair::splat(s, k.h),
@@ -749,8 +799,8 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             .then(|| (Flags::from_bits(s, 1 | 1 << (n - 1)), n - 1)),
     };
     let (next, prev) = (
-        Z::stencil::<R>(&compact.next, Toward::Next),
-        Z::stencil::<R>(&compact.prev, Toward::Prev),
+        Z::stencil::<R, true>(&compact.next, n),
+        Z::stencil::<R, false>(&compact.prev, n),
     );
     // The counters live in registers over the loop and go back to the tally at the end.
     let start = *steps;
@@ -772,12 +822,12 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             // (A pinned node's velocity is 0.)
             let sliding = body.v.ne(zero).any();
             let at_rest = !sliding
-                && step::<Z, R, EULER, MUSCLES, PLAIN>(
+                && step::<Z, R, EULER, MUSCLES, DRIVES>(
                     &c,
                     &next,
                     &prev,
                     &nodes,
-                    drive_forces(s, &drive_lanes, clock),
+                    drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock),
                     &body,
                 )
                 .at_rest;
@@ -788,12 +838,8 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
                 Ended::Reached
             };
         }
-        let drive = if PLAIN {
-            zero
-        } else {
-            drive_forces(s, &drive_lanes, clock)
-        };
-        let stepped = step::<Z, R, EULER, MUSCLES, PLAIN>(&c, &next, &prev, &nodes, drive, &body);
+        let drive = drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock);
+        let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, &prev, &nodes, drive, &body);
         note(&mut rest_since, step_count, stepped.at_rest);
         if stop_at_rest && stepped.at_rest {
             break Ended::AtRest;
@@ -808,10 +854,15 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
         }
         body = stepped.body;
         step_count += 1;
-        if !PLAIN {
-            clock.step();
+        match DRIVES {
+            drives::NONE => {}
+            drives::ONE => one.step(),
+            _ => clock.step(),
         }
     };
+    if DRIVES == drives::ONE {
+        clock.set_one(&one);
+    }
     *steps = step_count;
     tally.steps += step_count - start;
     tally.rest_since = rest_since;
@@ -848,6 +899,25 @@ fn pinned_band<Z: Register, const R: usize>(
     }
 }
 
+/// The drive force on every lane at the step of `one` (one drive) or of `clock` (more). A
+/// function, not a closure, so that it is compiled inside the vectorised function.
+#[inline(always)]
+fn drive_at<Z: Register, const R: usize, const DRIVES: u8>(
+    s: Z::Ctx,
+    nodes: &Nodes<Z, R>,
+    lanes: &[Flags<Z, R>],
+    one: &One,
+    clock: &Clock,
+) -> Pair<Z, R> {
+    let zero = Pair::<Z, R>::splat(s, 0.0);
+    match DRIVES {
+        drives::NONE => zero,
+        // The kernel's sum of one drive, from +0 (`+0 + -0` is `+0`), on the driven lanes.
+        drives::ONE => Pair::select(nodes.driven, Pair::splat(s, 0.0 + one.phasor.cos), zero),
+        _ => drive_forces(s, lanes, clock),
+    }
+}
+
 /// The drive force on every lane at the clock's step: each drive's value added, in the model's
 /// order, on its nodes (`FixedStep::pass`). A function, not a closure, so that it is compiled
 /// inside the vectorised function.
@@ -865,13 +935,13 @@ fn drive_forces<Z: Register, const R: usize>(
 }
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being
-/// `crate::laws`'s on `R` registers. Unless `PLAIN`, `nodes` says which lanes are pinned and
+/// `crate::laws`'s on `R` registers. Unless `DRIVES` is `NONE`, `nodes` says which lanes are pinned and
 /// driven, and `drive` is the drive force on each lane.
 #[inline(always)]
-fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
     c: &Broadcast<Z, R>,
-    next: &Z::Stencil<R>,
-    prev: &Z::Stencil<R>,
+    next: &Z::Stencil<R, true>,
+    prev: &Z::Stencil<R, false>,
     nodes: &Nodes<Z, R>,
     drive: Pair<Z, R>,
     body: &Body<Z, R>,
@@ -895,7 +965,7 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let mut f = tension - tension.permute(prev);
-    if !PLAIN {
+    if DRIVES != drives::NONE {
         // Only driven nodes get the sum (`+ 0` would turn a -0 into +0).
         f = Pair::select(nodes.driven, f + drive, f);
     }
@@ -945,7 +1015,7 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     };
     // An undriven lane adds `+0 · sum = ±0` to its `+0`: it stays `+0`, as the kernel leaves
     // it (a sum that is not finite is never taken: the step is a divergence).
-    let drive = if PLAIN {
+    let drive = if DRIVES == drives::NONE {
         body.drive
     } else {
         body.drive + drive * sum

@@ -446,6 +446,10 @@ mod tests {
                 l.push((vec![], drives(n)));
                 l.push((vec![0, n / 2], drives(n)));
                 l.push((vec![n - 1], drives(n)));
+                // One drive (the compact path's loop with its phasor in registers): on both
+                // ends, and on the tail beside a pinned node.
+                l.push((vec![], drives(n)[..1].to_vec()));
+                l.push((vec![n / 2], drives(n)[1..].to_vec()));
             }
             l
         };

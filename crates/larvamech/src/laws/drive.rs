@@ -204,6 +204,64 @@ impl Clock {
     pub fn phasors(&self) -> &[Phasor<f64>] {
         &self.phasors
     }
+
+    /// The clock of a body with one drive, at step `n`, by value: a loop that keeps it in
+    /// registers instead of the clock's vectors (the compact path), and gives it back with
+    /// [`Clock::set_one`].
+    pub fn one(&mut self, n: u64) -> One {
+        assert_eq!(self.waves.len(), 1, "a clock of one drive");
+        self.at(n);
+        One {
+            wave: self.waves[0],
+            turn: self.turns[0],
+            origin: self.origin,
+            h: self.h,
+            n,
+            phasor: self.phasors[0],
+        }
+    }
+
+    /// The clock at the step `one` (from [`Clock::one`]) got to.
+    pub fn set_one(&mut self, one: &One) {
+        self.phasors[0] = one.phasor;
+        self.n = one.n;
+    }
+}
+
+/// One drive's [`Clock`] by value ([`Clock::one`]): the same phasor at every step, turned by
+/// the same [`Phasor::next`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct One {
+    wave: Wave,
+    turn: Turn<f64>,
+    origin: f64,
+    h: f64,
+    /// The step the phasor is at.
+    n: u64,
+    pub phasor: Phasor<f64>,
+}
+
+impl One {
+    /// A drive of zero amplitude at step 0, for a loop compiled without drives or with the
+    /// whole clock.
+    pub const IDLE: One = One {
+        wave: Wave::ZERO,
+        turn: Turn { cos: 1.0, sin: 0.0 },
+        origin: 0.0,
+        h: 0.0,
+        n: 0,
+        phasor: Phasor { cos: 0.0, sin: 0.0 },
+    };
+
+    /// One step on ([`Clock::step`]).
+    #[inline(always)]
+    pub fn step(&mut self) {
+        let n = self.n;
+        self.phasor = self
+            .phasor
+            .next(&self.wave, &self.turn, self.origin, self.h, n);
+        self.n = n + 1;
+    }
 }
 
 #[cfg(test)]

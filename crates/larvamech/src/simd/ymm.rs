@@ -291,10 +291,10 @@ impl Y4 {
     pub(crate) fn up(a: Y4, b: Y4) -> Y4 {
         b.with(Y8::up(b.s, a.v, b.v))
     }
-    /// The lane of `self` that `index` names (an index vector of [`Y4::broadcast_index`]), in
-    /// every lane.
+    /// Lane `l` of the result is the lane of `self` that lane `l` of `index` names (an index
+    /// vector of [`Y4::index`]): one `vpermps`, which moves the bits as they are.
     #[inline(always)]
-    pub(crate) fn broadcast(self, index: __m256i) -> Y4 {
+    pub(crate) fn permute(self, index: __m256i) -> Y4 {
         let s = self.s;
         self.with(
             s.avx._mm256_castps_pd(
@@ -303,10 +303,10 @@ impl Y4 {
             ),
         )
     }
-    /// The index vector that broadcasts lane `l` (its two 32-bit halves into every lane).
-    pub(crate) fn broadcast_index(l: usize) -> __m256i {
-        let (a, b) = (2 * l as u32, 2 * l as u32 + 1);
-        cast([a, b, a, b, a, b, a, b])
+    /// The index vector that gives lane `l` the lane `lanes[l]` (its two 32-bit halves).
+    pub(crate) fn index(lanes: [usize; 4]) -> __m256i {
+        let halves: [u32; 8] = std::array::from_fn(|i| (2 * lanes[i / 2] + i % 2) as u32);
+        cast(halves)
     }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
