@@ -1,0 +1,89 @@
+//! The workloads of the `batched/driven_one_core_n11` and `scaling/one_body/101` benches, one at
+//! a time and of a size to run under a profiler or `valgrind --tool=callgrind` (instruction
+//! counts per node-step, whatever else the machine does):
+//!
+//! `cargo run --release -p larvamech --example paths -- driven|plain|long|long_batched [steps]`
+//!
+//! `driven`: 64 driven 11-node rings in the batch (the bench's bodies, ζ 0–0.5, ω 0.5–1.5, φ per
+//! body, friction); `plain`: 64 frictionless undriven 11-node rings in the batch; `long`: one
+//! frictionless 101-node ring on the long-body path; `long_batched`: 64 of them in the batch.
+//! It prints the node-steps taken, to divide a count by.
+
+use larvamech::batch::run_batch;
+use larvamech::*;
+
+fn ring(n: usize, zeta: f64, gamma: f64, drives: Vec<Drive>) -> Model {
+    let mut p = ModelParams::default();
+    p.body.nodes = n;
+    p.body.topology = Topology::Ring;
+    p.friction.gamma = gamma;
+    p.friction.gamma_fb = 0.4;
+    p.zeta = zeta;
+    p.drives = drives;
+    Model::new(p).unwrap()
+}
+
+fn start(m: &Model) -> State {
+    let n = m.nodes();
+    let mut x = vec![0.0; n];
+    x[n - 1] = -2.0;
+    State::new(m, x, vec![0.0; n]).unwrap()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let what = args.get(1).map_or("driven", String::as_str);
+    let steps: u64 = args.get(2).map_or(20_000, |s| s.parse().unwrap());
+    let settings = RunSettings {
+        scheme: Scheme::Symplectic,
+        dt: 1e-3,
+        t_end: steps as f64 * 1e-3,
+        record_every: steps,
+        stop_at_rest: false,
+        ..RunSettings::default()
+    };
+    let bodies = 64;
+    let models: Vec<Model> = match what {
+        "driven" => (0..bodies)
+            .map(|k| {
+                let f = k as f64 / (bodies - 1) as f64;
+                let drive = Drive {
+                    nodes: vec![0],
+                    amplitude: 1.0,
+                    omega: 0.5 + f,
+                    phase: 0.01 * k as f64,
+                };
+                ring(11, 0.5 * f, 0.9, vec![drive])
+            })
+            .collect(),
+        "plain" => (0..bodies)
+            .map(|k| ring(11, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
+            .collect(),
+        "long" => vec![ring(101, 0.01, 0.0, vec![])],
+        "long_batched" => (0..bodies)
+            .map(|k| ring(101, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
+            .collect(),
+        other => panic!("unknown workload {other}: driven, plain, long or long_batched"),
+    };
+    let states: Vec<State> = models.iter().map(start).collect();
+    let node_steps: u64 = if what == "long" {
+        let r = run(
+            &models[0],
+            &Passive,
+            states[0].clone(),
+            settings,
+            &mut NoRecord,
+        )
+        .unwrap();
+        r.steps * models[0].nodes() as u64
+    } else {
+        let refs: Vec<&Model> = models.iter().collect();
+        let ctrls: Vec<&dyn Controller> = vec![&Passive; models.len()];
+        run_batch(&refs, &ctrls, &states, settings)
+            .unwrap()
+            .iter()
+            .map(|r| r.steps * r.state.x.len() as u64)
+            .sum()
+    };
+    println!("{what}: {node_steps} node-steps");
+}
