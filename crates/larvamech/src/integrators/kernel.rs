@@ -298,12 +298,11 @@ fn advance_node<L: Lane, const EULER: bool>(
     drive: Option<L>,
     probe: &mut L,
 ) -> L {
-    let zero = L::splat(k.ctx, 0.0);
     let (x, v) = (old.x[i], old.v[i]);
     let raw = v + k.h * fr.a;
     // Without friction anywhere nothing is ever stopped (a loop-invariant branch).
     let v_new = if k.any_stick {
-        L::select(laws::stops(k.stick, &m, raw), zero, raw)
+        L::clear(laws::stops(k.stick, &m, raw), raw)
     } else {
         raw
     };
@@ -369,7 +368,7 @@ fn segment<L: Lane, const MUSCLES: u8>(
             let clamped = laws::clamp(laws::feedback_command(k.neg_beta, rate), k.limit);
             // Lanes without feedback keep the passive tension as it is (not `+ 0`, which would
             // turn a -0 into +0), so that they match a passive body to the bit.
-            let u = L::select(k.feedback, clamped, zero);
+            let u = L::keep(k.feedback, clamped);
             (L::select(k.feedback, t + u, t), c, u)
         }
         _ => {

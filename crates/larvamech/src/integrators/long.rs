@@ -727,7 +727,7 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
         if EDGE == LAST && c.passive_link {
             // The passive link: its spring and damper alone, `u = 0`.
             let with = L::select(c.muscled, t + u, t);
-            u = L::select(c.muscled, u, zero);
+            u = L::keep(c.muscled, u);
             with
         } else {
             t + u
@@ -737,7 +737,7 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     };
     if EDGE == LAST {
         // No link (`open`, `rigid`): the head's right tension is `+0`.
-        t = L::select(c.no_link, zero, t);
+        t = L::clear(c.no_link, t);
     }
     // Node i's force: T_i - T_{i-1}.
     let mut f = t - L::left(t_prev, t);
@@ -776,7 +776,7 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     let raw = v + c.h * fr.a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
-        L::select(laws::stops_sliding(&m, raw), zero, raw)
+        L::clear(laws::stops_sliding(&m, raw), raw)
     } else {
         raw
     };

@@ -144,7 +144,6 @@ impl<L: Lane> Friction<L> {
 /// The two static limits bracket 0, so a resting node cannot break away both ways.
 #[inline(always)]
 pub(crate) fn friction<L: Lane>(band: &Band<L>, m: &Motion<L::Mask>, f: L) -> Friction<L> {
-    let zero = L::splat(f.ctx(), 0.0);
     // (`#[inline(always)]`: a closure must be compiled inside the vectorised function that runs
     // it, with its instruction set.)
     let forward = L::or_else(
@@ -160,7 +159,7 @@ pub(crate) fn friction<L: Lane>(band: &Band<L>, m: &Motion<L::Mask>, f: L) -> Fr
     let a = L::select(
         forward,
         f + band.neg_forward_kinetic,
-        L::select(backward, f + band.backward_kinetic, zero),
+        L::keep(backward, f + band.backward_kinetic),
     );
     Friction {
         a,

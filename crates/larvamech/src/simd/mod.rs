@@ -60,6 +60,19 @@ pub(crate) trait Lane:
     fn ge(self, o: Self) -> Self::Mask;
     /// `t` where `m` is set, else `f`.
     fn select(m: Self::Mask, t: Self, f: Self) -> Self;
+    /// `t` where `m` is set, else `+0`. Its own operation because a register type whose masks
+    /// are full bit patterns does it in one `and`: given a select against zero, LLVM makes the
+    /// `and` itself but first rebuilds the mask from its sign bits (one more instruction), not
+    /// knowing that a compare's lanes are all ones or all zeros.
+    #[inline(always)]
+    fn keep(m: Self::Mask, t: Self) -> Self {
+        Self::select(m, t, Self::splat(t.ctx(), 0.0))
+    }
+    /// `+0` where `m` is set, else `f` ([`Lane::keep`] of the other lanes; one `andnot`).
+    #[inline(always)]
+    fn clear(m: Self::Mask, f: Self) -> Self {
+        Self::select(m, Self::splat(f.ctx(), 0.0), f)
+    }
 
     /// `m & (self > o)`.
     #[inline(always)]

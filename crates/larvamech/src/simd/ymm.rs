@@ -175,6 +175,20 @@ impl Lane for Y8 {
             a._mm256_blendv_pd(f.hi, t.hi, m.hi),
         )
     }
+    // A mask is a compare's bit pattern, all ones or all zeros in each lane: `and` keeps.
+    #[inline(always)]
+    fn keep(m: YM, t: Y8) -> Y8 {
+        let a = t.s.avx;
+        t.with(a._mm256_and_pd(m.lo, t.lo), a._mm256_and_pd(m.hi, t.hi))
+    }
+    #[inline(always)]
+    fn clear(m: YM, f: Y8) -> Y8 {
+        let a = f.s.avx;
+        f.with(
+            a._mm256_andnot_pd(m.lo, f.lo),
+            a._mm256_andnot_pd(m.hi, f.hi),
+        )
+    }
 }
 
 impl YM {
@@ -432,5 +446,14 @@ impl Lane for Y4 {
     #[inline(always)]
     fn select(m: Y4M, t: Y4, f: Y4) -> Y4 {
         t.with(t.s.avx._mm256_blendv_pd(f.v, t.v, m.v))
+    }
+    // As Y8's: a mask is a compare's bit pattern.
+    #[inline(always)]
+    fn keep(m: Y4M, t: Y4) -> Y4 {
+        t.with(t.s.avx._mm256_and_pd(m.v, t.v))
+    }
+    #[inline(always)]
+    fn clear(m: Y4M, f: Y4) -> Y4 {
+        f.with(f.s.avx._mm256_andnot_pd(m.v, f.v))
     }
 }
