@@ -215,6 +215,67 @@ struct Seg<L> {
     sum: L,
 }
 
+/// The rows a step reads, cut to the block count once, with the per-block bands. Indexed
+/// through each `Vec`, every row had its own length, not known to be the block count, so every
+/// index was checked against it: ten compare-and-branch pairs a block (and the lengths spilled).
+/// Cut here (inlined, so that the compiler sees the cut), one bound covers them all.
+struct OldRows<'a, L> {
+    x: &'a [L],
+    v: &'a [L],
+    movements: &'a [L],
+    friction: &'a [L],
+    drive: &'a [L],
+    viscous: &'a [L],
+    muscle: &'a [L],
+    forward_static: &'a [L],
+    neg_backward_static: &'a [L],
+}
+
+/// The rows a step writes, cut to the block count.
+struct NewRows<'a, L> {
+    x: &'a mut [L],
+    v: &'a mut [L],
+    movements: &'a mut [L],
+    friction: &'a mut [L],
+    drive: &'a mut [L],
+    viscous: &'a mut [L],
+    muscle: &'a mut [L],
+}
+
+impl<'a, L: Block> OldRows<'a, L> {
+    #[inline(always)]
+    fn of(c: &'a Consts<L>, r: &'a Rows<L>) -> Self {
+        let b = c.blocks;
+        OldRows {
+            x: &r.x[..b],
+            v: &r.v[..b],
+            movements: &r.movements[..b],
+            friction: &r.ledger.friction[..b],
+            drive: &r.ledger.drive[..b],
+            viscous: &r.ledger.viscous[..b],
+            muscle: &r.ledger.muscle[..b],
+            forward_static: &c.forward_static[..b],
+            neg_backward_static: &c.neg_backward_static[..b],
+        }
+    }
+}
+
+impl<'a, L> NewRows<'a, L> {
+    #[inline(always)]
+    fn of(blocks: usize, r: &'a mut Rows<L>) -> Self {
+        let b = blocks;
+        NewRows {
+            x: &mut r.x[..b],
+            v: &mut r.v[..b],
+            movements: &mut r.movements[..b],
+            friction: &mut r.ledger.friction[..b],
+            drive: &mut r.ledger.drive[..b],
+            viscous: &mut r.ledger.viscous[..b],
+            muscle: &mut r.ledger.muscle[..b],
+        }
+    }
+}
+
 /// Where a block is: the first, an interior one, the last.
 const FIRST: u8 = 0;
 const MID: u8 = 1;
@@ -632,6 +693,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     } else {
         L::splat(s, 0.0)
     };
+    let (old, new) = (&OldRows::of(c, old), &mut NewRows::of(c.blocks, new));
     let mut sliding = L::flag(s, false);
     let mut probe = L::splat(s, 0.0);
     let (x_first, v_first) = (old.x[0], old.v[0]);
@@ -653,8 +715,13 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         &mut sliding,
         &mut probe,
     );
-    let (mut prev, mut x, mut v) = (first, x1, v1);
+    // Each block's state is read again rather than carried from the previous block's right
+    // neighbours: the carried tensions, damper forces and velocity sums already fill the
+    // sixteen `ymm` registers, and carrying four more made the compiler spill (a load from
+    // the rows, in cache, is cheaper than a spill and its reload).
+    let mut prev = first;
     for b in 1..last {
+        let (x, v) = (old.x[b], old.v[b]);
         let (x_next, v_next) = (old.x[b + 1], old.v[b + 1]);
         let seg = block::<L, EULER, MUSCLES, PLAIN, MID>(
             c,
@@ -669,8 +736,9 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
             &mut probe,
         );
         segment_ledger::<L, MUSCLES>(b - 1, &prev, L::right(prev.sum, seg.sum), old, new);
-        (prev, x, v) = (seg, x_next, v_next);
+        prev = seg;
     }
+    let (x, v) = (old.x[last], old.v[last]);
     let seg = block::<L, EULER, MUSCLES, PLAIN, LAST>(
         c,
         phasors,
@@ -712,8 +780,8 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     pair: L,
     [x, v, x_right, v_right]: [L; 4],
     t_prev: L,
-    old: &Rows<L>,
-    new: &mut Rows<L>,
+    old: &OldRows<'_, L>,
+    new: &mut NewRows<'_, L>,
     sliding: &mut L::Mask,
     probe: &mut L,
 ) -> Seg<L> {
@@ -765,8 +833,8 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     }
     let m = laws::motion(v);
     let band = Band {
-        forward_static: c.forward_static[b],
-        neg_backward_static: c.neg_backward_static[b],
+        forward_static: old.forward_static[b],
+        neg_backward_static: old.neg_backward_static[b],
         neg_forward_kinetic: c.neg_forward_kinetic,
         backward_kinetic: c.backward_kinetic,
     };
@@ -788,10 +856,10 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     let count = old.movements[b];
     new.movements[b] = L::select(started, count + L::splat(s, 1.0), count);
     let sum = v + v_new;
-    new.ledger.friction[b] = old.ledger.friction[b] - ((v_new - v) - c.h * f) * sum;
+    new.friction[b] = old.friction[b] - ((v_new - v) - c.h * f) * sum;
     if driven {
-        let work = old.ledger.drive[b];
-        new.ledger.drive[b] = L::select(c.driven[b], work + drive * sum, work);
+        let work = old.drive[b];
+        new.drive[b] = L::select(c.driven[b], work + drive * sum, work);
     }
     Seg { t, damper, u, sum }
 }
@@ -803,12 +871,12 @@ fn segment_ledger<L: Block, const MUSCLES: u8>(
     b: usize,
     seg: &Seg<L>,
     sum_right: L,
-    old: &Rows<L>,
-    new: &mut Rows<L>,
+    old: &OldRows<'_, L>,
+    new: &mut NewRows<'_, L>,
 ) {
     let rate = sum_right - seg.sum;
-    new.ledger.viscous[b] = old.ledger.viscous[b] + seg.damper * rate;
+    new.viscous[b] = old.viscous[b] + seg.damper * rate;
     if MUSCLES != muscles::NONE {
-        new.ledger.muscle[b] = old.ledger.muscle[b] - seg.u * rate;
+        new.muscle[b] = old.muscle[b] - seg.u * rate;
     }
 }
