@@ -47,6 +47,8 @@ use crate::error::{Field, ParamError, check};
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::{Drive, Model, State, first_non_finite};
+#[cfg(target_arch = "x86_64")]
+use pulp::x86::V3;
 
 /// The event limit of [`Exact::new`] (that of the default run settings).
 pub(crate) const DEFAULT_MAX_EVENTS: u64 = 10_000_000;
@@ -210,9 +212,19 @@ pub struct Exact {
     /// `Σ_{k≥1} max_i |ẋ_i|` and `Σ_{k≥1} max_i |F_i|` of the current terms: how far any
     /// velocity or force can move over the span.
     tails: (f64, f64),
-    /// Kinetic friction of each node under the current modes, NaN for a node that does not
-    /// move (filled by [`Exact::series`]).
+    /// Kinetic friction of each node under the current modes, and whether it moves as a mask
+    /// (all ones or zeros; filled by [`Exact::series`]).
     kinetic_of_node: Vec<f64>,
+    moving: Vec<u64>,
+    /// Masks of the segments whose muscle is linear, or saturated (filled by
+    /// [`Exact::series`]).
+    linear: Vec<u64>,
+    saturated: Vec<u64>,
+    /// `T_{i-1}` of each node and the last one's `T_i` ([`Exact::force_of`]).
+    tensions: Vec<f64>,
+    /// AVX2, where the CPU has it, for the Taylor terms ([`Exact::series`]).
+    #[cfg(target_arch = "x86_64")]
+    v3: Option<V3>,
     z: Vec<f64>,
     coeffs: Vec<f64>,
     coeffs2: Vec<f64>,
@@ -323,6 +335,12 @@ impl Exact {
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
             kinetic_of_node: vec![0.0; n],
+            moving: vec![0; n],
+            linear: vec![0; segments],
+            saturated: vec![0; segments],
+            tensions: vec![0.0; n + 1],
+            #[cfg(target_arch = "x86_64")]
+            v3: V3::try_new(),
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
@@ -347,46 +365,71 @@ impl Exact {
     }
 
     /// Non-friction force on every node of the augmented vector `w` (spring, damper, muscle,
-    /// drive), as in `FixedStep` (docs/model.md §2), into `f`.
+    /// drive), as in `FixedStep` (docs/model.md §2), into `f`, with the segments' muscle modes
+    /// as the masks `linear` and `saturated` (all ones where the muscle is in that mode;
+    /// [`Exact::series`] fills them) and `tensions` (`n + 1`) as scratch.
     ///
     /// Segment `j` joins node `j` (its tail) to node `j + 1` (its head), the link `N - 1` node
-    /// `N - 1` to node 0. Each node's force is formed in the order a scatter over the segments
-    /// would form it from zero (`0 - T_{i-1} + T_i`, the link last), so that it is the same
-    /// floating-point number, signed zeros included.
-    fn force_of(&self, w: &[f64], f: &mut [f64]) {
+    /// `N - 1` to node 0. Node `i`'s force is `(0 - T_{i-1}) + T_i`, with `T_{-1}` and `T_{N-1}`
+    /// the link's tension on a ring and `+0` on a chain: the same floating-point number, signed
+    /// zeros included, as the scatter over the segments that `FixedStep` does (`0 + T_0` on a
+    /// chain's first node is `(0 - 0) + T_0`; `0 - T` is never `-0`, so adding `+0` to a
+    /// chain's last node keeps it; on a ring's first node `(0 + T_0) - T_link` and
+    /// `(0 - T_link) + T_0` are one rounding of the same difference, and `+0` when it vanishes).
+    /// Written as loops over whole slices with selects, not a `match` per segment, so that they
+    /// vectorise across nodes (under [`Exact::series`]'s AVX2 dispatch).
+    #[inline(always)]
+    fn force_of(
+        &self,
+        w: &[f64],
+        f: &mut [f64],
+        linear: &[u64],
+        saturated: &[u64],
+        tensions: &mut [f64],
+    ) {
         let (n, segments) = (self.n, self.segments);
         let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
-        let muscle = &self.muscle[..segments];
-        let f = &mut f[..n];
-        let (neg_beta, two_zeta, saturated) = (-self.beta, self.two_zeta, self.limit * c);
-        // Written out, not a closure: the compiler would not inline one into the loop.
-        macro_rules! tension {
-            ($j:expr, $head:expr) => {
-                segment_tension(
-                    muscle[$j],
-                    x[$head] - x[$j],
-                    v[$head] - v[$j],
-                    neg_beta,
-                    two_zeta,
-                    saturated,
-                )
-            };
-        }
+        let (neg_beta, two_zeta, saturation) = (-self.beta, self.two_zeta, self.limit * c);
         // Segments `0 … N-2` join neighbours; a ring's link `N - 1` closes it (no other count).
         let inner = n - 1;
         debug_assert!(segments == inner || segments == n);
-        let mut behind = tension!(0, 1);
-        f[0] = 0.0 + behind;
-        for i in 1..inner {
-            let ahead = tension!(i, i + 1);
-            f[i] = (0.0 - behind) + ahead;
-            behind = ahead;
+        let link = if segments == n {
+            segment_tension(
+                self.muscle[inner],
+                x[0] - x[inner],
+                v[0] - v[inner],
+                neg_beta,
+                two_zeta,
+                saturation,
+            )
+        } else {
+            0.0
+        };
+        let tensions = &mut tensions[..n + 1];
+        tensions[0] = link;
+        tensions[n] = link;
+        {
+            let (tails_x, heads_x) = (&x[..inner], &x[1..]);
+            let (tails_v, heads_v) = (&v[..inner], &v[1..]);
+            let (linear, saturated) = (&linear[..inner], &saturated[..inner]);
+            let out = &mut tensions[1..n];
+            for j in 0..inner {
+                let strain = heads_x[j] - tails_x[j];
+                let rate = heads_v[j] - tails_v[j];
+                // The three muscle modes of `segment_tension`, as selects by bit masks (at
+                // most one is all ones; neither gives `+0`), which vectorise where branches
+                // do not.
+                let u = f64::from_bits(
+                    (laws::feedback_command(neg_beta, rate).to_bits() & linear[j])
+                        | (saturation.to_bits() & saturated[j]),
+                );
+                out[j] = laws::segment(strain, rate, two_zeta).0 + u;
+            }
         }
-        f[inner] = 0.0 - behind;
-        if segments == n {
-            let link = tension!(inner, 0);
-            f[inner] += link;
-            f[0] -= link;
+        let f = &mut f[..n];
+        let (behind, ahead) = (&tensions[..n], &tensions[1..]);
+        for i in 0..n {
+            f[i] = (0.0 - behind[i]) + ahead[i];
         }
         for (d, drive) in self.drives.iter().enumerate() {
             let force = drive.amplitude * w[2 * n + 1 + 2 * d];
@@ -430,52 +473,75 @@ impl Exact {
     /// Taylor terms `w_k = (hA)^k w_0 / k!` for `k < limit`, stopping early once they no longer
     /// change the sum; returns whether the series converged.
     ///
+    /// Under AVX2 where the CPU has it ([`Exact::series_in`]'s loops vectorise across nodes);
+    /// the instructions differ, the operations and so the bits do not (no fused multiply–add).
+    fn series(&mut self, h: f64, limit: usize) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.v3 {
+            return v3.vectorize(
+                #[inline(always)]
+                || self.series_in(h, limit),
+            );
+        }
+        self.series_in(h, limit)
+    }
+
+    /// [`Exact::series`], compiled inside the vectorised function.
+    ///
     /// `w_k = (A w_{k-1}) · (h/k)`: a moving node's position term is its velocity term, its
     /// velocity term its force plus its kinetic friction on the constant state (for the rigid
     /// pair, the pair's average force), a node that does not move has none, and each drive's
     /// oscillator turns by `ω`.
-    fn series(&mut self, h: f64, limit: usize) -> bool {
+    #[inline(always)]
+    fn series_in(&mut self, h: f64, limit: usize) -> bool {
         let (dim, n) = (self.dim, self.n);
         let mut w = std::mem::take(&mut self.w);
         let mut f = std::mem::take(&mut self.f);
         let mut kinetic = std::mem::take(&mut self.kinetic_of_node);
-        for (k, &mode) in kinetic.iter_mut().zip(&self.node) {
-            // NaN marks a node that does not move.
-            *k = if mode.moving() {
-                self.kinetic(mode)
-            } else {
-                f64::NAN
-            };
+        let mut moving = std::mem::take(&mut self.moving);
+        let mut linear = std::mem::take(&mut self.linear);
+        let mut saturated = std::mem::take(&mut self.saturated);
+        let mut tensions = std::mem::take(&mut self.tensions);
+        let mask = |b: bool| if b { u64::MAX } else { 0 };
+        for ((k, m), &mode) in kinetic.iter_mut().zip(moving.iter_mut()).zip(&self.node) {
+            *m = mask(mode.moving());
+            *k = self.kinetic(mode);
+        }
+        for ((l, s), &mode) in linear
+            .iter_mut()
+            .zip(saturated.iter_mut())
+            .zip(&self.muscle)
+        {
+            *l = mask(mode == MuscleMode::Linear);
+            *s = mask(mode == MuscleMode::Saturated);
         }
         let pair = self
             .pair
             .filter(|&(p, _)| self.node[p].moving())
             .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
-        self.force_of(&w[..dim], &mut f[..n]);
+        self.force_of(&w[..dim], &mut f[..n], &linear, &saturated, &mut tensions);
         let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
         let mut previous = f64::INFINITY;
         let (mut tail_v, mut tail_f) = (0.0, 0.0);
+        let (moving_of, kinetic_of) = (&moving[..n], &kinetic[..n]);
         while k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
             let (fd, fr) = f.split_at_mut(k * n);
-            let fp = &fd[(k - 1) * n..];
+            let fp = &fd[(k - 1) * n..k * n];
             let factor = h / k as f64;
             let c = prev[2 * n];
             {
                 let (nx, nv) = next[..2 * n].split_at_mut(n);
                 let pv = &prev[n..2 * n];
                 for i in 0..n {
-                    let g = kinetic[i];
-                    let (a, b) = if g.is_nan() {
-                        (0.0, 0.0)
-                    } else {
-                        (pv[i], fp[i] + g * c)
-                    };
-                    nx[i] = a * factor;
-                    nv[i] = b * factor;
+                    // A node that does not move has no terms (`+0`): a select by a bit mask,
+                    // which vectorises where a branch does not.
+                    let (a, b) = (pv[i] * factor, (fp[i] + kinetic_of[i] * c) * factor);
+                    nx[i] = f64::from_bits(a.to_bits() & moving_of[i]);
+                    nv[i] = f64::from_bits(b.to_bits() & moving_of[i]);
                 }
             }
             // A pair at rest has no terms (both its nodes do not move, above).
@@ -493,7 +559,7 @@ impl Exact {
             }
             let speed = max_abs(&next[n..2 * n]);
             let size = larger(larger(max_abs(&next[..n]), speed), max_abs(&next[2 * n..]));
-            self.force_of(next, &mut fr[..n]);
+            self.force_of(next, &mut fr[..n], &linear, &saturated, &mut tensions);
             tail_v += speed;
             tail_f += max_abs(&fr[..n]);
             k += 1;
@@ -509,6 +575,10 @@ impl Exact {
         self.w = w;
         self.f = f;
         self.kinetic_of_node = kinetic;
+        self.moving = moving;
+        self.linear = linear;
+        self.saturated = saturated;
+        self.tensions = tensions;
         converged || limit < MAX_TERMS
     }
 
@@ -1131,13 +1201,25 @@ impl Exact {
 }
 
 /// The largest magnitude in `xs` (NaNs are skipped: a diverging state is caught at the end of
-/// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element.
-#[inline]
+/// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element; four
+/// running maxima, one per lane, then the rest: the largest of a set is the same number in any
+/// order.
+#[inline(always)]
 fn max_abs(xs: &[f64]) -> f64 {
-    xs.iter().fold(0.0, |m, z| {
+    let keep = |m: f64, z: f64| {
         let a = z.abs();
         if a > m { a } else { m }
-    })
+    };
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    let mut lanes = [0.0; 4];
+    for chunk in chunks {
+        for (m, &z) in lanes.iter_mut().zip(chunk) {
+            *m = keep(*m, z);
+        }
+    }
+    let m = lanes.into_iter().fold(0.0, keep);
+    rest.iter().fold(m, |m, &z| keep(m, z))
 }
 
 /// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
