@@ -237,6 +237,9 @@ pub struct Exact {
     /// Event functions of the current modes, kept until a mode changes (`events_valid`).
     events: Vec<EventFn>,
     events_valid: bool,
+    /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
+    /// modes (cleared with `events_valid`).
+    masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
     /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
@@ -349,6 +352,7 @@ impl Exact {
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             events: Vec::with_capacity(2 * n + 2 * segments),
             events_valid: false,
+            masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
             heading: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
@@ -408,6 +412,21 @@ impl Exact {
         let tensions = &mut tensions[..n + 1];
         tensions[0] = link;
         tensions[n] = link;
+        #[cfg(target_arch = "x86_64")]
+        if let Some(s) = self.v3
+            && inner >= 4
+        {
+            quads::tensions(
+                s,
+                (x, v),
+                (linear, saturated),
+                (neg_beta, two_zeta, saturation),
+                &mut tensions[1..n],
+            );
+            quads::forces(s, tensions, &mut f[..n]);
+            self.add_drives(w, f);
+            return;
+        }
         {
             let (tails_x, heads_x) = (&x[..inner], &x[1..]);
             let (tails_v, heads_v) = (&v[..inner], &v[1..]);
@@ -431,12 +450,32 @@ impl Exact {
         for i in 0..n {
             f[i] = (0.0 - behind[i]) + ahead[i];
         }
+        self.add_drives(w, f);
+    }
+
+    /// Each drive's force `F cos(ωt + φ)` (on the oscillator state of `w`) onto its nodes.
+    #[inline(always)]
+    fn add_drives(&self, w: &[f64], f: &mut [f64]) {
+        let n = self.n;
         for (d, drive) in self.drives.iter().enumerate() {
             let force = drive.amplitude * w[2 * n + 1 + 2 * d];
             for &i in &drive.nodes {
                 f[i] += force;
             }
         }
+    }
+
+    /// [`max_abs`], four lanes at a time under AVX2 (the same number: the largest of a set does
+    /// not depend on the order it is taken in).
+    #[inline(always)]
+    fn max_abs_of(&self, xs: &[f64]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(s) = self.v3
+            && xs.len() >= 4
+        {
+            return quads::max_abs(s, xs);
+        }
+        max_abs(xs)
     }
 
     /// Kinetic friction of a node in `mode`, per unit of the constant state.
@@ -502,18 +541,22 @@ impl Exact {
         let mut linear = std::mem::take(&mut self.linear);
         let mut saturated = std::mem::take(&mut self.saturated);
         let mut tensions = std::mem::take(&mut self.tensions);
-        let mask = |b: bool| if b { u64::MAX } else { 0 };
-        for ((k, m), &mode) in kinetic.iter_mut().zip(moving.iter_mut()).zip(&self.node) {
-            *m = mask(mode.moving());
-            *k = self.kinetic(mode);
-        }
-        for ((l, s), &mode) in linear
-            .iter_mut()
-            .zip(saturated.iter_mut())
-            .zip(&self.muscle)
-        {
-            *l = mask(mode == MuscleMode::Linear);
-            *s = mask(mode == MuscleMode::Saturated);
+        if !self.masks_valid {
+            // Between changes of modes (most calls), the masks are those of the last call.
+            let mask = |b: bool| if b { u64::MAX } else { 0 };
+            for ((k, m), &mode) in kinetic.iter_mut().zip(moving.iter_mut()).zip(&self.node) {
+                *m = mask(mode.moving());
+                *k = self.kinetic(mode);
+            }
+            for ((l, s), &mode) in linear
+                .iter_mut()
+                .zip(saturated.iter_mut())
+                .zip(&self.muscle)
+            {
+                *l = mask(mode == MuscleMode::Linear);
+                *s = mask(mode == MuscleMode::Saturated);
+            }
+            self.masks_valid = true;
         }
         let pair = self
             .pair
@@ -533,9 +576,19 @@ impl Exact {
             let fp = &fd[(k - 1) * n..k * n];
             let factor = h / k as f64;
             let c = prev[2 * n];
-            {
-                let (nx, nv) = next[..2 * n].split_at_mut(n);
-                let pv = &prev[n..2 * n];
+            let (nx, nv) = next[..2 * n].split_at_mut(n);
+            let pv = &prev[n..2 * n];
+            #[cfg(target_arch = "x86_64")]
+            let done = match self.v3 {
+                Some(s) if n >= 4 => {
+                    quads::terms(s, (pv, fp), (kinetic_of, moving_of), (c, factor), (nx, nv));
+                    true
+                }
+                _ => false,
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let done = false;
+            if !done {
                 for i in 0..n {
                     // A node that does not move has no terms (`+0`): a select by a bit mask,
                     // which vectorises where a branch does not.
@@ -557,11 +610,14 @@ impl Exact {
                 next[ci] = (-omega * prev[si]) * factor;
                 next[si] = (omega * prev[ci]) * factor;
             }
-            let speed = max_abs(&next[n..2 * n]);
-            let size = larger(larger(max_abs(&next[..n]), speed), max_abs(&next[2 * n..]));
+            let speed = self.max_abs_of(&next[n..2 * n]);
+            let size = larger(
+                larger(self.max_abs_of(&next[..n]), speed),
+                max_abs(&next[2 * n..]),
+            );
             self.force_of(next, &mut fr[..n], &linear, &saturated, &mut tensions);
             tail_v += speed;
-            tail_f += max_abs(&fr[..n]);
+            tail_f += self.max_abs_of(&fr[..n]);
             k += 1;
             if size + previous <= TRUNCATION * scale {
                 converged = true;
@@ -744,6 +800,7 @@ impl Exact {
                 };
             }
         }
+        self.masks_valid = false;
         self.series(0.0, 1);
         f.copy_from_slice(&self.f[..n]);
         for i in 0..n {
@@ -767,6 +824,7 @@ impl Exact {
             self.counted[i] = state.v[i] != 0.0;
         }
         self.events_valid = false;
+        self.masks_valid = false;
     }
 
     /// The friction table for a node at rest under force `f` (docs/model.md §2).
@@ -918,6 +976,7 @@ impl Exact {
         let flips = std::mem::take(&mut self.list);
         // Modes change: the event functions are listed again.
         self.events_valid = false;
+        self.masks_valid = false;
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1220,6 +1279,139 @@ fn max_abs(xs: &[f64]) -> f64 {
     }
     let m = lanes.into_iter().fold(0.0, keep);
     rest.iter().fold(m, |m, &z| keep(m, z))
+}
+
+/// The Taylor terms' loops over nodes and segments on `ymm` registers, four lanes at a time:
+/// the chunks of four cover `0..len` (`len ≥ 4`) with the last one moved back to end at `len`,
+/// overlapping the one before, so there is no scalar remainder; each element is computed from
+/// other arrays only, so one done twice is the same number twice. Every lane does the IEEE
+/// operations of the scalar loops in their order (no fused multiply–add), so the bits are
+/// theirs.
+#[cfg(target_arch = "x86_64")]
+mod quads {
+    use pulp::{cast, x86::V3};
+    use std::arch::x86_64::{__m256d, _CMP_GT_OQ};
+
+    #[inline(always)]
+    fn load(xs: &[f64], at: usize) -> __m256d {
+        let lanes: [f64; 4] = xs[at..at + 4].try_into().expect("four lanes");
+        cast(lanes)
+    }
+    #[inline(always)]
+    fn mask(bits: &[u64], at: usize) -> __m256d {
+        let lanes: [u64; 4] = bits[at..at + 4].try_into().expect("four lanes");
+        cast(lanes)
+    }
+    #[inline(always)]
+    fn store(xs: &mut [f64], at: usize, v: __m256d) {
+        let lanes: [f64; 4] = cast(v);
+        xs[at..at + 4].copy_from_slice(&lanes);
+    }
+    /// Calls `chunk` with the start of every chunk (a plain loop: `step_by` costs more than
+    /// the chunk's arithmetic).
+    #[inline(always)]
+    fn each_start(len: usize, mut chunk: impl FnMut(usize)) {
+        let last = len - 4;
+        let mut at = 0;
+        while at < last {
+            chunk(at);
+            at += 4;
+        }
+        chunk(last);
+    }
+
+    /// The tensions of segments `0..out.len()` (each joining node `j` to `j + 1`) into `out`,
+    /// as `Exact::force_of`'s scalar loop.
+    #[inline(always)]
+    pub(super) fn tensions(
+        s: V3,
+        (x, v): (&[f64], &[f64]),
+        (linear, saturated): (&[u64], &[u64]),
+        (neg_beta, two_zeta, saturation): (f64, f64, f64),
+        out: &mut [f64],
+    ) {
+        let a = s.avx;
+        let (neg_beta, two_zeta) = (a._mm256_set1_pd(neg_beta), a._mm256_set1_pd(two_zeta));
+        let saturation = a._mm256_set1_pd(saturation);
+        each_start(
+            out.len(),
+            #[inline(always)]
+            |at| {
+                let strain = a._mm256_sub_pd(load(x, at + 1), load(x, at));
+                let rate = a._mm256_sub_pd(load(v, at + 1), load(v, at));
+                let u = a._mm256_or_pd(
+                    a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at)),
+                    a._mm256_and_pd(saturation, mask(saturated, at)),
+                );
+                let tension =
+                    a._mm256_add_pd(a._mm256_add_pd(strain, a._mm256_mul_pd(two_zeta, rate)), u);
+                store(out, at, tension);
+            },
+        );
+    }
+
+    /// `f_i = (0 - T_{i-1}) + T_i` from `tensions[i] = T_{i-1}`.
+    #[inline(always)]
+    pub(super) fn forces(s: V3, tensions: &[f64], f: &mut [f64]) {
+        let a = s.avx;
+        let zero = a._mm256_set1_pd(0.0);
+        each_start(
+            f.len(),
+            #[inline(always)]
+            |at| {
+                let force = a._mm256_add_pd(
+                    a._mm256_sub_pd(zero, load(tensions, at)),
+                    load(tensions, at + 1),
+                );
+                store(f, at, force);
+            },
+        );
+    }
+
+    /// A term's positions and velocities from the last term's velocities and forces, as
+    /// `Exact::series`'s scalar loop.
+    #[inline(always)]
+    pub(super) fn terms(
+        s: V3,
+        (pv, fp): (&[f64], &[f64]),
+        (kinetic, moving): (&[f64], &[u64]),
+        (c, factor): (f64, f64),
+        (nx, nv): (&mut [f64], &mut [f64]),
+    ) {
+        let a = s.avx;
+        let (c, factor) = (a._mm256_set1_pd(c), a._mm256_set1_pd(factor));
+        each_start(
+            nx.len(),
+            #[inline(always)]
+            |at| {
+                let m = mask(moving, at);
+                let x = a._mm256_mul_pd(load(pv, at), factor);
+                let g = a._mm256_mul_pd(load(kinetic, at), c);
+                let v = a._mm256_mul_pd(a._mm256_add_pd(load(fp, at), g), factor);
+                store(nx, at, a._mm256_and_pd(x, m));
+                store(nv, at, a._mm256_and_pd(v, m));
+            },
+        );
+    }
+
+    /// `super::max_abs` of `xs`.
+    #[inline(always)]
+    pub(super) fn max_abs(s: V3, xs: &[f64]) -> f64 {
+        let a = s.avx;
+        let magnitude = a._mm256_set1_pd(f64::from_bits(!(1u64 << 63)));
+        let mut m = a._mm256_set1_pd(0.0);
+        each_start(
+            xs.len(),
+            #[inline(always)]
+            |at| {
+                let z = a._mm256_and_pd(load(xs, at), magnitude);
+                // `z > m` is false for a NaN, which is skipped.
+                m = a._mm256_blendv_pd(m, z, a._mm256_cmp_pd::<_CMP_GT_OQ>(z, m));
+            },
+        );
+        let [a0, a1, a2, a3]: [f64; 4] = cast(m);
+        super::larger(super::larger(a0, a1), super::larger(a2, a3))
+    }
 }
 
 /// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
