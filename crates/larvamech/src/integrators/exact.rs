@@ -1134,6 +1134,12 @@ impl Exact {
                         r[l] = v[gh] - v[g];
                     }
                 }
+                #[cfg(target_arch = "x86_64")]
+                let squared = match self.v3 {
+                    Some(v3) => v3.vectorize(quads::Squared(v3, rates, powers)),
+                    None => squared_integrals(rates, powers),
+                };
+                #[cfg(not(target_arch = "x86_64"))]
                 let squared = squared_integrals(rates, powers);
                 for (l, &g) in group[..filled].iter().enumerate() {
                     viscous += squared[l];
@@ -1188,6 +1194,17 @@ impl Exact {
     /// The augmented state at `σ = s` of the current span into `self.z`.
     fn evaluate_at(&mut self, s: f64) {
         let dim = self.dim;
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.v3
+            && dim >= 4
+        {
+            let terms = &self.w[..self.terms * dim];
+            v3.vectorize(quads::Horner(v3, terms, &mut self.z, s));
+            if s == 0.0 {
+                self.z.copy_from_slice(&self.w[..dim]);
+            }
+            return;
+        }
         self.z
             .copy_from_slice(&self.w[(self.terms - 1) * dim..self.terms * dim]);
         for k in (0..self.terms - 1).rev() {
@@ -1290,7 +1307,7 @@ fn max_abs(xs: &[f64]) -> f64 {
 #[cfg(target_arch = "x86_64")]
 mod quads {
     use pulp::{cast, x86::V3};
-    use std::arch::x86_64::{__m256d, _CMP_GT_OQ};
+    use std::arch::x86_64::{__m256d, _CMP_EQ_OQ, _CMP_GT_OQ};
 
     #[inline(always)]
     fn load(xs: &[f64], at: usize) -> __m256d {
@@ -1392,6 +1409,59 @@ mod quads {
                 store(nv, at, a._mm256_and_pd(v, m));
             },
         );
+    }
+
+    /// `Exact::evaluate_at`'s Horner sums, `z = Σ_k w_k s^k` for the rows `w_k` of `.1` (each
+    /// `z.len()` long), under `V3::vectorize` (a function object, whose call is inlined there).
+    pub(super) struct Horner<'a>(pub V3, pub &'a [f64], pub &'a mut [f64], pub f64);
+
+    impl pulp::NullaryFnOnce for Horner<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn call(self) {
+            let Horner(s, w, z, sigma) = self;
+            let a = s.avx;
+            let dim = z.len();
+            let terms = w.len() / dim;
+            let sigma = a._mm256_set1_pd(sigma);
+            each_start(
+                dim,
+                #[inline(always)]
+                |at| {
+                    let mut acc = load(w, (terms - 1) * dim + at);
+                    for k in (0..terms - 1).rev() {
+                        acc = a._mm256_add_pd(a._mm256_mul_pd(acc, sigma), load(w, k * dim + at));
+                    }
+                    store(z, at, acc);
+                },
+            );
+        }
+    }
+
+    /// `super::squared_integrals` (the same operations in each lane, in its order).
+    pub(super) struct Squared<'a>(pub V3, pub &'a [[f64; 4]], pub &'a [f64]);
+
+    impl pulp::NullaryFnOnce for Squared<'_> {
+        type Output = [f64; 4];
+        #[inline(always)]
+        fn call(self) -> [f64; 4] {
+            let Squared(s, rates, powers) = self;
+            let a = s.avx;
+            let zero = a._mm256_set1_pd(0.0);
+            let mut total = zero;
+            for (k, r) in rates.iter().enumerate() {
+                let rk: __m256d = cast(*r);
+                let mut inner = a._mm256_set1_pd(-0.0);
+                for (row, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+                    let rl: __m256d = cast(*row);
+                    inner = a._mm256_add_pd(inner, a._mm256_mul_pd(rl, a._mm256_set1_pd(p)));
+                }
+                let add = a._mm256_add_pd(total, a._mm256_mul_pd(rk, inner));
+                // A zero coefficient adds nothing (not even a signed zero).
+                total = a._mm256_blendv_pd(add, total, a._mm256_cmp_pd::<_CMP_EQ_OQ>(rk, zero));
+            }
+            cast(total)
+        }
     }
 
     /// `super::max_abs` of `xs`.
