@@ -1220,6 +1220,9 @@ impl Exact {
 
     /// Event function `e` at the start of the span, and a bound on how far its higher terms can
     /// move it over the span.
+    /// Inlined into its loops over the event functions: it is a few operations, called for
+    /// every function in every span and round.
+    #[inline(always)]
     fn start_and_reach(&self, e: EventFn, tail_v: f64, tail_f: f64) -> (f64, f64) {
         let n = self.n;
         let (w, f) = (&self.w[..self.dim], &self.f[..n]);
