@@ -1776,6 +1776,83 @@ mod tests {
         assert!(first_root(&[0.0, 1e-20, 0.0], 1e-16, 1.0).is_none());
     }
 
+    /// The AVX2 loops (`mod quads`, the dispatched `series`) and the scalar ones give the same
+    /// bits: the same runs with the CPU's AVX2 and with it turned off compare equal (printed in
+    /// full, shortest round-trip decimals). Only meaningful on a CPU with AVX2 (elsewhere both
+    /// runs are scalar).
+    #[test]
+    fn avx2_and_scalar_loops_give_the_same_bits() {
+        use crate::{Drive, ModelParams, PositiveFeedback, Topology};
+        let run = |p: ModelParams, beta: f64, avx2: bool| {
+            let model = Model::new(p).unwrap();
+            let n = model.nodes();
+            let feedback = PositiveFeedback::new(beta).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| if i + 1 == n { -2.0 } else { 0.1 * i as f64 })
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| if i % 3 == 1 { 0.3 } else { 0.0 }).collect();
+            let mut x = x;
+            let mut v = v;
+            for i in 0..n {
+                if model.is_pinned(i) {
+                    x[i] = 0.0;
+                    v[i] = 0.0;
+                }
+            }
+            if let Some((a, b)) = model.rigid_pair() {
+                v[b] = v[a];
+            }
+            let mut state = State::new(&model, x, v).unwrap();
+            let mut tally = Tally::open(&model, &state);
+            let mut exact = Exact::new(&model, &feedback).unwrap();
+            #[cfg(target_arch = "x86_64")]
+            if !avx2 {
+                exact.v3 = None;
+            }
+            let system = System {
+                model: &model,
+                controller: &feedback,
+                cancel: None,
+            };
+            let end = exact.advance(system, &mut state, &mut tally, 15.0, false);
+            format!("{end:?} {state:?} {tally:?}")
+        };
+        let mut bodies = Vec::new();
+        let mut fig6 = ModelParams::default();
+        fig6.body.topology = Topology::Ring;
+        fig6.friction.gamma_fb = 0.4;
+        fig6.muscle_limit = 0.1;
+        bodies.push((fig6.clone(), 0.105));
+        let mut driven = fig6.clone();
+        driven.body.topology = Topology::Open;
+        driven.body.pinned = vec![3];
+        driven.zeta = 0.7;
+        driven.drives = vec![Drive {
+            nodes: vec![0, 5],
+            amplitude: 0.8,
+            omega: 2.0,
+            phase: 0.3,
+        }];
+        bodies.push((driven, 0.3));
+        let mut small = fig6.clone();
+        small.body.nodes = 3;
+        let mut rigid = fig6.clone();
+        rigid.body.topology = Topology::Rigid;
+        bodies.push((rigid, 0.2));
+        bodies.push((small, 0.2));
+        let mut five = fig6.clone();
+        five.body.nodes = 5;
+        five.muscle_limit = f64::INFINITY;
+        bodies.push((five, 0.4));
+        let mut frictionless = fig6;
+        frictionless.friction.gamma = 0.0;
+        bodies.push((frictionless, 0.1));
+        for (p, beta) in bodies {
+            let (a, b) = (run(p.clone(), beta, true), run(p.clone(), beta, false));
+            assert_eq!(a, b, "{p:?}");
+        }
+    }
+
     #[test]
     fn no_root_means_none() {
         assert!(first_root(&[1.0, 0.5, -0.2], 1e-16, 1.0).is_none());
