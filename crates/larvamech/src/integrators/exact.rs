@@ -47,6 +47,8 @@ use crate::error::{Field, ParamError, check};
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::{Drive, Model, State, first_non_finite};
+#[cfg(target_arch = "x86_64")]
+use pulp::x86::V3;
 
 /// The event limit of [`Exact::new`] (that of the default run settings).
 pub(crate) const DEFAULT_MAX_EVENTS: u64 = 10_000_000;
@@ -210,9 +212,19 @@ pub struct Exact {
     /// `Σ_{k≥1} max_i |ẋ_i|` and `Σ_{k≥1} max_i |F_i|` of the current terms: how far any
     /// velocity or force can move over the span.
     tails: (f64, f64),
-    /// Kinetic friction of each node under the current modes, NaN for a node that does not
-    /// move (filled by [`Exact::series`]).
+    /// Kinetic friction of each node under the current modes, and whether it moves as a mask
+    /// (all ones or zeros; filled by [`Exact::series`]).
     kinetic_of_node: Vec<f64>,
+    moving: Vec<u64>,
+    /// Masks of the segments whose muscle is linear, or saturated (filled by
+    /// [`Exact::series`]).
+    linear: Vec<u64>,
+    saturated: Vec<u64>,
+    /// `T_{i-1}` of each node and the last one's `T_i` ([`Exact::force_of`]).
+    tensions: Vec<f64>,
+    /// AVX2, where the CPU has it, for the Taylor terms ([`Exact::series`]).
+    #[cfg(target_arch = "x86_64")]
+    v3: Option<V3>,
     z: Vec<f64>,
     coeffs: Vec<f64>,
     coeffs2: Vec<f64>,
@@ -225,6 +237,9 @@ pub struct Exact {
     /// Event functions of the current modes, kept until a mode changes (`events_valid`).
     events: Vec<EventFn>,
     events_valid: bool,
+    /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
+    /// modes (cleared with `events_valid`).
+    masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
     /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
@@ -323,6 +338,12 @@ impl Exact {
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
             kinetic_of_node: vec![0.0; n],
+            moving: vec![0; n],
+            linear: vec![0; segments],
+            saturated: vec![0; segments],
+            tensions: vec![0.0; n + 1],
+            #[cfg(target_arch = "x86_64")]
+            v3: V3::try_new(),
             z: vec![0.0; dim],
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
@@ -331,6 +352,7 @@ impl Exact {
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             events: Vec::with_capacity(2 * n + 2 * segments),
             events_valid: false,
+            masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
             heading: Vec::with_capacity(2 * n + 2 * segments),
             touched: vec![false; n + segments],
@@ -347,53 +369,113 @@ impl Exact {
     }
 
     /// Non-friction force on every node of the augmented vector `w` (spring, damper, muscle,
-    /// drive), as in `FixedStep` (docs/model.md §2), into `f`.
+    /// drive), as in `FixedStep` (docs/model.md §2), into `f`, with the segments' muscle modes
+    /// as the masks `linear` and `saturated` (all ones where the muscle is in that mode;
+    /// [`Exact::series`] fills them) and `tensions` (`n + 1`) as scratch.
     ///
     /// Segment `j` joins node `j` (its tail) to node `j + 1` (its head), the link `N - 1` node
-    /// `N - 1` to node 0. Each node's force is formed in the order a scatter over the segments
-    /// would form it from zero (`0 - T_{i-1} + T_i`, the link last), so that it is the same
-    /// floating-point number, signed zeros included.
-    fn force_of(&self, w: &[f64], f: &mut [f64]) {
+    /// `N - 1` to node 0. Node `i`'s force is `(0 - T_{i-1}) + T_i`, with `T_{-1}` and `T_{N-1}`
+    /// the link's tension on a ring and `+0` on a chain: the same floating-point number, signed
+    /// zeros included, as the scatter over the segments that `FixedStep` does (`0 + T_0` on a
+    /// chain's first node is `(0 - 0) + T_0`; `0 - T` is never `-0`, so adding `+0` to a
+    /// chain's last node keeps it; on a ring's first node `(0 + T_0) - T_link` and
+    /// `(0 - T_link) + T_0` are one rounding of the same difference, and `+0` when it vanishes).
+    /// Written as loops over whole slices with selects, not a `match` per segment, so that they
+    /// vectorise across nodes (under [`Exact::series`]'s AVX2 dispatch).
+    #[inline(always)]
+    fn force_of(
+        &self,
+        w: &[f64],
+        f: &mut [f64],
+        linear: &[u64],
+        saturated: &[u64],
+        tensions: &mut [f64],
+    ) {
         let (n, segments) = (self.n, self.segments);
         let (x, v, c) = (&w[..n], &w[n..2 * n], w[2 * n]);
-        let muscle = &self.muscle[..segments];
-        let f = &mut f[..n];
-        let (neg_beta, two_zeta, saturated) = (-self.beta, self.two_zeta, self.limit * c);
-        // Written out, not a closure: the compiler would not inline one into the loop.
-        macro_rules! tension {
-            ($j:expr, $head:expr) => {
-                segment_tension(
-                    muscle[$j],
-                    x[$head] - x[$j],
-                    v[$head] - v[$j],
-                    neg_beta,
-                    two_zeta,
-                    saturated,
-                )
-            };
-        }
+        let (neg_beta, two_zeta, saturation) = (-self.beta, self.two_zeta, self.limit * c);
         // Segments `0 … N-2` join neighbours; a ring's link `N - 1` closes it (no other count).
         let inner = n - 1;
         debug_assert!(segments == inner || segments == n);
-        let mut behind = tension!(0, 1);
-        f[0] = 0.0 + behind;
-        for i in 1..inner {
-            let ahead = tension!(i, i + 1);
-            f[i] = (0.0 - behind) + ahead;
-            behind = ahead;
+        let link = if segments == n {
+            segment_tension(
+                self.muscle[inner],
+                x[0] - x[inner],
+                v[0] - v[inner],
+                neg_beta,
+                two_zeta,
+                saturation,
+            )
+        } else {
+            0.0
+        };
+        let tensions = &mut tensions[..n + 1];
+        tensions[0] = link;
+        tensions[n] = link;
+        #[cfg(target_arch = "x86_64")]
+        if let Some(s) = self.v3
+            && inner >= 4
+        {
+            quads::tensions(
+                s,
+                (x, v),
+                (linear, saturated),
+                (neg_beta, two_zeta, saturation),
+                &mut tensions[1..n],
+            );
+            quads::forces(s, tensions, &mut f[..n]);
+            self.add_drives(w, f);
+            return;
         }
-        f[inner] = 0.0 - behind;
-        if segments == n {
-            let link = tension!(inner, 0);
-            f[inner] += link;
-            f[0] -= link;
+        {
+            let (tails_x, heads_x) = (&x[..inner], &x[1..]);
+            let (tails_v, heads_v) = (&v[..inner], &v[1..]);
+            let (linear, saturated) = (&linear[..inner], &saturated[..inner]);
+            let out = &mut tensions[1..n];
+            for j in 0..inner {
+                let strain = heads_x[j] - tails_x[j];
+                let rate = heads_v[j] - tails_v[j];
+                // The three muscle modes of `segment_tension`, as selects by bit masks (at
+                // most one is all ones; neither gives `+0`), which vectorise where branches
+                // do not.
+                let u = f64::from_bits(
+                    (laws::feedback_command(neg_beta, rate).to_bits() & linear[j])
+                        | (saturation.to_bits() & saturated[j]),
+                );
+                out[j] = laws::segment(strain, rate, two_zeta).0 + u;
+            }
         }
+        let f = &mut f[..n];
+        let (behind, ahead) = (&tensions[..n], &tensions[1..]);
+        for i in 0..n {
+            f[i] = (0.0 - behind[i]) + ahead[i];
+        }
+        self.add_drives(w, f);
+    }
+
+    /// Each drive's force `F cos(ωt + φ)` (on the oscillator state of `w`) onto its nodes.
+    #[inline(always)]
+    fn add_drives(&self, w: &[f64], f: &mut [f64]) {
+        let n = self.n;
         for (d, drive) in self.drives.iter().enumerate() {
             let force = drive.amplitude * w[2 * n + 1 + 2 * d];
             for &i in &drive.nodes {
                 f[i] += force;
             }
         }
+    }
+
+    /// [`max_abs`], four lanes at a time under AVX2 (the same number: the largest of a set does
+    /// not depend on the order it is taken in).
+    #[inline(always)]
+    fn max_abs_of(&self, xs: &[f64]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(s) = self.v3
+            && xs.len() >= 4
+        {
+            return quads::max_abs(s, xs);
+        }
+        max_abs(xs)
     }
 
     /// Kinetic friction of a node in `mode`, per unit of the constant state.
@@ -430,52 +512,89 @@ impl Exact {
     /// Taylor terms `w_k = (hA)^k w_0 / k!` for `k < limit`, stopping early once they no longer
     /// change the sum; returns whether the series converged.
     ///
+    /// Under AVX2 where the CPU has it ([`Exact::series_in`]'s loops vectorise across nodes);
+    /// the instructions differ, the operations and so the bits do not (no fused multiply–add).
+    fn series(&mut self, h: f64, limit: usize) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.v3 {
+            return v3.vectorize(
+                #[inline(always)]
+                || self.series_in(h, limit),
+            );
+        }
+        self.series_in(h, limit)
+    }
+
+    /// [`Exact::series`], compiled inside the vectorised function.
+    ///
     /// `w_k = (A w_{k-1}) · (h/k)`: a moving node's position term is its velocity term, its
     /// velocity term its force plus its kinetic friction on the constant state (for the rigid
     /// pair, the pair's average force), a node that does not move has none, and each drive's
     /// oscillator turns by `ω`.
-    fn series(&mut self, h: f64, limit: usize) -> bool {
+    #[inline(always)]
+    fn series_in(&mut self, h: f64, limit: usize) -> bool {
         let (dim, n) = (self.dim, self.n);
         let mut w = std::mem::take(&mut self.w);
         let mut f = std::mem::take(&mut self.f);
         let mut kinetic = std::mem::take(&mut self.kinetic_of_node);
-        for (k, &mode) in kinetic.iter_mut().zip(&self.node) {
-            // NaN marks a node that does not move.
-            *k = if mode.moving() {
-                self.kinetic(mode)
-            } else {
-                f64::NAN
-            };
+        let mut moving = std::mem::take(&mut self.moving);
+        let mut linear = std::mem::take(&mut self.linear);
+        let mut saturated = std::mem::take(&mut self.saturated);
+        let mut tensions = std::mem::take(&mut self.tensions);
+        if !self.masks_valid {
+            // Between changes of modes (most calls), the masks are those of the last call.
+            let mask = |b: bool| if b { u64::MAX } else { 0 };
+            for ((k, m), &mode) in kinetic.iter_mut().zip(moving.iter_mut()).zip(&self.node) {
+                *m = mask(mode.moving());
+                *k = self.kinetic(mode);
+            }
+            for ((l, s), &mode) in linear
+                .iter_mut()
+                .zip(saturated.iter_mut())
+                .zip(&self.muscle)
+            {
+                *l = mask(mode == MuscleMode::Linear);
+                *s = mask(mode == MuscleMode::Saturated);
+            }
+            self.masks_valid = true;
         }
         let pair = self
             .pair
             .filter(|&(p, _)| self.node[p].moving())
             .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
-        self.force_of(&w[..dim], &mut f[..n]);
+        self.force_of(&w[..dim], &mut f[..n], &linear, &saturated, &mut tensions);
         let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
         let mut previous = f64::INFINITY;
         let (mut tail_v, mut tail_f) = (0.0, 0.0);
+        let (moving_of, kinetic_of) = (&moving[..n], &kinetic[..n]);
         while k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
             let (fd, fr) = f.split_at_mut(k * n);
-            let fp = &fd[(k - 1) * n..];
+            let fp = &fd[(k - 1) * n..k * n];
             let factor = h / k as f64;
             let c = prev[2 * n];
-            {
-                let (nx, nv) = next[..2 * n].split_at_mut(n);
-                let pv = &prev[n..2 * n];
+            let (nx, nv) = next[..2 * n].split_at_mut(n);
+            let pv = &prev[n..2 * n];
+            #[cfg(target_arch = "x86_64")]
+            let done = match self.v3 {
+                Some(s) if n >= 4 => {
+                    quads::terms(s, (pv, fp), (kinetic_of, moving_of), (c, factor), (nx, nv));
+                    true
+                }
+                _ => false,
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let done = false;
+            if !done {
                 for i in 0..n {
-                    let g = kinetic[i];
-                    let (a, b) = if g.is_nan() {
-                        (0.0, 0.0)
-                    } else {
-                        (pv[i], fp[i] + g * c)
-                    };
-                    nx[i] = a * factor;
-                    nv[i] = b * factor;
+                    // A node that does not move has no terms (`+0`): a select by a bit mask,
+                    // which vectorises where a branch does not.
+                    let (a, b) = (pv[i] * factor, (fp[i] + kinetic_of[i] * c) * factor);
+                    nx[i] = f64::from_bits(a.to_bits() & moving_of[i]);
+                    nv[i] = f64::from_bits(b.to_bits() & moving_of[i]);
                 }
             }
             // A pair at rest has no terms (both its nodes do not move, above).
@@ -491,11 +610,14 @@ impl Exact {
                 next[ci] = (-omega * prev[si]) * factor;
                 next[si] = (omega * prev[ci]) * factor;
             }
-            let speed = max_abs(&next[n..2 * n]);
-            let size = larger(larger(max_abs(&next[..n]), speed), max_abs(&next[2 * n..]));
-            self.force_of(next, &mut fr[..n]);
+            let speed = self.max_abs_of(&next[n..2 * n]);
+            let size = larger(
+                larger(self.max_abs_of(&next[..n]), speed),
+                max_abs(&next[2 * n..]),
+            );
+            self.force_of(next, &mut fr[..n], &linear, &saturated, &mut tensions);
             tail_v += speed;
-            tail_f += max_abs(&fr[..n]);
+            tail_f += self.max_abs_of(&fr[..n]);
             k += 1;
             if size + previous <= TRUNCATION * scale {
                 converged = true;
@@ -509,6 +631,10 @@ impl Exact {
         self.w = w;
         self.f = f;
         self.kinetic_of_node = kinetic;
+        self.moving = moving;
+        self.linear = linear;
+        self.saturated = saturated;
+        self.tensions = tensions;
         converged || limit < MAX_TERMS
     }
 
@@ -674,6 +800,7 @@ impl Exact {
                 };
             }
         }
+        self.masks_valid = false;
         self.series(0.0, 1);
         f.copy_from_slice(&self.f[..n]);
         for i in 0..n {
@@ -697,6 +824,7 @@ impl Exact {
             self.counted[i] = state.v[i] != 0.0;
         }
         self.events_valid = false;
+        self.masks_valid = false;
     }
 
     /// The friction table for a node at rest under force `f` (docs/model.md §2).
@@ -848,6 +976,7 @@ impl Exact {
         let flips = std::mem::take(&mut self.list);
         // Modes change: the event functions are listed again.
         self.events_valid = false;
+        self.masks_valid = false;
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1005,6 +1134,12 @@ impl Exact {
                         r[l] = v[gh] - v[g];
                     }
                 }
+                #[cfg(target_arch = "x86_64")]
+                let squared = match self.v3 {
+                    Some(v3) => v3.vectorize(quads::Squared(v3, rates, powers)),
+                    None => squared_integrals(rates, powers),
+                };
+                #[cfg(not(target_arch = "x86_64"))]
                 let squared = squared_integrals(rates, powers);
                 for (l, &g) in group[..filled].iter().enumerate() {
                     viscous += squared[l];
@@ -1059,6 +1194,17 @@ impl Exact {
     /// The augmented state at `σ = s` of the current span into `self.z`.
     fn evaluate_at(&mut self, s: f64) {
         let dim = self.dim;
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.v3
+            && dim >= 4
+        {
+            let terms = &self.w[..self.terms * dim];
+            v3.vectorize(quads::Horner(v3, terms, &mut self.z, s));
+            if s == 0.0 {
+                self.z.copy_from_slice(&self.w[..dim]);
+            }
+            return;
+        }
         self.z
             .copy_from_slice(&self.w[(self.terms - 1) * dim..self.terms * dim]);
         for k in (0..self.terms - 1).rev() {
@@ -1074,6 +1220,9 @@ impl Exact {
 
     /// Event function `e` at the start of the span, and a bound on how far its higher terms can
     /// move it over the span.
+    /// Inlined into its loops over the event functions: it is a few operations, called for
+    /// every function in every span and round.
+    #[inline(always)]
     fn start_and_reach(&self, e: EventFn, tail_v: f64, tail_f: f64) -> (f64, f64) {
         let n = self.n;
         let (w, f) = (&self.w[..self.dim], &self.f[..n]);
@@ -1131,13 +1280,211 @@ impl Exact {
 }
 
 /// The largest magnitude in `xs` (NaNs are skipped: a diverging state is caught at the end of
-/// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element.
-#[inline]
+/// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element; four
+/// running maxima, one per lane, then the rest: the largest of a set is the same number in any
+/// order.
+#[inline(always)]
 fn max_abs(xs: &[f64]) -> f64 {
-    xs.iter().fold(0.0, |m, z| {
+    let keep = |m: f64, z: f64| {
         let a = z.abs();
         if a > m { a } else { m }
-    })
+    };
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    let mut lanes = [0.0; 4];
+    for chunk in chunks {
+        for (m, &z) in lanes.iter_mut().zip(chunk) {
+            *m = keep(*m, z);
+        }
+    }
+    let m = lanes.into_iter().fold(0.0, keep);
+    rest.iter().fold(m, |m, &z| keep(m, z))
+}
+
+/// The Taylor terms' loops over nodes and segments on `ymm` registers, four lanes at a time:
+/// the chunks of four cover `0..len` (`len ≥ 4`) with the last one moved back to end at `len`,
+/// overlapping the one before, so there is no scalar remainder; each element is computed from
+/// other arrays only, so one done twice is the same number twice. Every lane does the IEEE
+/// operations of the scalar loops in their order (no fused multiply–add), so the bits are
+/// theirs.
+#[cfg(target_arch = "x86_64")]
+mod quads {
+    use pulp::{cast, x86::V3};
+    use std::arch::x86_64::{__m256d, _CMP_EQ_OQ, _CMP_GT_OQ};
+
+    #[inline(always)]
+    fn load(xs: &[f64], at: usize) -> __m256d {
+        let lanes: [f64; 4] = xs[at..at + 4].try_into().expect("four lanes");
+        cast(lanes)
+    }
+    #[inline(always)]
+    fn mask(bits: &[u64], at: usize) -> __m256d {
+        let lanes: [u64; 4] = bits[at..at + 4].try_into().expect("four lanes");
+        cast(lanes)
+    }
+    #[inline(always)]
+    fn store(xs: &mut [f64], at: usize, v: __m256d) {
+        let lanes: [f64; 4] = cast(v);
+        xs[at..at + 4].copy_from_slice(&lanes);
+    }
+    /// Calls `chunk` with the start of every chunk (a plain loop: `step_by` costs more than
+    /// the chunk's arithmetic).
+    #[inline(always)]
+    fn each_start(len: usize, mut chunk: impl FnMut(usize)) {
+        let last = len - 4;
+        let mut at = 0;
+        while at < last {
+            chunk(at);
+            at += 4;
+        }
+        chunk(last);
+    }
+
+    /// The tensions of segments `0..out.len()` (each joining node `j` to `j + 1`) into `out`,
+    /// as `Exact::force_of`'s scalar loop.
+    #[inline(always)]
+    pub(super) fn tensions(
+        s: V3,
+        (x, v): (&[f64], &[f64]),
+        (linear, saturated): (&[u64], &[u64]),
+        (neg_beta, two_zeta, saturation): (f64, f64, f64),
+        out: &mut [f64],
+    ) {
+        let a = s.avx;
+        let (neg_beta, two_zeta) = (a._mm256_set1_pd(neg_beta), a._mm256_set1_pd(two_zeta));
+        let saturation = a._mm256_set1_pd(saturation);
+        each_start(
+            out.len(),
+            #[inline(always)]
+            |at| {
+                let strain = a._mm256_sub_pd(load(x, at + 1), load(x, at));
+                let rate = a._mm256_sub_pd(load(v, at + 1), load(v, at));
+                let u = a._mm256_or_pd(
+                    a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at)),
+                    a._mm256_and_pd(saturation, mask(saturated, at)),
+                );
+                let tension =
+                    a._mm256_add_pd(a._mm256_add_pd(strain, a._mm256_mul_pd(two_zeta, rate)), u);
+                store(out, at, tension);
+            },
+        );
+    }
+
+    /// `f_i = (0 - T_{i-1}) + T_i` from `tensions[i] = T_{i-1}`.
+    #[inline(always)]
+    pub(super) fn forces(s: V3, tensions: &[f64], f: &mut [f64]) {
+        let a = s.avx;
+        let zero = a._mm256_set1_pd(0.0);
+        each_start(
+            f.len(),
+            #[inline(always)]
+            |at| {
+                let force = a._mm256_add_pd(
+                    a._mm256_sub_pd(zero, load(tensions, at)),
+                    load(tensions, at + 1),
+                );
+                store(f, at, force);
+            },
+        );
+    }
+
+    /// A term's positions and velocities from the last term's velocities and forces, as
+    /// `Exact::series`'s scalar loop.
+    #[inline(always)]
+    pub(super) fn terms(
+        s: V3,
+        (pv, fp): (&[f64], &[f64]),
+        (kinetic, moving): (&[f64], &[u64]),
+        (c, factor): (f64, f64),
+        (nx, nv): (&mut [f64], &mut [f64]),
+    ) {
+        let a = s.avx;
+        let (c, factor) = (a._mm256_set1_pd(c), a._mm256_set1_pd(factor));
+        each_start(
+            nx.len(),
+            #[inline(always)]
+            |at| {
+                let m = mask(moving, at);
+                let x = a._mm256_mul_pd(load(pv, at), factor);
+                let g = a._mm256_mul_pd(load(kinetic, at), c);
+                let v = a._mm256_mul_pd(a._mm256_add_pd(load(fp, at), g), factor);
+                store(nx, at, a._mm256_and_pd(x, m));
+                store(nv, at, a._mm256_and_pd(v, m));
+            },
+        );
+    }
+
+    /// `Exact::evaluate_at`'s Horner sums, `z = Σ_k w_k s^k` for the rows `w_k` of `.1` (each
+    /// `z.len()` long), under `V3::vectorize` (a function object, whose call is inlined there).
+    pub(super) struct Horner<'a>(pub V3, pub &'a [f64], pub &'a mut [f64], pub f64);
+
+    impl pulp::NullaryFnOnce for Horner<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn call(self) {
+            let Horner(s, w, z, sigma) = self;
+            let a = s.avx;
+            let dim = z.len();
+            let terms = w.len() / dim;
+            let sigma = a._mm256_set1_pd(sigma);
+            each_start(
+                dim,
+                #[inline(always)]
+                |at| {
+                    let mut acc = load(w, (terms - 1) * dim + at);
+                    for k in (0..terms - 1).rev() {
+                        acc = a._mm256_add_pd(a._mm256_mul_pd(acc, sigma), load(w, k * dim + at));
+                    }
+                    store(z, at, acc);
+                },
+            );
+        }
+    }
+
+    /// `super::squared_integrals` (the same operations in each lane, in its order).
+    pub(super) struct Squared<'a>(pub V3, pub &'a [[f64; 4]], pub &'a [f64]);
+
+    impl pulp::NullaryFnOnce for Squared<'_> {
+        type Output = [f64; 4];
+        #[inline(always)]
+        fn call(self) -> [f64; 4] {
+            let Squared(s, rates, powers) = self;
+            let a = s.avx;
+            let zero = a._mm256_set1_pd(0.0);
+            let mut total = zero;
+            for (k, r) in rates.iter().enumerate() {
+                let rk: __m256d = cast(*r);
+                let mut inner = a._mm256_set1_pd(-0.0);
+                for (row, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+                    let rl: __m256d = cast(*row);
+                    inner = a._mm256_add_pd(inner, a._mm256_mul_pd(rl, a._mm256_set1_pd(p)));
+                }
+                let add = a._mm256_add_pd(total, a._mm256_mul_pd(rk, inner));
+                // A zero coefficient adds nothing (not even a signed zero).
+                total = a._mm256_blendv_pd(add, total, a._mm256_cmp_pd::<_CMP_EQ_OQ>(rk, zero));
+            }
+            cast(total)
+        }
+    }
+
+    /// `super::max_abs` of `xs`.
+    #[inline(always)]
+    pub(super) fn max_abs(s: V3, xs: &[f64]) -> f64 {
+        let a = s.avx;
+        let magnitude = a._mm256_set1_pd(f64::from_bits(!(1u64 << 63)));
+        let mut m = a._mm256_set1_pd(0.0);
+        each_start(
+            xs.len(),
+            #[inline(always)]
+            |at| {
+                let z = a._mm256_and_pd(load(xs, at), magnitude);
+                // `z > m` is false for a NaN, which is skipped.
+                m = a._mm256_blendv_pd(m, z, a._mm256_cmp_pd::<_CMP_GT_OQ>(z, m));
+            },
+        );
+        let [a0, a1, a2, a3]: [f64; 4] = cast(m);
+        super::larger(super::larger(a0, a1), super::larger(a2, a3))
+    }
 }
 
 /// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
@@ -1427,6 +1774,83 @@ mod tests {
         assert!(!heads_out(&a, 1e-16));
         assert!(heads_out(&[0.0, 0.0, -1.0], 1e-16));
         assert!(first_root(&[0.0, 1e-20, 0.0], 1e-16, 1.0).is_none());
+    }
+
+    /// The AVX2 loops (`mod quads`, the dispatched `series`) and the scalar ones give the same
+    /// bits: the same runs with the CPU's AVX2 and with it turned off compare equal (printed in
+    /// full, shortest round-trip decimals). Only meaningful on a CPU with AVX2 (elsewhere both
+    /// runs are scalar).
+    #[test]
+    fn avx2_and_scalar_loops_give_the_same_bits() {
+        use crate::{Drive, ModelParams, PositiveFeedback, Topology};
+        let run = |p: ModelParams, beta: f64, avx2: bool| {
+            let model = Model::new(p).unwrap();
+            let n = model.nodes();
+            let feedback = PositiveFeedback::new(beta).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| if i + 1 == n { -2.0 } else { 0.1 * i as f64 })
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| if i % 3 == 1 { 0.3 } else { 0.0 }).collect();
+            let mut x = x;
+            let mut v = v;
+            for i in 0..n {
+                if model.is_pinned(i) {
+                    x[i] = 0.0;
+                    v[i] = 0.0;
+                }
+            }
+            if let Some((a, b)) = model.rigid_pair() {
+                v[b] = v[a];
+            }
+            let mut state = State::new(&model, x, v).unwrap();
+            let mut tally = Tally::open(&model, &state);
+            let mut exact = Exact::new(&model, &feedback).unwrap();
+            #[cfg(target_arch = "x86_64")]
+            if !avx2 {
+                exact.v3 = None;
+            }
+            let system = System {
+                model: &model,
+                controller: &feedback,
+                cancel: None,
+            };
+            let end = exact.advance(system, &mut state, &mut tally, 15.0, false);
+            format!("{end:?} {state:?} {tally:?}")
+        };
+        let mut bodies = Vec::new();
+        let mut fig6 = ModelParams::default();
+        fig6.body.topology = Topology::Ring;
+        fig6.friction.gamma_fb = 0.4;
+        fig6.muscle_limit = 0.1;
+        bodies.push((fig6.clone(), 0.105));
+        let mut driven = fig6.clone();
+        driven.body.topology = Topology::Open;
+        driven.body.pinned = vec![3];
+        driven.zeta = 0.7;
+        driven.drives = vec![Drive {
+            nodes: vec![0, 5],
+            amplitude: 0.8,
+            omega: 2.0,
+            phase: 0.3,
+        }];
+        bodies.push((driven, 0.3));
+        let mut small = fig6.clone();
+        small.body.nodes = 3;
+        let mut rigid = fig6.clone();
+        rigid.body.topology = Topology::Rigid;
+        bodies.push((rigid, 0.2));
+        bodies.push((small, 0.2));
+        let mut five = fig6.clone();
+        five.body.nodes = 5;
+        five.muscle_limit = f64::INFINITY;
+        bodies.push((five, 0.4));
+        let mut frictionless = fig6;
+        frictionless.friction.gamma = 0.0;
+        bodies.push((frictionless, 0.1));
+        for (p, beta) in bodies {
+            let (a, b) = (run(p.clone(), beta, true), run(p.clone(), beta, false));
+            assert_eq!(a, b, "{p:?}");
+        }
     }
 
     #[test]
