@@ -53,7 +53,7 @@ fn main() {
         let model = Model::new(p.clone()).expect("valid by construction");
         let controller = PositiveFeedback::new(beta).expect("valid gain");
         let mut x: Vec<f64> = (0..n).map(|_| (rnd() - 0.5) * 3.0).collect();
-        let mut v: Vec<f64> = (0..n)
+        let v: Vec<f64> = (0..n)
             .map(|_| {
                 if rnd() < 0.5 {
                     0.0
@@ -62,16 +62,13 @@ fn main() {
                 }
             })
             .collect();
-        for i in 0..n {
-            if model.is_pinned(i) {
-                x[i] = 0.0;
-                v[i] = 0.0;
+        // Pinned nodes start at their rest position; `fitted` fixes up the velocities.
+        for (xi, &pinned) in x.iter_mut().zip(model.pinned_mask()) {
+            if pinned {
+                *xi = 0.0;
             }
         }
-        if let Some((a, b)) = model.rigid_pair() {
-            v[b] = v[a];
-        }
-        let initial = State::new(&model, x, v).expect("valid by construction");
+        let initial = State::fitted(&model, x, v).expect("valid by construction");
         let settings = RunSettings {
             scheme: Scheme::Exact,
             dt: 0.01,

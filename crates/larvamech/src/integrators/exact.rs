@@ -1787,22 +1787,16 @@ mod tests {
             let model = Model::new(p).unwrap();
             let n = model.nodes();
             let feedback = PositiveFeedback::new(beta).unwrap();
+            // Pinned nodes start at their rest position (`fitted` fixes up only velocities).
             let x: Vec<f64> = (0..n)
-                .map(|i| if i + 1 == n { -2.0 } else { 0.1 * i as f64 })
+                .map(|i| match i {
+                    _ if model.is_pinned(i) => 0.0,
+                    _ if i + 1 == n => -2.0,
+                    _ => 0.1 * i as f64,
+                })
                 .collect();
             let v: Vec<f64> = (0..n).map(|i| if i % 3 == 1 { 0.3 } else { 0.0 }).collect();
-            let mut x = x;
-            let mut v = v;
-            for i in 0..n {
-                if model.is_pinned(i) {
-                    x[i] = 0.0;
-                    v[i] = 0.0;
-                }
-            }
-            if let Some((a, b)) = model.rigid_pair() {
-                v[b] = v[a];
-            }
-            let mut state = State::new(&model, x, v).unwrap();
+            let mut state = State::fitted(&model, x, v).unwrap();
             let mut tally = Tally::open(&model, &state);
             let mut exact = Exact::new(&model, &feedback).unwrap();
             #[cfg(target_arch = "x86_64")]

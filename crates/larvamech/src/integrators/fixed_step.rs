@@ -386,12 +386,7 @@ mod tests {
         x[n / 2] = 0.4;
         let mut v = vec![0.0; n];
         v[1] = 0.7;
-        for i in 0..n {
-            if model.is_pinned(i) {
-                v[i] = 0.0;
-            }
-        }
-        let initial = State::new(model, x, v).unwrap();
+        let initial = State::fitted(model, x, v).unwrap();
         let settings = RunSettings {
             scheme,
             dt: 1e-3,
@@ -570,21 +565,17 @@ mod tests {
         controller: &dyn Controller,
         scheme: Scheme,
         mut x: Vec<f64>,
-        mut v: Vec<f64>,
+        v: Vec<f64>,
         t_end: f64,
         stop_at_rest: bool,
     ) -> (String, String, bool) {
-        let n = model.nodes();
-        for i in 0..n {
-            if model.is_pinned(i) {
-                v[i] = 0.0;
-                x[i] = 0.0;
+        // Pinned nodes start at their rest position; `fitted` fixes up the velocities.
+        for (xi, &pinned) in x.iter_mut().zip(model.pinned_mask()) {
+            if pinned {
+                *xi = 0.0;
             }
         }
-        if let Some((tail, head)) = model.rigid_pair() {
-            v[head] = v[tail];
-        }
-        let initial = State::new(model, x, v).unwrap();
+        let initial = State::fitted(model, x, v).unwrap();
         let settings = RunSettings {
             scheme,
             dt: 1e-3,

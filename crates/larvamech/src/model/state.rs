@@ -85,6 +85,27 @@ impl State {
         })
     }
 
+    /// As [`State::new`], with `v` first made to obey the model's constraints: every pinned
+    /// node's velocity set to `0` and, in `rigid`, the head given the tail's velocity (the two
+    /// checks [`State::new`] makes on velocities; every other entry is left as it is).
+    ///
+    /// For states drawn or written without regard to the model (tests, stress runs, sweeps over
+    /// topologies), so that the fix-up is done one way everywhere.
+    pub fn fitted(model: &Model, x: Vec<f64>, mut v: Vec<f64>) -> Result<State, ParamError> {
+        // Lengths are checked by `new`; fix up only what is there.
+        for (vi, &pinned) in v.iter_mut().zip(model.pinned_mask()) {
+            if pinned {
+                *vi = 0.0;
+            }
+        }
+        if let Some((tail, head)) = model.rigid_pair()
+            && head < v.len()
+        {
+            v[head] = v[tail];
+        }
+        State::new(model, x, v)
+    }
+
     /// The body at rest in its rest shape at `t = 0`.
     pub fn at_rest(model: &Model) -> State {
         let n = model.nodes();
@@ -115,4 +136,36 @@ pub(crate) fn first_non_finite(t: f64, x: &[f64], v: &[f64]) -> Option<Divergenc
             })
     };
     bad(x, Quantity::Position).or_else(|| bad(v, Quantity::Velocity))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ModelParams, Topology};
+
+    /// `fitted` repairs exactly the two velocity constraints that `new` refuses, and nothing
+    /// else.
+    #[test]
+    fn fitted_obeys_the_constraints_new_checks() {
+        let mut p = ModelParams::default();
+        p.body.topology = Topology::Rigid;
+        p.body.pinned = vec![3];
+        let model = Model::new(p).unwrap();
+        let n = model.nodes();
+        let x: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        let v: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        assert!(State::new(&model, x.clone(), v.clone()).is_err());
+        let (tail, head) = model.rigid_pair().unwrap();
+        let s = State::fitted(&model, x.clone(), v.clone()).unwrap();
+        assert_eq!(s.x, x);
+        assert_eq!(s.v[3], 0.0);
+        assert_eq!(s.v[head], v[tail]);
+        for i in (0..n).filter(|&i| i != 3 && i != head) {
+            assert_eq!(s.v[i], v[i], "node {i} untouched");
+        }
+        // A state that already obeys them comes back unchanged.
+        assert_eq!(State::fitted(&model, s.x.clone(), s.v.clone()).unwrap(), s);
+        // Wrong lengths are still refused, not repaired.
+        assert!(State::fitted(&model, x, vec![0.0; n - 1]).is_err());
+    }
 }
