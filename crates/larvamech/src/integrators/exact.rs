@@ -611,10 +611,12 @@ impl Exact {
                 next[si] = (omega * prev[ci]) * factor;
             }
             let speed = self.max_abs_of(&next[n..2 * n]);
-            let size = larger(
-                larger(self.max_abs_of(&next[..n]), speed),
-                max_abs(&next[2 * n..]),
-            );
+            let mut size = larger(self.max_abs_of(&next[..n]), speed);
+            // The constant state's terms past the first are `+0`, which changes no maximum:
+            // only the drives' oscillator states are left to look at.
+            if !self.drives.is_empty() {
+                size = larger(size, max_abs(&next[2 * n + 1..]));
+            }
             self.force_of(next, &mut fr[..n], &linear, &saturated, &mut tensions);
             tail_v += speed;
             tail_f += self.max_abs_of(&fr[..n]);
