@@ -641,17 +641,18 @@ impl Exact {
     }
 
     /// The polynomial coefficients of event function `e` over the current terms into `out`.
+    ///
+    /// Each kind is one loop down a column of the terms (a strided read), with everything that
+    /// does not depend on the term hoisted out of it: it is called for every function that may
+    /// have a root in a span. The constant state's column (`w_k[c0]`, `1` then `+0`) is read,
+    /// not assumed, so that every coefficient is the same number as an evaluation of the
+    /// function on the term would give.
     fn event_coefficients(&self, e: EventFn, out: &mut [f64]) {
         let (n, dim) = (self.n, self.dim);
         let c0 = self.idx_const();
         let terms = self.terms;
         let out = &mut out[..terms];
-        // Column `i` of the terms: component i of every w_k.
-        let column = |i: usize, out: &mut [f64], sign: f64, offset: f64| {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = sign * self.w[k * dim + i] + if k == 0 { offset } else { 0.0 };
-            }
-        };
+        let w = &self.w[..terms * dim];
         match e {
             EventFn::Velocity(i) => {
                 let sign = if self.node[i] == NodeMode::Backward {
@@ -659,7 +660,9 @@ impl Exact {
                 } else {
                     1.0
                 };
-                column(n + i, out, sign, 0.0);
+                for (o, wk) in out.iter_mut().zip(w.chunks_exact(dim)) {
+                    *o = sign * wk[n + i] + 0.0;
+                }
             }
             EventFn::BandHigh(i) | EventFn::BandLow(i) => {
                 let (sign, edge) = if matches!(e, EventFn::BandHigh(_)) {
@@ -667,9 +670,21 @@ impl Exact {
                 } else {
                     (1.0, -self.band_low)
                 };
-                for (k, o) in out.iter_mut().enumerate() {
-                    let f = self.table_force(&self.f[k * n..(k + 1) * n], i);
-                    *o = sign * f + edge * self.w[k * dim + c0];
+                let f = &self.f[..terms * n];
+                let rows = out
+                    .iter_mut()
+                    .zip(w.chunks_exact(dim).zip(f.chunks_exact(n)));
+                match self.pair {
+                    Some((p, q)) if i == p || i == q => {
+                        for (o, (wk, fk)) in rows {
+                            *o = sign * (0.5 * (fk[p] + fk[q])) + edge * wk[c0];
+                        }
+                    }
+                    _ => {
+                        for (o, (wk, fk)) in rows {
+                            *o = sign * fk[i] + edge * wk[c0];
+                        }
+                    }
                 }
             }
             EventFn::MuscleOn(j)
@@ -683,10 +698,18 @@ impl Exact {
                     EventFn::MuscleSaturate(_) => (-1.0, self.limit),
                     _ => (1.0, -self.limit),
                 };
-                for (k, o) in out.iter_mut().enumerate() {
-                    let w = &self.w[k * dim..(k + 1) * dim];
-                    let command = laws::feedback_command(-self.beta, w[n + h] - w[n + j]);
-                    *o = sign * command + if edge != 0.0 { edge * w[c0] } else { 0.0 };
+                let neg_beta = -self.beta;
+                let rows = out.iter_mut().zip(w.chunks_exact(dim));
+                if edge != 0.0 {
+                    for (o, wk) in rows {
+                        let command = laws::feedback_command(neg_beta, wk[n + h] - wk[n + j]);
+                        *o = sign * command + edge * wk[c0];
+                    }
+                } else {
+                    for (o, wk) in rows {
+                        let command = laws::feedback_command(neg_beta, wk[n + h] - wk[n + j]);
+                        *o = sign * command + 0.0;
+                    }
                 }
             }
         }
