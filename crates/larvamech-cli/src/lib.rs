@@ -9,9 +9,13 @@ pub mod config;
 mod excerpt;
 pub mod modes_cmd;
 pub mod output;
+#[cfg(feature = "files")]
 pub mod parquet_out;
+#[cfg(feature = "files")]
 pub mod plot;
+#[cfg(feature = "files")]
 mod readings_view;
+#[cfg(feature = "files")]
 pub mod reproduce_cmd;
 pub mod run_cmd;
 #[cfg(feature = "serve")]

@@ -463,12 +463,23 @@ fn write_table(
 ) -> Result<()> {
     dir.write_csv_always("runs.csv", header, rows)?;
     if parquet {
-        let text_axes: Vec<bool> = plan
-            .axes
-            .iter()
-            .map(|a| !a.values.iter().all(|v| v.is_float() || v.is_integer()))
-            .collect();
-        crate::parquet_out::write_runs(dir, header, &text_axes, rows)?;
+        #[cfg(feature = "files")]
+        {
+            let text_axes: Vec<bool> = plan
+                .axes
+                .iter()
+                .map(|a| !a.values.iter().all(|v| v.is_float() || v.is_integer()))
+                .collect();
+            crate::parquet_out::write_runs(dir, header, &text_axes, rows)?;
+        }
+        #[cfg(not(feature = "files"))]
+        {
+            let _ = plan;
+            return Err(miette!(
+                "runs.parquet: this build of larvamech-cli has no Parquet writer (feature \
+                 `files`); runs.csv was written"
+            ));
+        }
     }
     Ok(())
 }
