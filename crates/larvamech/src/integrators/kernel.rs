@@ -263,23 +263,65 @@ pub(crate) struct Outcome<L: Lane> {
     pub probe: L,
 }
 
-/// Views of the rows a step reads, cut to the node and segment counts once (so that the
-/// compiler sees every index in range).
-struct In<'a, L> {
-    x: &'a [L],
-    v: &'a [L],
-    movements: &'a [L],
-    friction: &'a [L],
-    drive: &'a [L],
+/// Views of the rows a step reads, cut once to the node and segment counts (the long-body path,
+/// `long.rs`, gives its block count for both), so that the compiler sees every index in range:
+/// indexed through each `Vec`, every row has its own length, not known to be the count, and
+/// every index is checked against it (ten compare-and-branch pairs a block on the long path,
+/// and the lengths spilled). One bound covers them all. The one set of views the generic and
+/// the long-body paths read through.
+pub(crate) struct In<'a, L> {
+    pub x: &'a [L],
+    pub v: &'a [L],
+    pub movements: &'a [L],
+    pub friction: &'a [L],
+    pub drive: &'a [L],
+    pub viscous: &'a [L],
+    pub muscle: &'a [L],
 }
 
-/// Mutable views of the rows a step writes.
-struct Out<'a, L> {
-    x: &'a mut [L],
-    v: &'a mut [L],
-    movements: &'a mut [L],
-    friction: &'a mut [L],
-    drive: &'a mut [L],
+/// Mutable views of the rows a step writes, cut as [`In`]'s.
+pub(crate) struct Out<'a, L> {
+    pub x: &'a mut [L],
+    pub v: &'a mut [L],
+    pub movements: &'a mut [L],
+    pub friction: &'a mut [L],
+    pub drive: &'a mut [L],
+    pub viscous: &'a mut [L],
+    pub muscle: &'a mut [L],
+}
+
+impl<'a, L> In<'a, L> {
+    /// The rows of `r`, `nodes` entries of each node row and `segments` of each segment row.
+    /// (`#[inline(always)]`: the compiler must see the cut where the views are indexed.)
+    #[inline(always)]
+    pub fn of(r: &'a Rows<L>, nodes: usize, segments: usize) -> Self {
+        In {
+            x: &r.x[..nodes],
+            v: &r.v[..nodes],
+            movements: &r.movements[..nodes],
+            friction: &r.ledger.friction[..nodes],
+            drive: &r.ledger.drive[..nodes],
+            viscous: &r.ledger.viscous[..segments],
+            muscle: &r.ledger.muscle[..segments],
+        }
+    }
+}
+
+impl<'a, L> Out<'a, L> {
+    /// The rows of `r`, cut as [`In::of`] cuts them.
+    #[inline(always)]
+    pub fn of(r: &'a mut Rows<L>, nodes: usize, segments: usize) -> Self {
+        let a = &mut r.ledger;
+        Out {
+            x: &mut r.x[..nodes],
+            v: &mut r.v[..nodes],
+            movements: &mut r.movements[..nodes],
+            friction: &mut a.friction[..nodes],
+            drive: &mut a.drive[..nodes],
+            viscous: &mut a.viscous[..segments],
+            muscle: &mut a.muscle[..segments],
+        }
+    }
 }
 
 /// Advances node `i` from its friction: the stick rule, the update, the movement count, the
@@ -378,24 +420,22 @@ fn segment<L: Lane, const MUSCLES: u8>(
     }
 }
 
-/// The per-segment ledger rows a step reads and writes.
-struct SegmentLedger<'a, L> {
-    old_viscous: &'a [L],
-    old_muscle: &'a [L],
-    viscous: &'a mut [L],
-    muscle: &'a mut [L],
-}
-
-impl<L: Lane> SegmentLedger<'_, L> {
-    /// The step's ledger of segment `j` (damper force `c`, muscle tension `u`), whose ends
-    /// moved with velocities summing to `tail` and `head` over the step (`ẋ + ẋ'`).
-    #[inline(always)]
-    fn add<const MUSCLES: u8>(&mut self, j: usize, c: L, u: L, tail: L, head: L) {
-        let rate = head - tail;
-        self.viscous[j] = self.old_viscous[j] + c * rate;
-        if MUSCLES != muscles::NONE {
-            self.muscle[j] = self.old_muscle[j] - u * rate;
-        }
+/// The step's ledger of segment `j` (damper force `c`, muscle tension `u`), whose ends moved
+/// with velocities summing to `tail` and `head` over the step (`ẋ + ẋ'`).
+#[inline(always)]
+fn add_segment<L: Lane, const MUSCLES: u8>(
+    old: &In<'_, L>,
+    out: &mut Out<'_, L>,
+    j: usize,
+    c: L,
+    u: L,
+    tail: L,
+    head: L,
+) {
+    let rate = head - tail;
+    out.viscous[j] = old.viscous[j] + c * rate;
+    if MUSCLES != muscles::NONE {
+        out.muscle[j] = old.muscle[j] - u * rate;
     }
 }
 
@@ -436,23 +476,13 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     let zero = L::splat(k.ctx, 0.0);
     let last = n - 1;
     let segments = if shape.ring { n } else { n - 1 };
-    let (x, v) = (&old.x[..n], &old.v[..n]);
+    let old = In::of(old, n, segments);
+    let (x, v) = (old.x, old.v);
     let (pinned, driven, drive) = (&shape.pinned[..n], &shape.driven[..n], &drive[..n]);
     let tensions = if MUSCLES == muscles::GIVEN {
         &tensions[..segments]
     } else {
         tensions
-    };
-    let (old_viscous, old_muscle) = (
-        &old.ledger.viscous[..segments],
-        &old.ledger.muscle[..segments],
-    );
-    let old = In {
-        x,
-        v,
-        movements: &old.movements[..n],
-        friction: &old.ledger.friction[..n],
-        drive: &old.ledger.drive[..n],
     };
     let (s_link, s_body) = (last, n.saturating_sub(2));
     let (t_link, c_link, u_link) = if shape.passive_link {
@@ -465,29 +495,10 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     };
     let (t0, c0, u0) = segment::<L, MUSCLES>(k, x, v, tensions, 0, 0, 1);
 
-    let Rows {
-        x: x_new,
-        v: v_new,
-        movements,
-        ledger: acc,
-    } = new;
-    let (viscous, muscle) = (&mut acc.viscous[..segments], &mut acc.muscle[..segments]);
-    let mut out = Out {
-        x: &mut x_new[..n],
-        v: &mut v_new[..n],
-        movements: &mut movements[..n],
-        friction: &mut acc.friction[..n],
-        drive: &mut acc.drive[..n],
-    };
+    let mut out = Out::of(new, n, segments);
     let mut probe = zero;
     // Whether any node the friction table sees slides: the body is at rest if none does.
     let mut sliding = L::flag(k.ctx, false);
-    let mut ledger = SegmentLedger {
-        old_viscous,
-        old_muscle,
-        viscous,
-        muscle,
-    };
 
     // The interior nodes, streamed: node i's force is T_i - T_{i-1}.
     let (mut t_prev, mut c_prev, mut u_prev) = (t0, c0, u0);
@@ -509,7 +520,7 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         if i == 1 {
             first_mean = mean;
         } else {
-            ledger.add::<MUSCLES>(i - 1, c_prev, u_prev, mean_prev, mean);
+            add_segment::<L, MUSCLES>(&old, &mut out, i - 1, c_prev, u_prev, mean_prev, mean);
         }
         (t_prev, c_prev, u_prev, mean_prev) = (t, c, u, mean);
     }
@@ -564,13 +575,13 @@ fn step_with<L: Lane, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
 
     // The segments that touch an end node: 0, N-2 (the same one when N = 2) and the link.
     if n >= 3 {
-        ledger.add::<MUSCLES>(0, c0, u0, mean0, first_mean);
+        add_segment::<L, MUSCLES>(&old, &mut out, 0, c0, u0, mean0, first_mean);
     } else {
         mean_prev = mean0;
     }
-    ledger.add::<MUSCLES>(s_body, c_prev, u_prev, mean_prev, mean_last);
+    add_segment::<L, MUSCLES>(&old, &mut out, s_body, c_prev, u_prev, mean_prev, mean_last);
     if shape.ring {
-        ledger.add::<MUSCLES>(s_link, c_link, u_link, mean_last, mean0);
+        add_segment::<L, MUSCLES>(&old, &mut out, s_link, c_link, u_link, mean_last, mean0);
     }
     Outcome {
         at_rest: !sliding,
