@@ -27,7 +27,7 @@
 //! kernel's to the bit (`integrators::fixed_step::tests` compares the two paths).
 
 use super::compact::Ended;
-use super::kernel::{Accumulators, Coefficients, Rows, Shape, muscles};
+use super::kernel::{Accumulators, Coefficients, In, Out, Rows, Shape, muscles};
 use crate::laws::drive::{Clock, Phasor};
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
@@ -40,8 +40,11 @@ use crate::simd::{Eight, F8, Lane};
 pub(crate) trait Block: Eight {
     /// A permutation's index vector.
     type Index: Copy;
-    /// The index vector of lanes `to` (0–7 the first register, 8–15 the second).
-    fn index(to: [u64; W]) -> Self::Index;
+    /// The index vector of lanes `to` (0–7 the first register, 8–15 the second). The pass
+    /// asks only for the last block's right neighbours: lane `l` takes lane `l + 1`, itself
+    /// (`l`) or the first register's lane 0 (`W`), which is what lets AVX2 do it in a shift
+    /// and two selects.
+    fn index(s: Self::Ctx, to: [u64; W]) -> Self::Index;
     /// Lanes `1..8` of `lo`, then lane 0 of `hi`.
     fn right(lo: Self, hi: Self) -> Self;
     /// Lane 7 of `prev`, then lanes `0..7` of `cur`.
@@ -55,7 +58,7 @@ pub(crate) trait Block: Eight {
 impl Block for F8 {
     type Index = [u64; W];
     #[inline(always)]
-    fn index(to: [u64; W]) -> [u64; W] {
+    fn index(_: (), to: [u64; W]) -> [u64; W] {
         to
     }
     #[inline(always)]
@@ -83,13 +86,31 @@ impl Block for F8 {
     }
 }
 
+/// The last block's right neighbours on AVX2 ([`Block::index`]): the lanes that take their
+/// own value (padding, and an `open` or `rigid` head) and the one that takes the first
+/// block's lane 0 (the ring's head); every other lane its right neighbour.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Wrap {
+    to_self: crate::simd::ymm::YM,
+    to_first: crate::simd::ymm::YM,
+}
+
 /// AVX2 registers: two lane moves per register per shift.
 #[cfg(target_arch = "x86_64")]
 impl Block for crate::simd::ymm::Y8 {
-    type Index = [u64; W];
-    #[inline(always)]
-    fn index(to: [u64; W]) -> [u64; W] {
-        to
+    type Index = Wrap;
+    fn index(s: pulp::x86::V3, to: [u64; W]) -> Wrap {
+        let mut w = Wrap {
+            to_self: Self::flag(s, false),
+            to_first: Self::flag(s, false),
+        };
+        for (l, &j) in to.iter().enumerate() {
+            assert!(j == l as u64 || j == l as u64 + 1 || j == W as u64);
+            Self::set(&mut w.to_self, l, j == l as u64);
+            Self::set(&mut w.to_first, l, j == W as u64);
+        }
+        w
     }
     #[inline(always)]
     fn right(lo: Self, hi: Self) -> Self {
@@ -99,15 +120,12 @@ impl Block for crate::simd::ymm::Y8 {
     fn left(prev: Self, cur: Self) -> Self {
         Self::left(prev, cur)
     }
+    /// The shift and two selects (nine instructions, on registers) rather than the lanes
+    /// through memory (some thirty, and a store-to-load stall per permutation).
     #[inline(always)]
-    fn permute2(lo: Self, hi: Self, index: [u64; W]) -> Self {
-        let (a, b) = (lo.to_array(), hi.to_array());
-        let mut out = [0.0; W];
-        for l in 0..W {
-            let j = index[l] as usize;
-            out[l] = if j < W { a[j] } else { b[j - W] };
-        }
-        Self::from_array(lo.ctx(), out)
+    fn permute2(lo: Self, hi: Self, w: Wrap) -> Self {
+        let shifted = Self::select(w.to_self, lo, Self::right(lo, hi));
+        Self::select(w.to_first, hi.first(), shifted)
     }
 }
 
@@ -116,7 +134,7 @@ impl Block for crate::simd::ymm::Y8 {
 impl Block for crate::simd::zmm::Z8 {
     type Index = std::arch::x86_64::__m512i;
     #[inline(always)]
-    fn index(to: [u64; W]) -> Self::Index {
+    fn index(_: pulp::x86::V4, to: [u64; W]) -> Self::Index {
         pulp::cast(to)
     }
     #[inline(always)]
@@ -185,7 +203,6 @@ struct Consts<L: Block> {
     limit: L,
     neg_forward_kinetic: L,
     backward_kinetic: L,
-    stick: bool,
     /// Per block, the static limits (`±∞` on pinned and padding lanes).
     forward_static: Vec<L>,
     neg_backward_static: Vec<L>,
@@ -204,76 +221,23 @@ struct Consts<L: Block> {
     pair_last: L::Mask,
 }
 
-/// What a block leaves for its segment ledgers and its right neighbour.
+/// What a block leaves for its segment ledgers and its right neighbour. (Its damper forces and
+/// muscle tensions wait in its entries of the new viscous and muscle rows, which its segment
+/// ledgers overwrite one block later: carried in registers with the rest, they were spilled and
+/// copied on the stack each block.)
 #[derive(Clone, Copy)]
 struct Seg<L> {
-    /// Segment tensions (muscle included), damper forces, muscle tensions.
+    /// Segment tensions (muscle included).
     t: L,
-    damper: L,
-    u: L,
     /// Each node's `ẋ + ẋ'`.
     sum: L,
 }
 
-/// The rows a step reads, cut to the block count once, with the per-block bands. Indexed
-/// through each `Vec`, every row had its own length, not known to be the block count, so every
-/// index was checked against it: ten compare-and-branch pairs a block (and the lengths spilled).
-/// Cut here (inlined, so that the compiler sees the cut), one bound covers them all.
-struct OldRows<'a, L> {
-    x: &'a [L],
-    v: &'a [L],
-    movements: &'a [L],
-    friction: &'a [L],
-    drive: &'a [L],
-    viscous: &'a [L],
-    muscle: &'a [L],
+/// The per-block static limits of [`Consts`], cut to the block count as the rows are
+/// ([`In::of`]), so that one bound covers them too.
+struct Bands<'a, L> {
     forward_static: &'a [L],
     neg_backward_static: &'a [L],
-}
-
-/// The rows a step writes, cut to the block count.
-struct NewRows<'a, L> {
-    x: &'a mut [L],
-    v: &'a mut [L],
-    movements: &'a mut [L],
-    friction: &'a mut [L],
-    drive: &'a mut [L],
-    viscous: &'a mut [L],
-    muscle: &'a mut [L],
-}
-
-impl<'a, L: Block> OldRows<'a, L> {
-    #[inline(always)]
-    fn of(c: &'a Consts<L>, r: &'a Rows<L>) -> Self {
-        let b = c.blocks;
-        OldRows {
-            x: &r.x[..b],
-            v: &r.v[..b],
-            movements: &r.movements[..b],
-            friction: &r.ledger.friction[..b],
-            drive: &r.ledger.drive[..b],
-            viscous: &r.ledger.viscous[..b],
-            muscle: &r.ledger.muscle[..b],
-            forward_static: &c.forward_static[..b],
-            neg_backward_static: &c.neg_backward_static[..b],
-        }
-    }
-}
-
-impl<'a, L> NewRows<'a, L> {
-    #[inline(always)]
-    fn of(blocks: usize, r: &'a mut Rows<L>) -> Self {
-        let b = blocks;
-        NewRows {
-            x: &mut r.x[..b],
-            v: &mut r.v[..b],
-            movements: &mut r.movements[..b],
-            friction: &mut r.ledger.friction[..b],
-            drive: &mut r.ledger.drive[..b],
-            viscous: &mut r.ledger.viscous[..b],
-            muscle: &mut r.ledger.muscle[..b],
-        }
-    }
 }
 
 /// Where a block is: the first, an interior one, the last.
@@ -437,19 +401,31 @@ impl Long {
         job: Job<'_>,
     ) -> Ended {
         // `#[inline(always)]` on each closure: it must be compiled inside the vectorised
-        // function (with its instruction set), not beside it.
-        if self.plain {
-            L::vectorize(
+        // function (with its instruction set), not beside it. Friction is a compile-time
+        // switch, not a branch in the pass: tested per block, the stick rule's branch stayed
+        // in the loop, and the motion masks it reads were kept (spilled) across it even when
+        // it was never taken.
+        match (self.plain, job.k.stick) {
+            (true, true) => L::vectorize(
                 s,
                 #[inline(always)]
-                || run_in::<L, EULER, MUSCLES, true>(s, job),
-            )
-        } else {
-            L::vectorize(
+                || run_in::<L, EULER, MUSCLES, true, true>(s, job),
+            ),
+            (true, false) => L::vectorize(
                 s,
                 #[inline(always)]
-                || run_in::<L, EULER, MUSCLES, false>(s, job),
-            )
+                || run_in::<L, EULER, MUSCLES, true, false>(s, job),
+            ),
+            (false, true) => L::vectorize(
+                s,
+                #[inline(always)]
+                || run_in::<L, EULER, MUSCLES, false, true>(s, job),
+            ),
+            (false, false) => L::vectorize(
+                s,
+                #[inline(always)]
+                || run_in::<L, EULER, MUSCLES, false, false>(s, job),
+            ),
         }
     }
 
@@ -494,13 +470,12 @@ impl Long {
             limit: L::splat(s, k.limit),
             neg_forward_kinetic: L::splat(s, k.band.neg_forward_kinetic),
             backward_kinetic: L::splat(s, k.band.backward_kinetic),
-            stick: k.stick,
             forward_static: band_row(f64::INFINITY, k.band.forward_static),
             neg_backward_static: band_row(f64::NEG_INFINITY, k.band.neg_backward_static),
             driven: self.driven.iter().map(|&b| mask(b)).collect(),
             drive_lanes: self.drive_lanes.iter().map(|&b| mask(b)).collect(),
             drives: self.drives,
-            right: L::index(self.right),
+            right: L::index(s, self.right),
             muscled: if self.passive_link {
                 !last_lane(last)
             } else {
@@ -564,7 +539,7 @@ fn lanes<L: Eight>(blocks: &[L], n: usize) -> Vec<f64> {
 
 /// [`Long::run`], compiled for AVX-512.
 #[inline(always)]
-fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const STICK: bool>(
     s: L::Ctx,
     job: Job<'_>,
 ) -> Ended {
@@ -619,7 +594,7 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
             // step is thrown away (pinned and padding lanes have velocity 0).
             let sliding = now.v.iter().any(|&v| L::any(v.ne(zero)));
             let at_rest =
-                !sliding && step::<L, EULER, MUSCLES, PLAIN>(&c, phasors, &now, &mut next).0;
+                !sliding && step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, &now, &mut next).0;
             note(&mut rest_since, step_count, at_rest);
             break if stop_at_rest && at_rest {
                 Ended::AtRest
@@ -627,7 +602,8 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
                 Ended::Reached
             };
         }
-        let (at_rest, probe) = step::<L, EULER, MUSCLES, PLAIN>(&c, phasors, &now, &mut next);
+        let (at_rest, probe) =
+            step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, &now, &mut next);
         note(&mut rest_since, step_count, at_rest);
         if stop_at_rest && at_rest {
             break Ended::AtRest;
@@ -661,7 +637,7 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
 /// One step from `old` into `new`: whether `old` is at rest, and the probe of the new state
 /// (`kernel::Outcome`).
 #[inline(always)]
-fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
+fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const STICK: bool>(
     c: &Consts<L>,
     phasors: &[Phasor<f64>],
     old: &Rows<L>,
@@ -693,12 +669,17 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     } else {
         L::splat(s, 0.0)
     };
-    let (old, new) = (&OldRows::of(c, old), &mut NewRows::of(c.blocks, new));
+    let b = c.blocks;
+    let (old, new) = (&In::of(old, b, b), &mut Out::of(new, b, b));
+    let bands = &Bands {
+        forward_static: &c.forward_static[..b],
+        neg_backward_static: &c.neg_backward_static[..b],
+    };
     let mut sliding = L::flag(s, false);
     let mut probe = L::splat(s, 0.0);
     let (x_first, v_first) = (old.x[0], old.v[0]);
     let (x1, v1) = (old.x[1], old.v[1]);
-    let first = block::<L, EULER, MUSCLES, PLAIN, FIRST>(
+    let first = block::<L, EULER, MUSCLES, PLAIN, STICK, FIRST>(
         c,
         phasors,
         0,
@@ -711,6 +692,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         ],
         L::splat(s, t_link),
         old,
+        bands,
         new,
         &mut sliding,
         &mut probe,
@@ -723,7 +705,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
     for b in 1..last {
         let (x, v) = (old.x[b], old.v[b]);
         let (x_next, v_next) = (old.x[b + 1], old.v[b + 1]);
-        let seg = block::<L, EULER, MUSCLES, PLAIN, MID>(
+        let seg = block::<L, EULER, MUSCLES, PLAIN, STICK, MID>(
             c,
             phasors,
             b,
@@ -731,6 +713,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
             [x, v, L::right(x, x_next), L::right(v, v_next)],
             prev.t,
             old,
+            bands,
             new,
             &mut sliding,
             &mut probe,
@@ -739,7 +722,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         prev = seg;
     }
     let (x, v) = (old.x[last], old.v[last]);
-    let seg = block::<L, EULER, MUSCLES, PLAIN, LAST>(
+    let seg = block::<L, EULER, MUSCLES, PLAIN, STICK, LAST>(
         c,
         phasors,
         last,
@@ -752,6 +735,7 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
         ],
         prev.t,
         old,
+        bands,
         new,
         &mut sliding,
         &mut probe,
@@ -773,15 +757,23 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool>(
 /// returns what its segment ledgers need.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const EDGE: u8>(
+fn block<
+    L: Block,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const PLAIN: bool,
+    const STICK: bool,
+    const EDGE: u8,
+>(
     c: &Consts<L>,
     phasors: &[Phasor<f64>],
     b: usize,
     pair: L,
     [x, v, x_right, v_right]: [L; 4],
     t_prev: L,
-    old: &OldRows<'_, L>,
-    new: &mut NewRows<'_, L>,
+    old: &In<'_, L>,
+    bands: &Bands<'_, L>,
+    new: &mut Out<'_, L>,
     sliding: &mut L::Mask,
     probe: &mut L,
 ) -> Seg<L> {
@@ -833,8 +825,8 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     }
     let m = laws::motion(v);
     let band = Band {
-        forward_static: old.forward_static[b],
-        neg_backward_static: old.neg_backward_static[b],
+        forward_static: bands.forward_static[b],
+        neg_backward_static: bands.neg_backward_static[b],
         neg_forward_kinetic: c.neg_forward_kinetic,
         backward_kinetic: c.backward_kinetic,
     };
@@ -842,8 +834,8 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
     let fr = laws::friction(&band, &m, f);
     *sliding = *sliding | fr.sliding();
     let raw = v + c.h * fr.a;
-    // Without friction nothing stops a node (a loop-invariant branch).
-    let v_new = if c.stick {
+    // Without friction nothing stops a node.
+    let v_new = if STICK {
         L::clear(laws::stops_sliding(&m, raw), raw)
     } else {
         raw
@@ -861,7 +853,11 @@ fn block<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, cons
         let work = old.drive[b];
         new.drive[b] = L::select(c.driven[b], work + drive * sum, work);
     }
-    Seg { t, damper, u, sum }
+    new.viscous[b] = damper;
+    if MUSCLES != muscles::NONE {
+        new.muscle[b] = u;
+    }
+    Seg { t, sum }
 }
 
 /// The ledgers of block `b`'s segments (`SegmentLedger::add`), whose head nodes' `ẋ + ẋ'` are
@@ -871,12 +867,13 @@ fn segment_ledger<L: Block, const MUSCLES: u8>(
     b: usize,
     seg: &Seg<L>,
     sum_right: L,
-    old: &OldRows<'_, L>,
-    new: &mut NewRows<'_, L>,
+    old: &In<'_, L>,
+    new: &mut Out<'_, L>,
 ) {
     let rate = sum_right - seg.sum;
-    new.viscous[b] = old.viscous[b] + seg.damper * rate;
+    // (The block left its damper forces and muscle tensions in these entries.)
+    new.viscous[b] = old.viscous[b] + new.viscous[b] * rate;
     if MUSCLES != muscles::NONE {
-        new.muscle[b] = old.muscle[b] - seg.u * rate;
+        new.muscle[b] = old.muscle[b] - new.muscle[b] * rate;
     }
 }

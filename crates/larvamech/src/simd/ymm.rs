@@ -71,6 +71,12 @@ impl Y8 {
         let s = cur.s;
         cur.with(Y8::up(s, prev.hi, cur.lo), Y8::up(s, cur.lo, cur.hi))
     }
+    /// Lane 0 in every lane (one `vpermpd`).
+    #[inline(always)]
+    pub(crate) fn first(self) -> Y8 {
+        let x = self.s.avx2._mm256_permute4x64_pd::<0>(self.lo);
+        self.with(x, x)
+    }
 }
 
 macro_rules! arithmetic {
