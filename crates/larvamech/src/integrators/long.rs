@@ -1,4 +1,5 @@
-//! One long body with its nodes vectorised across AVX-512 registers: the fixed step of
+//! One long body with its nodes vectorised across eight-lane registers (AVX2's `Y8`, a pair of
+//! `ymm`; AVX-512's `Z8`, one `zmm`, once it has run on such a machine): the fixed step of
 //! `src/kernel.rs` for a body the compact path (`src/compact.rs`, up to 32 nodes in registers)
 //! does not take — any topology (`ring`, `ring-passive-link`, `rigid`, `open`), from
 //! [`MIN_NODES`] nodes on, passive or under strain-rate feedback, with any pinned nodes and any
@@ -537,7 +538,7 @@ fn lanes<L: Eight>(blocks: &[L], n: usize) -> Vec<f64> {
     (0..n).map(|i| lane(blocks, i)).collect()
 }
 
-/// [`Long::run`], compiled for AVX-512.
+/// [`Long::run`] on the lane type `L` (`Y8` under AVX2; `Z8` under AVX-512).
 #[inline(always)]
 fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const STICK: bool>(
     s: L::Ctx,
