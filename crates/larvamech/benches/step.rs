@@ -9,24 +9,16 @@ use larvamech::*;
 use rayon::prelude::*;
 use std::hint::black_box;
 
+#[path = "common/bodies.rs"]
+mod bodies;
+use bodies::{ring, start};
+
 const STEPS: u64 = 20_000;
 
+/// The frictionless ring of `n` nodes, damping `zeta`: nothing comes to rest, so every run takes
+/// every step.
 fn model(n: usize, zeta: f64) -> Model {
-    Model::new(ModelParams {
-        body: BodyParams {
-            nodes: n,
-            topology: Topology::Ring,
-            pinned: vec![],
-        },
-        // Frictionless, undamped: nothing comes to rest, so every run takes every step.
-        friction: FrictionParams {
-            gamma: 0.0,
-            ..FrictionParams::default()
-        },
-        zeta,
-        ..ModelParams::default()
-    })
-    .unwrap()
+    ring(n, zeta, 0.0, vec![])
 }
 
 /// Fig. 6's body: the paper's friction (γ_fb = 0.4) and saturating muscles (d = 0.1), driven by
@@ -44,17 +36,13 @@ fn crawling() -> Model {
 /// friction (γ = 0.9, γ_fb = 0.4, γ_ks = 0.1), damping `zeta`, driven on the tail by
 /// `F cos(ωt + φ)`.
 fn driven(zeta: f64, amplitude: f64, omega: f64, phase: f64) -> Model {
-    let mut p = ModelParams::default();
-    p.body.topology = Topology::Ring;
-    p.friction.gamma_fb = 0.4;
-    p.zeta = zeta;
-    p.drives = vec![Drive {
+    let drive = Drive {
         nodes: vec![0],
         amplitude,
         omega,
         phase,
-    }];
-    Model::new(p).unwrap()
+    };
+    ring(11, zeta, 0.9, vec![drive])
 }
 
 /// The frictionless ring of `model(11, 0.01)` with its middle node pinned.
@@ -62,13 +50,6 @@ fn pinned() -> Model {
     let mut p = model(11, 0.01).params().clone();
     p.body.pinned = vec![5];
     Model::new(p).unwrap()
-}
-
-fn start(m: &Model) -> State {
-    let n = m.nodes();
-    let mut x = vec![0.0; n];
-    x[n - 1] = -2.0;
-    State::new(m, x, vec![0.0; n]).unwrap()
 }
 
 fn settings() -> RunSettings {

@@ -12,23 +12,10 @@
 use larvamech::batch::run_batch;
 use larvamech::*;
 
-fn ring(n: usize, zeta: f64, gamma: f64, drives: Vec<Drive>) -> Model {
-    let mut p = ModelParams::default();
-    p.body.nodes = n;
-    p.body.topology = Topology::Ring;
-    p.friction.gamma = gamma;
-    p.friction.gamma_fb = 0.4;
-    p.zeta = zeta;
-    p.drives = drives;
-    Model::new(p).unwrap()
-}
-
-fn start(m: &Model) -> State {
-    let n = m.nodes();
-    let mut x = vec![0.0; n];
-    x[n - 1] = -2.0;
-    State::new(m, x, vec![0.0; n]).unwrap()
-}
+// The benches' builders (`benches/step.rs`), one copy for both.
+#[path = "../benches/common/bodies.rs"]
+mod bodies;
+use bodies::{ring, start};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

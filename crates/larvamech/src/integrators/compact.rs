@@ -44,7 +44,7 @@
 //! of them).
 
 use super::kernel::{Coefficients, Rows, Shape, muscles};
-use crate::laws::drive::{Clock, One};
+use crate::laws::drive::{Clock, One, Phasor, Turn};
 use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::first_non_finite;
@@ -90,11 +90,59 @@ pub(crate) trait Register: Lane {
     fn non_finite(self) -> Self::Mask;
     /// Whether any flag is set.
     fn any(m: Self::Mask) -> bool;
+    /// The flags as bits (lane `l`: bit `l`).
+    fn bits(m: Self::Mask) -> u32;
     /// Flag `l`.
     #[cfg(test)]
     fn get(m: Self::Mask, l: usize) -> bool;
     /// Flag `l` set to `flag`.
     fn set(m: &mut Self::Mask, l: usize, flag: bool);
+    /// The stick rule's velocity (`laws::stops_sliding`, then `+0` on the stopped lanes) of
+    /// lanes whose velocity was `v`, at rest where `rest` is set, and would be `raw`: `raw` at
+    /// rest; sliding backward (`v < 0`), `+0` where `raw >= 0`; forward, `+0` where `!(raw > 0)`.
+    #[inline(always)]
+    fn stick(v: Self, rest: Self::Mask, raw: Self) -> Self {
+        let zero = Self::splat(raw.ctx(), 0.0);
+        let forward = Self::keep(raw.gt(zero), raw);
+        let backward = Self::clear(raw.ge(zero), raw);
+        Self::select(rest, raw, Self::select(v.lt(zero), backward, forward))
+    }
+    /// The friction table (`laws::friction`) of lanes of velocity `v`, at rest where `rest`,
+    /// under force `f`: the acceleration, the lanes held by static friction, and the lanes that
+    /// break away from rest (the only ones that can start a movement).
+    #[inline(always)]
+    fn friction(band: &Band<Self>, v: Self, rest: Self::Mask, f: Self) -> Held<Self> {
+        let zero = Self::splat(v.ctx(), 0.0);
+        let m = laws::Motion {
+            forward: v.gt(zero),
+            backward: v.lt(zero),
+            rest,
+        };
+        let fr = laws::friction(band, &m, f);
+        let sliding = fr.sliding();
+        Held {
+            a: fr.a,
+            held: !sliding,
+            breaking: rest & sliding,
+        }
+    }
+    /// [`drive::turn`](crate::laws::drive::turn) of one phasor, its operations in the
+    /// register's instructions.
+    #[inline(always)]
+    fn turn(_: Self::Ctx, p: Phasor<f64>, r: Turn<f64>) -> Phasor<f64> {
+        crate::laws::drive::turn(p, r)
+    }
+}
+
+/// What the friction table says of a register's lanes ([`Register::friction`]).
+#[derive(Clone, Copy)]
+pub(crate) struct Held<Z: Lane> {
+    /// `ẍ`.
+    pub a: Z,
+    /// Held by static friction (at rest and within the band).
+    pub held: Z::Mask,
+    /// At rest and not held.
+    pub breaking: Z::Mask,
 }
 
 /// `WR` lanes in `R` registers.
@@ -198,6 +246,16 @@ impl<Z: Register, const R: usize> Lane for Pair<Z, R> {
     fn select(m: Flags<Z, R>, t: Self, f: Self) -> Self {
         Pair(each!(t.0, |r| Z::select(m.0[r], t.0[r], f.0[r])))
     }
+    // The register's own `keep` and `clear` (one `and`/`andnot` on AVX2), not the default's
+    // select against zero, which LLVM rebuilds the mask for.
+    #[inline(always)]
+    fn keep(m: Flags<Z, R>, t: Self) -> Self {
+        Pair(each!(t.0, |r| Z::keep(m.0[r], t.0[r])))
+    }
+    #[inline(always)]
+    fn clear(m: Flags<Z, R>, f: Self) -> Self {
+        Pair(each!(f.0, |r| Z::clear(m.0[r], f.0[r])))
+    }
     #[inline(always)]
     fn and_gt(self, m: Flags<Z, R>, o: Self) -> Flags<Z, R> {
         Flags(each!(m.0, |r| self.0[r].and_gt(m.0[r], o.0[r])))
@@ -240,6 +298,24 @@ impl<Z: Register, const R: usize> Flags<Z, R> {
         }
         Flags(out)
     }
+    /// The flags as bits (lane `i`: bit `i`).
+    #[inline(always)]
+    fn bits(self) -> u32 {
+        let mut bits = 0;
+        for r in 0..R {
+            bits |= Z::bits(self.0[r]) << (Z::W * r);
+        }
+        bits
+    }
+    /// Whether every flag is set.
+    #[inline(always)]
+    fn all(self) -> bool {
+        let mut all = self.0[0];
+        for r in 1..R {
+            all = all & self.0[r];
+        }
+        !Z::any(!all)
+    }
     #[inline(always)]
     fn any(self) -> bool {
         let mut any = self.0[0];
@@ -256,7 +332,18 @@ impl<Z: Register, const R: usize> Pair<Z, R> {
     fn none(self) -> [Z::Mask; R] {
         [Z::flag(self.ctx(), false); R]
     }
-    /// Lanes that are infinite or NaN.
+    /// The registers added: infinite or NaN in a lane if any register is there (or, rarely, if
+    /// finite lanes overflow), a test of finiteness that may give false alarms but misses none.
+    #[inline(always)]
+    fn sum_registers(self) -> Z {
+        let mut sum = self.0[0];
+        for r in 1..R {
+            sum = sum + self.0[r];
+        }
+        sum
+    }
+    /// Lanes that are infinite or NaN (the lane types' test).
+    #[cfg(test)]
     #[inline(always)]
     fn non_finite(self) -> Flags<Z, R> {
         Flags(each!(self.none(), |r| self.0[r].non_finite()))
@@ -364,6 +451,12 @@ impl Register for Z8 {
     #[inline(always)]
     fn any(m: K8) -> bool {
         <Z8 as crate::simd::Eight>::any(m)
+    }
+    #[inline(always)]
+    fn bits(m: K8) -> u32 {
+        (0..8).fold(0, |b, l| {
+            b | u32::from(<Z8 as crate::simd::Eight>::get(m, l)) << l
+        })
     }
     #[cfg(test)]
     fn get(m: K8, l: usize) -> bool {
@@ -484,6 +577,24 @@ impl Register for Y4 {
     fn any(m: Y4M) -> bool {
         m.bits() != 0
     }
+    #[inline(always)]
+    fn bits(m: Y4M) -> u32 {
+        m.bits()
+    }
+    // (`Y4::stick`, `Y4::turn`: the same operations in fewer instructions.)
+    #[inline(always)]
+    fn stick(v: Y4, rest: Y4M, raw: Y4) -> Y4 {
+        Y4::stick(v, rest, raw)
+    }
+    #[inline(always)]
+    fn turn(s: V3, p: Phasor<f64>, r: Turn<f64>) -> Phasor<f64> {
+        Y4::turn(s, p, r)
+    }
+    #[inline(always)]
+    fn friction(band: &Band<Y4>, v: Y4, rest: Y4M, f: Y4) -> Held<Y4> {
+        let (a, held, breaking) = Y4::friction(band, v, rest, f);
+        Held { a, held, breaking }
+    }
     #[cfg(test)]
     fn get(m: Y4M, l: usize) -> bool {
         m.bits() >> l & 1 == 1
@@ -494,12 +605,12 @@ impl Register for Y4 {
     }
 }
 
-/// A body's rows in lanes.
+/// A body's rows in lanes (but the movement counts, which the loop keeps in memory: they
+/// change on few steps, and three more registers live across the loop spilled the others).
 #[derive(Clone, Copy)]
 struct Body<Z, const R: usize> {
     x: Pair<Z, R>,
     v: Pair<Z, R>,
-    movements: Pair<Z, R>,
     friction: Pair<Z, R>,
     viscous: Pair<Z, R>,
     muscle: Pair<Z, R>,
@@ -526,13 +637,16 @@ struct Broadcast<Z: Register, const R: usize> {
     stick: bool,
     /// `ring-passive-link`: the segments with a muscle (every lane but the link's).
     muscled: Option<Flags<Z, R>>,
-    /// `rigid`: the pair's lanes (0 and `N - 1`) and the head's lane.
+    /// `rigid`: the pair's lanes (0 and `N - 1`) and the tail's lane in the last register.
     pair: Option<(Flags<Z, R>, usize)>,
 }
 
 /// What one step gives.
-struct Stepped<Z, const R: usize> {
+struct Stepped<Z: Register, const R: usize> {
     body: Body<Z, R>,
+    /// The lanes that start a movement, if `any_started`.
+    started: Flags<Z, R>,
+    any_started: bool,
     at_rest: bool,
     /// The new state has a non-finite entry.
     suspect: bool,
@@ -689,6 +803,16 @@ impl Compact {
         tally: &mut Tally,
         clock: &mut Clock,
     ) -> Ended {
+        let w = match self.cpu {
+            Cpu::Avx512(_) => Z8::W,
+            Cpu::Avx2(_) => Y4::W,
+        };
+        let drives = match self.drives.len() {
+            0 => drives::NONE,
+            // (Else the clock's loop, which keeps the ledger lane by lane.)
+            1 if one_drive_folds(self.driven, w, &rows.ledger.drive) => drives::ONE,
+            _ => drives::MANY,
+        };
         let job = Job {
             compact: self,
             k,
@@ -699,11 +823,6 @@ impl Compact {
             stop_at_rest,
             tally,
             clock,
-        };
-        let drives = match self.drives.len() {
-            0 => drives::NONE,
-            1 => drives::ONE,
-            _ => drives::MANY,
         };
         macro_rules! registers {
             ($token:expr, $z:ty, $w:expr) => {{
@@ -758,11 +877,14 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
     let mut body = Body {
         x: load(&rows.x),
         v: load(&rows.v),
-        movements: load(&rows.movements),
         friction: load(&rows.ledger.friction),
         viscous: load(&rows.ledger.viscous),
         muscle: load(&rows.ledger.muscle),
-        drive: load(&rows.ledger.drive),
+        drive: if DRIVES == drives::ONE {
+            load(&fold_driven(compact.driven, Z::W, &rows.ledger.drive)[..n])
+        } else {
+            load(&rows.ledger.drive)
+        },
     };
     let nodes = Nodes {
         driven: Flags::<Z, R>::from_bits(s, compact.driven),
@@ -794,9 +916,11 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
         muscled: compact
             .passive_link
             .then(|| !Flags::from_bits(s, 1 << (n - 1))),
-        pair: compact
-            .rigid
-            .then(|| (Flags::from_bits(s, 1 | 1 << (n - 1)), n - 1)),
+        pair: compact.rigid.then(|| {
+            // The tail is in the last register (`R = ⌈N / W⌉`).
+            assert_eq!((n - 1) / Z::W, R - 1, "the tail outside the last register");
+            (Flags::from_bits(s, 1 | 1 << (n - 1)), (n - 1) % Z::W)
+        }),
     };
     let (next, prev) = (
         Z::stencil::<R, true>(&compact.next, n),
@@ -815,6 +939,9 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             *rest_since = Some(time(steps));
         }
     };
+    // The movement counts, in memory (`Body`'s docs), `+ 1` on a start as the kernel counts.
+    let mut movements = [0.0; MAX_NODES];
+    movements[..n].copy_from_slice(&rows.movements);
     let ended = loop {
         if step_count >= target {
             // The rest test of the state reached: a sliding node settles it; else a pass
@@ -826,7 +953,6 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
                     &c,
                     &next,
                     &prev,
-                    &nodes,
                     drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock),
                     &body,
                 )
@@ -839,7 +965,7 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             };
         }
         let drive = drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock);
-        let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, &prev, &nodes, drive, &body);
+        let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, &prev, drive, &body);
         note(&mut rest_since, step_count, stepped.at_rest);
         if stop_at_rest && stepped.at_rest {
             break Ended::AtRest;
@@ -853,10 +979,16 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             }
         }
         body = stepped.body;
+        if stepped.any_started {
+            count_starts(&mut movements, stepped.started.bits());
+        }
         step_count += 1;
         match DRIVES {
             drives::NONE => {}
-            drives::ONE => one.step(),
+            drives::ONE => one.step_by(
+                #[inline(always)]
+                |p, r| Z::turn(s, p, r),
+            ),
             _ => clock.step(),
         }
     };
@@ -868,12 +1000,64 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
     tally.rest_since = rest_since;
     body.x.store(&mut rows.x);
     body.v.store(&mut rows.v);
-    body.movements.store(&mut rows.movements);
+    rows.movements.copy_from_slice(&movements[..n]);
     body.friction.store(&mut rows.ledger.friction);
     body.viscous.store(&mut rows.ledger.viscous);
     body.muscle.store(&mut rows.ledger.muscle);
-    body.drive.store(&mut rows.ledger.drive);
+    if DRIVES == drives::ONE {
+        let folded = body.drive.lanes();
+        for (i, d) in rows.ledger.drive.iter_mut().enumerate() {
+            if compact.driven >> i & 1 == 1 {
+                *d = folded[i % Z::W];
+            }
+        }
+    } else {
+        body.drive.store(&mut rows.ledger.drive);
+    }
     ended
+}
+
+/// The drive ledger of a body of one drive as the loop keeps it: the driven nodes' (bits of
+/// `driven`) in the lanes of one register of `w` lanes, node `i` in lane `i % w`, which no other
+/// driven node shares ([`one_drive_folds`]); `+0` elsewhere. Three registers of which all but a
+/// lane or two stay `+0` become one.
+fn fold_driven(driven: u32, w: usize, ledger: &[f64]) -> [f64; MAX_NODES] {
+    let mut folded = [0.0; MAX_NODES];
+    for (i, &d) in ledger.iter().enumerate() {
+        if driven >> i & 1 == 1 {
+            folded[i % w] = d;
+        }
+    }
+    folded
+}
+
+/// Whether the loop of one drive can keep its ledger folded ([`fold_driven`]): no two driven
+/// nodes in the same lane of their registers, and no driven node's entry `-0` (a `±0` term
+/// added to it would make it `+0`, where the kernel's `-0 + -0` keeps it; it starts `+0` and a
+/// sum is `-0` only when both terms are, so this never happens in a run from a `State`).
+fn one_drive_folds(driven: u32, w: usize, ledger: &[f64]) -> bool {
+    let mut lanes = 0u32;
+    for (i, &d) in ledger.iter().enumerate() {
+        if driven >> i & 1 == 1 {
+            if lanes >> (i % w) & 1 == 1 || (d == 0.0 && d.is_sign_negative()) {
+                return false;
+            }
+            lanes |= 1 << (i % w);
+        }
+    }
+    true
+}
+
+/// One more movement on each node whose bit `started` has: out of the loop's code, since starts
+/// are rare.
+#[cold]
+#[inline(never)]
+fn count_starts(movements: &mut [f64; MAX_NODES], started: u32) {
+    for (i, m) in movements.iter_mut().enumerate() {
+        if started >> i & 1 == 1 {
+            *m += 1.0;
+        }
+    }
 }
 
 /// The friction band on every lane: `band`, but on the pinned lanes (bits of `pinned`) static
@@ -899,7 +1083,9 @@ fn pinned_band<Z: Register, const R: usize>(
     }
 }
 
-/// The drive force on every lane at the step of `one` (one drive) or of `clock` (more). A
+/// The drive force on every lane at the step of `one` (one drive) or of `clock` (more), and
+/// `-0` on the undriven lanes, so that the step adds it to every lane's force without a select
+/// (`F + -0` is `F`, a `-0` force included; a select kept the driven lanes' masks live). A
 /// function, not a closure, so that it is compiled inside the vectorised function.
 #[inline(always)]
 fn drive_at<Z: Register, const R: usize, const DRIVES: u8>(
@@ -909,12 +1095,12 @@ fn drive_at<Z: Register, const R: usize, const DRIVES: u8>(
     one: &One,
     clock: &Clock,
 ) -> Pair<Z, R> {
-    let zero = Pair::<Z, R>::splat(s, 0.0);
+    let neg_zero = Pair::<Z, R>::splat(s, -0.0);
     match DRIVES {
-        drives::NONE => zero,
+        drives::NONE => neg_zero,
         // The kernel's sum of one drive, from +0 (`+0 + -0` is `+0`), on the driven lanes.
-        drives::ONE => Pair::select(nodes.driven, Pair::splat(s, 0.0 + one.phasor.cos), zero),
-        _ => drive_forces(s, lanes, clock),
+        drives::ONE => Pair::select(nodes.driven, Pair::splat(s, 0.0 + one.phasor.cos), neg_zero),
+        _ => Pair::select(nodes.driven, drive_forces(s, lanes, clock), neg_zero),
     }
 }
 
@@ -935,14 +1121,13 @@ fn drive_forces<Z: Register, const R: usize>(
 }
 
 /// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being
-/// `crate::laws`'s on `R` registers. Unless `DRIVES` is `NONE`, `nodes` says which lanes are pinned and
-/// driven, and `drive` is the drive force on each lane.
+/// `crate::laws`'s on `R` registers. `drive` is the drive force on each lane (`-0` on the
+/// undriven ones, [`drive_at`]).
 #[inline(always)]
 fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
     c: &Broadcast<Z, R>,
     next: &Z::Stencil<R, true>,
     prev: &Z::Stencil<R, false>,
-    nodes: &Nodes<Z, R>,
     drive: Pair<Z, R>,
     body: &Body<Z, R>,
 ) -> Stepped<Z, R> {
@@ -966,42 +1151,53 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let mut f = tension - tension.permute(prev);
     if DRIVES != drives::NONE {
-        // Only driven nodes get the sum (`+ 0` would turn a -0 into +0).
-        f = Pair::select(nodes.driven, f + drive, f);
+        // Only driven nodes get the sum: the others add `-0`, which leaves any force as it is
+        // (`+ 0` would turn a -0 into +0).
+        f = f + drive;
     }
-    if let Some((lanes, last)) = c.pair {
-        // The rigid pair: both ends see the mean of their forces.
-        f = Pair::select(lanes, c.half * (f.broadcast(0) + f.broadcast(last)), f);
+    if let Some((lanes, tail)) = c.pair {
+        // The rigid pair: both ends see the mean of their forces. The tail is read from the
+        // last register, named at compile time: a register picked by a run-time index is read
+        // from memory, which keeps every register of `f` there.
+        let tail = Pair([Z::broadcast(&[f.0[R - 1]], tail); R]);
+        f = Pair::select(lanes, c.half * (f.broadcast(0) + tail), f);
     }
-    let m = laws::motion(v);
+    let rest = v.eq(zero);
     // (Pinned lanes: held, `ẍ = +0`, by their infinite band.)
-    let fr = laws::friction(&c.band, &m, f);
-    let at_rest = !fr.sliding().any();
-    let raw = v + c.h * fr.a;
+    let (mut a, mut held, mut breaking) = (zero, rest, rest);
+    for r in 0..R {
+        let band = Band {
+            forward_static: c.band.forward_static.0[r],
+            neg_backward_static: c.band.neg_backward_static.0[r],
+            neg_forward_kinetic: c.band.neg_forward_kinetic.0[r],
+            backward_kinetic: c.band.backward_kinetic.0[r],
+        };
+        let t = Z::friction(&band, v.0[r], rest.0[r], f.0[r]);
+        (a.0[r], held.0[r], breaking.0[r]) = (t.a, t.held, t.breaking);
+    }
+    // At rest: every lane held (padding lanes are: no velocity, no force).
+    let at_rest = held.all();
+    let raw = v + c.h * a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
-        Pair::select(laws::stops_sliding(&m, raw), zero, raw)
+        Pair(each!(raw.0, |r| Z::stick(v.0[r], rest.0[r], raw.0[r])))
     } else {
         raw
     };
     let x_new = x + c.h * if EULER { v } else { v_new };
-    // As the kernel's probe: semi-implicit Euler's x' is finite only if ẋ' is.
+    // As the kernel's probe: semi-implicit Euler's x' is finite only if ẋ' is. On the sum of
+    // the registers (one test, not one per register): a false alarm (an overflow of finite
+    // lanes) only sends the step to the exact test, `first_non_finite`.
     let suspect = if EULER {
-        (x_new.non_finite() | v_new.non_finite()).any()
+        Z::any((x_new.sum_registers() + v_new.sum_registers()).non_finite())
     } else {
-        x_new.non_finite().any()
+        Z::any(x_new.sum_registers().non_finite())
     };
-    // Starts are rare: the counts are touched only on a step that has one.
-    let started = laws::starts(&m, v_new);
-    let movements = if started.any() {
-        Pair::select(
-            started,
-            body.movements + Pair::splat(c.s, 1.0),
-            body.movements,
-        )
-    } else {
-        body.movements
-    };
+    // Starts are rare: the counts (in memory) are touched only on a step that has one.
+    // (`laws::starts`. Only a lane breaking away can start: a held one's `ẋ'` is `+0`; so the
+    // starts are looked for only on a step that has such a lane.)
+    let started = v_new.and_ne(rest, zero);
+    let any_started = breaking.any() && started.any();
     // Every power with the step's `ẋ + ẋ'`; friction's impulse `ẋ' - ẋ - hF` (`advance_node`).
     let sum = v + v_new;
     let friction = body.friction - ((v_new - v) - c.h * f) * sum;
@@ -1013,23 +1209,33 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     } else {
         body.muscle
     };
-    // An undriven lane adds `+0 · sum = ±0` to its `+0`: it stays `+0`, as the kernel leaves
+    // An undriven lane adds `-0 · sum = ±0` to its `+0`: it stays `+0`, as the kernel leaves
     // it (a sum that is not finite is never taken: the step is a divergence).
-    let drive = if DRIVES == drives::NONE {
-        body.drive
-    } else {
-        body.drive + drive * sum
+    let drive = match DRIVES {
+        drives::NONE => body.drive,
+        // One drive: every register's terms into register 0 ([`fold_driven`]), lane `l`'s in
+        // register order; one term is the driven node's, the others are `±0`, which leave
+        // the sum as it is (it is never `-0`: `fold_driven`).
+        drives::ONE => {
+            let mut folded = body.drive;
+            for r in 0..R {
+                folded.0[0] = folded.0[0] + drive.0[r] * sum.0[r];
+            }
+            folded
+        }
+        _ => body.drive + drive * sum,
     };
     Stepped {
         body: Body {
             x: x_new,
             v: v_new,
-            movements,
             friction,
             viscous,
             muscle,
             drive,
         },
+        any_started,
+        started,
         at_rest,
         suspect,
     }

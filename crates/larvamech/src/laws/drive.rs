@@ -253,13 +253,16 @@ impl One {
         phasor: Phasor { cos: 0.0, sin: 0.0 },
     };
 
-    /// One step on ([`Clock::step`]).
+    /// One step on ([`Clock::step`]), with `turn` doing [`turn`]'s operations (a vectorised
+    /// loop's own instructions for them).
     #[inline(always)]
-    pub fn step(&mut self) {
+    pub fn step_by(&mut self, turn: impl FnOnce(Phasor<f64>, Turn<f64>) -> Phasor<f64>) {
         let n = self.n;
-        self.phasor = self
-            .phasor
-            .next(&self.wave, &self.turn, self.origin, self.h, n);
+        self.phasor = if (n + 1).is_multiple_of(ANCHOR_EVERY) {
+            Phasor::at_step(&self.wave, self.origin, self.h, (n + 1) as f64)
+        } else {
+            turn(self.phasor, self.turn)
+        };
         self.n = n + 1;
     }
 }

@@ -8,10 +8,13 @@
 //! operation of the other lane types (no fused multiply–add), so results stay bit-identical.
 
 use super::{Eight, Lane};
+use crate::laws::Band;
+use crate::laws::drive::{Phasor, Turn};
 use pulp::cast;
 use pulp::x86::V3;
 use std::arch::x86_64::{
-    __m256d, __m256i, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _CMP_UNORD_Q,
+    __m128d, __m256d, __m256i, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ,
+    _CMP_UNORD_Q,
 };
 use std::ops::{Add, BitAnd, BitOr, BitXor, Mul, Neg, Not, Sub};
 
@@ -321,6 +324,49 @@ impl Y4 {
     pub(crate) fn index(lanes: [usize; 4]) -> __m256i {
         let halves: [u32; 8] = std::array::from_fn(|i| (2 * lanes[i / 2] + i % 2) as u32);
         cast(halves)
+    }
+    /// The stick rule's velocity (`Register::stick` in `integrators/compact.rs`) in two
+    /// instructions for its two cases: `vmaxpd(raw, +0)` is `raw > 0 ? raw : +0` (a NaN or a
+    /// zero gives `+0`), forward's rule; `vminpd(+0, raw)` is `0 < raw ? +0 : raw`, backward's
+    /// (`raw >= 0` stops) but on a `raw` of `-0`, which a lane with `v < 0` never has (`v + h·a`
+    /// is `-0` only when both terms are). The case is the sign of `v`, which `vblendvpd` reads:
+    /// no mask of the motion but `rest` is kept live to here.
+    #[inline(always)]
+    pub(crate) fn stick(v: Y4, rest: Y4M, raw: Y4) -> Y4 {
+        let a = raw.s.avx;
+        let zero = a._mm256_setzero_pd();
+        let forward = a._mm256_max_pd(raw.v, zero);
+        let backward = a._mm256_min_pd(zero, raw.v);
+        let moving = a._mm256_blendv_pd(forward, backward, v.v);
+        raw.with(a._mm256_blendv_pd(moving, raw.v, rest.v))
+    }
+    /// The friction table (`Register::friction` in `integrators/compact.rs`) with the motion
+    /// read from signs: a lane slides the way its velocity points, or, at rest, the way its
+    /// force does when outside the band (`f > γ_fb γ ≥ 0`, `f < -γ ≤ 0`; else it is held, a NaN
+    /// force too), so one `vblendvpd` on that sign picks the kinetic term, and no mask of the
+    /// velocity's direction is made. Returns `ẍ`, the held lanes and the lanes breaking away.
+    #[inline(always)]
+    pub(crate) fn friction(band: &Band<Y4>, v: Y4, rest: Y4M, f: Y4) -> (Y4, Y4M, Y4M) {
+        let a = f.s.avx;
+        let out = f.gt(band.forward_static) | f.lt(band.neg_backward_static);
+        let held = a._mm256_andnot_pd(out.v, rest.v);
+        let breaking = rest & out;
+        let way = a._mm256_blendv_pd(v.v, f.v, rest.v);
+        let kinetic = a._mm256_blendv_pd(band.neg_forward_kinetic.v, band.backward_kinetic.v, way);
+        let acc = a._mm256_andnot_pd(held, a._mm256_add_pd(f.v, kinetic));
+        let held = Y4M { s: f.s, v: held };
+        (f.with(acc), held, breaking)
+    }
+    /// `drive::turn` of one phasor: `[c, s]·cos ωh` and `[s, c]·sin ωh`, then `vaddsubpd`
+    /// (`c cos ωh - s sin ωh`, `s cos ωh + c sin ωh`, each rounded once, as there).
+    #[inline(always)]
+    pub(crate) fn turn(s: V3, p: Phasor<f64>, r: Turn<f64>) -> Phasor<f64> {
+        let cs: __m128d = cast([p.cos, p.sin]);
+        let sc = s.avx._mm_permute_pd::<1>(cs);
+        let a = s.sse2._mm_mul_pd(cs, s.sse2._mm_set1_pd(r.cos));
+        let b = s.sse2._mm_mul_pd(sc, s.sse2._mm_set1_pd(r.sin));
+        let [cos, sin]: [f64; 2] = cast(s.sse3._mm_addsub_pd(a, b));
+        Phasor { cos, sin }
     }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
