@@ -1048,15 +1048,17 @@ fn one_drive_folds(driven: u32, w: usize, ledger: &[f64]) -> bool {
     true
 }
 
-/// One more movement on each node whose bit `started` has: out of the loop's code, since starts
-/// are rare.
-#[cold]
-#[inline(never)]
-fn count_starts(movements: &mut [f64; MAX_NODES], started: u32) {
-    for (i, m) in movements.iter_mut().enumerate() {
-        if started >> i & 1 == 1 {
+/// One more movement on each node whose bit `started` has (a scalar `+ 1` in memory per set bit).
+/// Inlined, not a call: a call inside the loop clobbers every vector register, and LLVM then
+/// kept the state's registers on the stack across the loop's back edge, which put a
+/// store-to-load forwarding on the loop-carried chain of `x` and `ẋ` of every step.
+#[inline(always)]
+fn count_starts(movements: &mut [f64; MAX_NODES], mut started: u32) {
+    while started != 0 {
+        if let Some(m) = movements.get_mut(started.trailing_zeros() as usize) {
             *m += 1.0;
         }
+        started &= started - 1;
     }
 }
 
