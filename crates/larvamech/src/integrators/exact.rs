@@ -517,10 +517,7 @@ impl Exact {
     fn series(&mut self, h: f64, limit: usize) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = self.v3 {
-            return v3.vectorize(
-                #[inline(always)]
-                || self.series_in(h, limit),
-            );
+            return v3.vectorize(Series(self, h, limit));
         }
         self.series_in(h, limit)
     }
@@ -569,6 +566,9 @@ impl Exact {
         let mut previous = f64::INFINITY;
         let (mut tail_v, mut tail_f) = (0.0, 0.0);
         let (moving_of, kinetic_of) = (&moving[..n], &kinetic[..n]);
+        // The whole term in one call ([`quads::term`]) where its conditions hold.
+        #[cfg(target_arch = "x86_64")]
+        let fused = n >= 5 && pair.is_none() && self.drives.is_empty();
         while k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
@@ -576,8 +576,43 @@ impl Exact {
             let fp = &fd[(k - 1) * n..k * n];
             let factor = h / k as f64;
             let c = prev[2 * n];
-            let (nx, nv) = next[..2 * n].split_at_mut(n);
             let pv = &prev[n..2 * n];
+            // A body without drives or rigid pair (most): the whole term in one call.
+            #[cfg(target_arch = "x86_64")]
+            if let Some(s) = self.v3
+                && fused
+            {
+                next[2 * n] = 0.0 * factor;
+                let saturation = self.limit * next[2 * n];
+                let (neg_beta, two_zeta) = (-self.beta, self.two_zeta);
+                let (nx, rest) = next.split_at_mut(n);
+                let inner = n - 1;
+                let ring = self.segments == n;
+                let muscle = if ring {
+                    self.muscle[inner]
+                } else {
+                    MuscleMode::Off
+                };
+                let (size_x, speed, force) = quads::term(
+                    s,
+                    (pv, fp, kinetic_of, moving_of),
+                    (&linear, &saturated),
+                    (c, factor, neg_beta, two_zeta, saturation),
+                    (nx, &mut rest[..n], &mut tensions, &mut fr[..n]),
+                    ring.then_some(muscle),
+                );
+                let size = larger(size_x, speed);
+                tail_v += speed;
+                tail_f += force;
+                k += 1;
+                if size + previous <= TRUNCATION * scale {
+                    converged = true;
+                    break;
+                }
+                previous = size;
+                continue;
+            }
+            let (nx, nv) = next[..2 * n].split_at_mut(n);
             #[cfg(target_arch = "x86_64")]
             let done = match self.v3 {
                 Some(s) if n >= 4 => {
@@ -1304,6 +1339,21 @@ impl Exact {
     }
 }
 
+/// [`Exact::series_in`] under `V3::vectorize` (a function object, whose call is inlined there,
+/// as [`quads::Horner`]).
+#[cfg(target_arch = "x86_64")]
+struct Series<'a>(&'a mut Exact, f64, usize);
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Series<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        let Series(exact, h, limit) = self;
+        exact.series_in(h, limit)
+    }
+}
+
 /// The largest magnitude in `xs` (NaNs are skipped: a diverging state is caught at the end of
 /// its span). A plain compare, not `f64::max`, whose NaN rule costs a blend per element; four
 /// running maxima, one per lane, then the rest: the largest of a set is the same number in any
@@ -1437,6 +1487,123 @@ mod quads {
                 store(nv, at, a._mm256_and_pd(v, m));
             },
         );
+    }
+
+    /// One whole Taylor term of `Exact::series_in` for a body without drives or rigid pair
+    /// (`n ≥ 5` nodes, segments `0 … n-2` joining neighbours and, on a ring, the link): the
+    /// term's positions and velocities from the last term's velocities and forces (as
+    /// [`terms`]), their largest magnitudes, the tensions (as [`tensions`], the link's from
+    /// `link` on the new positions and velocities), the forces (as [`forces`]) and their
+    /// largest magnitude, in three loops over the nodes and segments with every slice cut to
+    /// its length once (no bounds check left in the loops). Each value is computed by the same
+    /// operations in the same order as in those passes, so the bits are theirs.
+    ///
+    /// Returns `(max |x|, max |ẋ|, max |F|)` of the new term.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    pub(super) fn term(
+        s: V3,
+        (pv, fp, kinetic, moving): (&[f64], &[f64], &[f64], &[u64]),
+        (linear, saturated): (&[u64], &[u64]),
+        (c, factor, neg_beta, two_zeta, saturation): (f64, f64, f64, f64, f64),
+        (nx, nv, tensions, f): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+        link: Option<super::MuscleMode>,
+    ) -> (f64, f64, f64) {
+        let a = s.avx;
+        let n = nx.len();
+        let inner = n - 1;
+        let (pv, fp, kinetic, moving) = (&pv[..n], &fp[..n], &kinetic[..n], &moving[..n]);
+        let nv = &mut nv[..n];
+        let (linear, saturated) = (&linear[..inner], &saturated[..inner]);
+        let tensions = &mut tensions[..n + 1];
+        let f = &mut f[..n];
+        let magnitude = a._mm256_set1_pd(f64::from_bits(!(1u64 << 63)));
+        // `z > m` is false for a NaN, which is skipped (as `max_abs`).
+        macro_rules! keep {
+            ($m:expr, $z:expr) => {{
+                let z = a._mm256_and_pd($z, magnitude);
+                a._mm256_blendv_pd($m, z, a._mm256_cmp_pd::<_CMP_GT_OQ>(z, $m))
+            }};
+        }
+        macro_rules! reduce {
+            ($m:expr) => {{
+                let [a0, a1, a2, a3]: [f64; 4] = cast($m);
+                super::larger(super::larger(a0, a1), super::larger(a2, a3))
+            }};
+        }
+        let zero = a._mm256_set1_pd(0.0);
+
+        // Positions and velocities (as `terms`), and their largest magnitudes.
+        let (cv, factor) = (a._mm256_set1_pd(c), a._mm256_set1_pd(factor));
+        let (mut mx, mut mv) = (zero, zero);
+        each_start(
+            n,
+            #[inline(always)]
+            |at| {
+                let m = mask(moving, at);
+                let x = a._mm256_mul_pd(load(pv, at), factor);
+                let g = a._mm256_mul_pd(load(kinetic, at), cv);
+                let v = a._mm256_mul_pd(a._mm256_add_pd(load(fp, at), g), factor);
+                let (x, v) = (a._mm256_and_pd(x, m), a._mm256_and_pd(v, m));
+                store(nx, at, x);
+                store(nv, at, v);
+                mx = keep!(mx, x);
+                mv = keep!(mv, v);
+            },
+        );
+        let (x, v) = (&*nx, &*nv);
+
+        // Tensions (as `tensions`, the link as `Exact::force_of`).
+        let link = match link {
+            Some(mode) => super::segment_tension(
+                mode,
+                x[0] - x[inner],
+                v[0] - v[inner],
+                neg_beta,
+                two_zeta,
+                saturation,
+            ),
+            None => 0.0,
+        };
+        tensions[0] = link;
+        tensions[n] = link;
+        {
+            let (neg_beta, two_zeta) = (a._mm256_set1_pd(neg_beta), a._mm256_set1_pd(two_zeta));
+            let saturation = a._mm256_set1_pd(saturation);
+            let out = &mut tensions[1..n];
+            each_start(
+                inner,
+                #[inline(always)]
+                |at| {
+                    let strain = a._mm256_sub_pd(load(x, at + 1), load(x, at));
+                    let rate = a._mm256_sub_pd(load(v, at + 1), load(v, at));
+                    let u = a._mm256_or_pd(
+                        a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at)),
+                        a._mm256_and_pd(saturation, mask(saturated, at)),
+                    );
+                    let tension = a
+                        ._mm256_add_pd(a._mm256_add_pd(strain, a._mm256_mul_pd(two_zeta, rate)), u);
+                    store(out, at, tension);
+                },
+            );
+        }
+
+        // Forces (as `forces`) and their largest magnitude.
+        let tensions = &*tensions;
+        let mut mf = zero;
+        each_start(
+            n,
+            #[inline(always)]
+            |at| {
+                let force = a._mm256_add_pd(
+                    a._mm256_sub_pd(zero, load(tensions, at)),
+                    load(tensions, at + 1),
+                );
+                store(f, at, force);
+                mf = keep!(mf, force);
+            },
+        );
+        (reduce!(mx), reduce!(mv), reduce!(mf))
     }
 
     /// `Exact::evaluate_at`'s Horner sums, `z = Σ_k w_k s^k` for the rows `w_k` of `.1` (each
