@@ -1567,26 +1567,13 @@ mod quads {
         };
         tensions[0] = link;
         tensions[n] = link;
-        {
-            let (neg_beta, two_zeta) = (a._mm256_set1_pd(neg_beta), a._mm256_set1_pd(two_zeta));
-            let saturation = a._mm256_set1_pd(saturation);
-            let out = &mut tensions[1..n];
-            each_start(
-                inner,
-                #[inline(always)]
-                |at| {
-                    let strain = a._mm256_sub_pd(load(x, at + 1), load(x, at));
-                    let rate = a._mm256_sub_pd(load(v, at + 1), load(v, at));
-                    let u = a._mm256_or_pd(
-                        a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at)),
-                        a._mm256_and_pd(saturation, mask(saturated, at)),
-                    );
-                    let tension = a
-                        ._mm256_add_pd(a._mm256_add_pd(strain, a._mm256_mul_pd(two_zeta, rate)), u);
-                    store(out, at, tension);
-                },
-            );
-        }
+        self::tensions(
+            s,
+            (x, v),
+            (linear, saturated),
+            (neg_beta, two_zeta, saturation),
+            &mut tensions[1..n],
+        );
 
         // Forces (as `forces`) and their largest magnitude.
         let tensions = &*tensions;
