@@ -17,6 +17,14 @@
 //! them, and a body of one drive (the resonance experiments') one that keeps its phasor in
 //! registers ([`One`]) instead of walking the clock's vectors at every step.
 //!
+//! The loop carries only the state (`x`, `ẋ`) from step to step. Each step's ledger terms go
+//! to a small buffer and are added to the ledgers once a block of [`TERMS`] steps, in step
+//! order, so the sums are the kernel's to the bit; a block also ends where a drive's phasor is
+//! next re-anchored, so that the anchor's libm call is outside the loop of steps. Each step is
+//! two halves ([`forces`], then [`step`]): the rest test comes between them, so the friction
+//! table's masks die before the new state is formed. All three keep fewer values live across
+//! the step, which on AVX2's sixteen registers is what decides how much goes through the stack.
+//!
 //! Node `i` is lane `i % W` of register `i / W` of `R = ⌈N / W⌉` registers (lanes `N..WR` are
 //! padding that stays zero).
 //! The ring's stencil is two lane permutations: `next` (lane `i` gets lane `i + 1`, the head
@@ -125,6 +133,13 @@ pub(crate) trait Register: Lane {
             held: !sliding,
             breaking: rest & sliding,
         }
+    }
+    /// `t` where `m` is set, else `-0`, given `off`: `+0` where `m` is set, `-0` elsewhere
+    /// (the drive force of a register's lanes, [`drive_at`]).
+    #[inline(always)]
+    fn or_neg_zero(m: Self::Mask, t: Self, off: Self) -> Self {
+        let _ = off;
+        Self::select(m, t, Self::splat(t.ctx(), -0.0))
     }
     /// [`drive::turn`](crate::laws::drive::turn) of one phasor, its operations in the
     /// register's instructions.
@@ -581,7 +596,12 @@ impl Register for Y4 {
     fn bits(m: Y4M) -> u32 {
         m.bits()
     }
-    // (`Y4::stick`, `Y4::turn`: the same operations in fewer instructions.)
+    // (`Y4::stick`, `Y4::turn`, `Y4::keep_or`: the same operations in fewer instructions or
+    // fewer registers.)
+    #[inline(always)]
+    fn or_neg_zero(m: Y4M, t: Y4, off: Y4) -> Y4 {
+        Y4::keep_or(m, t, off)
+    }
     #[inline(always)]
     fn stick(v: Y4, rest: Y4M, raw: Y4) -> Y4 {
         Y4::stick(v, rest, raw)
@@ -607,6 +627,8 @@ impl Register for Y4 {
 
 /// A body's rows in lanes (but the movement counts, which the loop keeps in memory: they
 /// change on few steps, and three more registers live across the loop spilled the others).
+/// The loop carries only `x` and `ẋ` from step to step; the ledgers take the steps' terms
+/// ([`Terms`]) a block of steps at a time ([`fold`]).
 #[derive(Clone, Copy)]
 struct Body<Z, const R: usize> {
     x: Pair<Z, R>,
@@ -617,11 +639,60 @@ struct Body<Z, const R: usize> {
     drive: Pair<Z, R>,
 }
 
+/// What one step adds to each ledger: `friction` and `muscle` are subtracted, `viscous` and
+/// `drive` added (`kernel::step`'s operations). One drive's term is one register (lane `l`:
+/// the sum of the registers' products, of which all but the driven node's are `±0`, so the sum
+/// is that product and the ledger gets the kernel's bits, [`fold_driven`]); the fields a loop
+/// does not use are never written.
+#[derive(Clone, Copy)]
+struct Terms<Z, const R: usize> {
+    friction: Pair<Z, R>,
+    viscous: Pair<Z, R>,
+    muscle: Pair<Z, R>,
+    drive: Pair<Z, R>,
+}
+
+/// Steps whose ledger terms wait in the buffer before they are added (a power of two).
+///
+/// The loop writes each step's terms to the buffer and adds them to the ledgers every `TERMS`
+/// steps, in step order (the same sums, to the bit), instead of carrying the ledgers as
+/// accumulators: those were thirteen more loop-carried registers of the sixteen, so the
+/// ledgers, and often `x` and `ẋ`, went through the stack at every step, and since a ledger
+/// was only taken on a step that did not diverge LLVM sank its terms past the step's tests,
+/// which kept the forces, damper forces and old velocities live across them.
+const TERMS: usize = 16;
+
+/// The first `k` terms of `buf` added to `body`'s ledgers, in order.
+#[inline(always)]
+fn fold<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
+    body: &mut Body<Z, R>,
+    buf: &[Terms<Z, R>; TERMS],
+    k: usize,
+) {
+    let (mut friction, mut viscous, mut muscle, mut drive) =
+        (body.friction, body.viscous, body.muscle, body.drive);
+    for t in &buf[..k] {
+        friction = friction - t.friction;
+        viscous = viscous + t.viscous;
+        if MUSCLES == muscles::FEEDBACK {
+            muscle = muscle - t.muscle;
+        }
+        match DRIVES {
+            drives::NONE => {}
+            drives::ONE => drive.0[0] = drive.0[0] + t.drive.0[0],
+            _ => drive = drive + t.drive,
+        }
+    }
+    (body.friction, body.viscous, body.muscle, body.drive) = (friction, viscous, muscle, drive);
+}
+
 /// Which lanes are driven, as masks.
 #[derive(Clone, Copy)]
 struct Nodes<Z: Lane, const R: usize> {
     /// Lanes driven by at least one drive.
     driven: Flags<Z, R>,
+    /// `+0` on the driven lanes, `-0` on the others ([`Register::or_neg_zero`]).
+    off: Pair<Z, R>,
 }
 
 /// The per-lane coefficients, broadcast, and the topology's special lanes.
@@ -643,11 +714,13 @@ struct Broadcast<Z: Register, const R: usize> {
 
 /// What one step gives.
 struct Stepped<Z: Register, const R: usize> {
-    body: Body<Z, R>,
-    /// The lanes that start a movement, if `any_started`.
-    started: Flags<Z, R>,
-    any_started: bool,
-    at_rest: bool,
+    /// The new state.
+    x: Pair<Z, R>,
+    v: Pair<Z, R>,
+    /// What it adds to the ledgers.
+    terms: Terms<Z, R>,
+    /// The lanes that start a movement, as bits (lane `i`: bit `i`).
+    started: u32,
     /// The new state has a non-finite entry.
     suspect: bool,
 }
@@ -886,8 +959,10 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
             load(&rows.ledger.drive)
         },
     };
+    let driven = Flags::<Z, R>::from_bits(s, compact.driven);
     let nodes = Nodes {
-        driven: Flags::<Z, R>::from_bits(s, compact.driven),
+        driven,
+        off: Pair::select(driven, Pair::splat(s, 0.0), Pair::splat(s, -0.0)),
     };
     let drive_lanes: Vec<Flags<Z, R>> = compact
         .drives
@@ -942,54 +1017,114 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
     // The movement counts, in memory (`Body`'s docs), `+ 1` on a start as the kernel counts.
     let mut movements = [0.0; MAX_NODES];
     movements[..n].copy_from_slice(&rows.movements);
+    // The ledger terms of the last `k` steps taken, not yet in the ledgers ([`TERMS`]).
+    let mut buf = [Terms {
+        friction: zero,
+        viscous: zero,
+        muscle: zero,
+        drive: zero,
+    }; TERMS];
+    // Blocks of at most `TERMS` steps, each ending where a drive's anchor is next (its libm
+    // call clobbers every vector register; out of the loop of steps, it does not make LLVM
+    // keep the state on the stack across the steps); then the block's terms into the
+    // ledgers, and the anchor.
     let ended = loop {
-        if step_count >= target {
-            // The rest test of the state reached: a sliding node settles it; else a pass
-            // whose step is thrown away.
-            // (A pinned node's velocity is 0.)
-            let sliding = body.v.ne(zero).any();
-            let at_rest = !sliding
-                && step::<Z, R, EULER, MUSCLES, DRIVES>(
-                    &c,
-                    &next,
-                    &prev,
-                    drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock),
-                    &body,
-                )
-                .at_rest;
-            note(&mut rest_since, step_count, at_rest);
-            break if stop_at_rest && at_rest {
-                Ended::AtRest
-            } else {
-                Ended::Reached
-            };
-        }
-        let drive = drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock);
-        let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, &prev, drive, &body);
-        note(&mut rest_since, step_count, stepped.at_rest);
-        if stop_at_rest && stepped.at_rest {
-            break Ended::AtRest;
-        }
-        if stepped.suspect {
-            let (x, v) = (stepped.body.x.lanes(), stepped.body.v.lanes());
-            // Dated by the state that is not finite, one step on.
-            let t = time(step_count + 1);
-            if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
-                break Ended::Diverged(d);
+        let mut k = 0;
+        let mut anchor = false;
+        let ended = loop {
+            if step_count >= target {
+                // The rest test of the state reached: a sliding node settles it; else a pass
+                // whose step is thrown away.
+                // (A pinned node's velocity is 0.)
+                let sliding = body.v.ne(zero).any();
+                let at_rest = !sliding
+                    && forces::<Z, R, MUSCLES, DRIVES>(
+                        &c,
+                        &next,
+                        &prev,
+                        drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock),
+                        &body,
+                    )
+                    .at_rest;
+                note(&mut rest_since, step_count, at_rest);
+                break Some(if stop_at_rest && at_rest {
+                    Ended::AtRest
+                } else {
+                    Ended::Reached
+                });
             }
+            let drive = drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock);
+            let forces = forces::<Z, R, MUSCLES, DRIVES>(&c, &next, &prev, drive, &body);
+            note(&mut rest_since, step_count, forces.at_rest);
+            if stop_at_rest && forces.at_rest {
+                break Some(Ended::AtRest);
+            }
+            let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, drive, &body, forces);
+            // The step's terms into the buffer now, before the tests (they are the ledgers' only
+            // if the step is taken: `k += 1` below), so that they are computed where the values
+            // they need are, not sunk past the tests.
+            let (slot, t) = (&mut buf[k % TERMS], &stepped.terms);
+            slot.friction = t.friction;
+            slot.viscous = t.viscous;
+            if MUSCLES == muscles::FEEDBACK {
+                slot.muscle = t.muscle;
+            }
+            match DRIVES {
+                drives::NONE => {}
+                drives::ONE => slot.drive.0[0] = t.drive.0[0],
+                _ => slot.drive = t.drive,
+            }
+            if stepped.suspect {
+                let (x, v) = (stepped.x.lanes(), stepped.v.lanes());
+                // Dated by the state that is not finite, one step on.
+                let t = time(step_count + 1);
+                if let Some(d) = first_non_finite(t, &x[..n], &v[..n]) {
+                    break Some(Ended::Diverged(d));
+                }
+            }
+            (body.x, body.v) = (stepped.x, stepped.v);
+            k += 1;
+            if stepped.started != 0 {
+                count_starts(&mut movements, stepped.started);
+            }
+            step_count += 1;
+            match DRIVES {
+                drives::NONE => {}
+                drives::ONE => {
+                    if one.anchor_next() {
+                        anchor = true;
+                        break None;
+                    }
+                    one.turn_by(
+                        #[inline(always)]
+                        |p, r| Z::turn(s, p, r),
+                    );
+                }
+                _ => {
+                    if clock.anchor_next() {
+                        anchor = true;
+                        break None;
+                    }
+                    clock.turn();
+                }
+            }
+            if k == TERMS {
+                break None;
+            }
+        };
+        fold::<Z, R, MUSCLES, DRIVES>(&mut body, &buf, k);
+        if let Some(ended) = ended {
+            break ended;
         }
-        body = stepped.body;
-        if stepped.any_started {
-            count_starts(&mut movements, stepped.started.bits());
-        }
-        step_count += 1;
-        match DRIVES {
-            drives::NONE => {}
-            drives::ONE => one.step_by(
-                #[inline(always)]
-                |p, r| Z::turn(s, p, r),
-            ),
-            _ => clock.step(),
+        if anchor {
+            match DRIVES {
+                drives::NONE => {}
+                drives::ONE => one.step_by(
+                    #[inline(always)]
+                    |p, r| Z::turn(s, p, r),
+                ),
+                _ => clock.step(),
+            }
         }
     };
     if DRIVES == drives::ONE {
@@ -1097,12 +1232,18 @@ fn drive_at<Z: Register, const R: usize, const DRIVES: u8>(
     one: &One,
     clock: &Clock,
 ) -> Pair<Z, R> {
-    let neg_zero = Pair::<Z, R>::splat(s, -0.0);
+    let on = |f: Pair<Z, R>| {
+        Pair(each!(f.0, |r| Z::or_neg_zero(
+            nodes.driven.0[r],
+            f.0[r],
+            nodes.off.0[r]
+        )))
+    };
     match DRIVES {
-        drives::NONE => neg_zero,
+        drives::NONE => Pair::<Z, R>::splat(s, -0.0),
         // The kernel's sum of one drive, from +0 (`+0 + -0` is `+0`), on the driven lanes.
-        drives::ONE => Pair::select(nodes.driven, Pair::splat(s, 0.0 + one.phasor.cos), neg_zero),
-        _ => Pair::select(nodes.driven, drive_forces(s, lanes, clock), neg_zero),
+        drives::ONE => on(Pair::splat(s, 0.0 + one.phasor.cos)),
+        _ => on(drive_forces(s, lanes, clock)),
     }
 }
 
@@ -1122,17 +1263,31 @@ fn drive_forces<Z: Register, const R: usize>(
     f
 }
 
-/// One step of the body in lanes: `kernel::step`'s operations, lane by lane, the laws being
-/// `crate::laws`'s on `R` registers. `drive` is the drive force on each lane (`-0` on the
-/// undriven ones, [`drive_at`]).
+/// The first half of a step ([`step`]): the forces and the friction table, which say whether
+/// the body is at rest, so that the loop's rest test comes before the rest of the step and the
+/// friction table's masks die there.
+struct Forces<Z: Register, const R: usize> {
+    f: Pair<Z, R>,
+    a: Pair<Z, R>,
+    damper: Pair<Z, R>,
+    u: Pair<Z, R>,
+    rest: Flags<Z, R>,
+    /// Some lane breaks away from rest (only such a lane can start a movement).
+    breaks: bool,
+    at_rest: bool,
+}
+
+/// One step of the body in lanes, its first half ([`Forces`]; [`step`] does the rest):
+/// `kernel::step`'s operations, lane by lane, the laws being `crate::laws`'s on `R` registers.
+/// `drive` is the drive force on each lane (`-0` on the undriven ones, [`drive_at`]).
 #[inline(always)]
-fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
+fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
     c: &Broadcast<Z, R>,
     next: &Z::Stencil<R, true>,
     prev: &Z::Stencil<R, false>,
     drive: Pair<Z, R>,
     body: &Body<Z, R>,
-) -> Stepped<Z, R> {
+) -> Forces<Z, R> {
     let zero = Pair::<Z, R>::splat(c.s, 0.0);
     let (x, v) = (body.x, body.v);
     // Segment j in lane j: tension, damper force and muscle tension (`kernel::segment`).
@@ -1179,6 +1334,41 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     }
     // At rest: every lane held (padding lanes are: no velocity, no force).
     let at_rest = held.all();
+    // Starts are rare: the counts (in memory) are touched only on a step that has one.
+    // (`laws::starts`. Only a lane breaking away can start: a held one's `ẋ'` is `+0`; so the
+    // starts are looked for only on a step that has such a lane.)
+    let breaks = breaking.any();
+    Forces {
+        f,
+        a,
+        damper,
+        u,
+        rest,
+        breaks,
+        at_rest,
+    }
+}
+
+/// The rest of the step from its [`Forces`]: the new state and the ledgers' terms.
+#[inline(always)]
+fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
+    c: &Broadcast<Z, R>,
+    next: &Z::Stencil<R, true>,
+    drive: Pair<Z, R>,
+    body: &Body<Z, R>,
+    forces: Forces<Z, R>,
+) -> Stepped<Z, R> {
+    let zero = Pair::<Z, R>::splat(c.s, 0.0);
+    let (x, v) = (body.x, body.v);
+    let Forces {
+        f,
+        a,
+        damper,
+        u,
+        rest,
+        breaks,
+        ..
+    } = forces;
     let raw = v + c.h * a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
@@ -1186,6 +1376,17 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     } else {
         raw
     };
+    // What needs the old velocities, the forces and the masks, right after `ẋ'`, so that they
+    // are dead for the rest of the step (fewer live registers): the starts, as bits, and
+    // friction's impulse `ẋ' - ẋ - hF` (`advance_node`) times the step's `ẋ + ẋ'`, with which
+    // every power is taken.
+    let started = if breaks {
+        v_new.and_ne(rest, zero).bits()
+    } else {
+        0
+    };
+    let sum = v + v_new;
+    let friction = ((v_new - v) - c.h * f) * sum;
     let x_new = x + c.h * if EULER { v } else { v_new };
     // As the kernel's probe: semi-implicit Euler's x' is finite only if ẋ' is. On the sum of
     // the registers (one test, not one per register): a false alarm (an overflow of finite
@@ -1195,50 +1396,41 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     } else {
         Z::any(x_new.sum_registers().non_finite())
     };
-    // Starts are rare: the counts (in memory) are touched only on a step that has one.
-    // (`laws::starts`. Only a lane breaking away can start: a held one's `ẋ'` is `+0`; so the
-    // starts are looked for only on a step that has such a lane.)
-    let started = v_new.and_ne(rest, zero);
-    let any_started = breaking.any() && started.any();
-    // Every power with the step's `ẋ + ẋ'`; friction's impulse `ẋ' - ẋ - hF` (`advance_node`).
-    let sum = v + v_new;
-    let friction = body.friction - ((v_new - v) - c.h * f) * sum;
     // Segment ledgers (`SegmentLedger::add`): rate = head's sum - tail's sum.
     let rate = sum.permute(next) - sum;
-    let viscous = body.viscous + damper * rate;
+    let viscous = damper * rate;
     let muscle = if MUSCLES == muscles::FEEDBACK {
-        body.muscle - u * rate
+        u * rate
     } else {
-        body.muscle
+        zero
     };
     // An undriven lane adds `-0 · sum = ±0` to its `+0`: it stays `+0`, as the kernel leaves
     // it (a sum that is not finite is never taken: the step is a divergence).
     let drive = match DRIVES {
-        drives::NONE => body.drive,
-        // One drive: every register's terms into register 0 ([`fold_driven`]), lane `l`'s in
-        // register order; one term is the driven node's, the others are `±0`, which leave
-        // the sum as it is (it is never `-0`: `fold_driven`).
+        drives::NONE => zero,
+        // One drive: every register's term summed into register 0 ([`fold_driven`]), lane
+        // `l`'s in register order; one term is the driven node's, the others are `±0`, so the
+        // sum is that term, which the ledger gets as the kernel adds it.
         drives::ONE => {
-            let mut folded = body.drive;
-            for r in 0..R {
+            let mut folded = zero;
+            folded.0[0] = drive.0[0] * sum.0[0];
+            for r in 1..R {
                 folded.0[0] = folded.0[0] + drive.0[r] * sum.0[r];
             }
             folded
         }
-        _ => body.drive + drive * sum,
+        _ => drive * sum,
     };
     Stepped {
-        body: Body {
-            x: x_new,
-            v: v_new,
+        x: x_new,
+        v: v_new,
+        terms: Terms {
             friction,
             viscous,
             muscle,
             drive,
         },
-        any_started,
         started,
-        at_rest,
         suspect,
     }
 }

@@ -528,6 +528,65 @@ mod tests {
         assert_eq!(compared, expected);
     }
 
+    /// A run that diverges (unsaturated feedback at a high gain) ends on both paths at the same
+    /// step with the same last finite state and ledger: the compact loop adds its ledger terms
+    /// a block of steps at a time, and the diverging step's must not be among them.
+    #[test]
+    fn compact_path_diverges_as_the_generic_kernel() {
+        let feedback = PositiveFeedback::new(8.0).unwrap();
+        for (n, drives) in [(11, vec![]), (11, drives(11)[..1].to_vec()), (7, drives(7))] {
+            let model = Model::new(ModelParams {
+                body: BodyParams {
+                    nodes: n,
+                    topology: Topology::Ring,
+                    pinned: vec![],
+                },
+                friction: FrictionParams {
+                    gamma: 0.0,
+                    gamma_fb: 0.4,
+                    gamma_ks: 0.1,
+                },
+                zeta: 0.01,
+                drives,
+                ..ModelParams::default()
+            })
+            .unwrap();
+            for scheme in Scheme::FIXED_STEP {
+                let run = |compact: bool| {
+                    let mut x = vec![0.0; n];
+                    x[n - 1] = -1.3;
+                    let initial = State::fitted(&model, x, vec![0.0; n]).unwrap();
+                    let settings = RunSettings {
+                        scheme,
+                        dt: 1e-3,
+                        t_end: 1e4,
+                        record_every: 1001,
+                        ..RunSettings::default()
+                    };
+                    let mut sim = Simulation::new(&model, &feedback, initial, settings).unwrap();
+                    let mut integrator = FixedStep::new(scheme, &model, settings.dt).unwrap();
+                    let had = integrator.compact.is_some();
+                    if !compact {
+                        integrator.compact = None;
+                        integrator.long = None;
+                    }
+                    sim.replace_integrator(Box::new(integrator));
+                    (sim.run(&mut NoRecord), had)
+                };
+                let ((fast, had), (slow, _)) = (run(true), run(false));
+                assert!(slow.divergence().is_some(), "{scheme}: {slow:?}");
+                assert_eq!(
+                    format!("{fast:?}"),
+                    format!("{slow:?}"),
+                    "n = {n}, {scheme}"
+                );
+                if Compact::new(&Shape::of(&model)).is_some() {
+                    assert!(had, "n = {n}: the compact path was not taken");
+                }
+            }
+        }
+    }
+
     /// A model for the long-body comparisons.
     #[allow(clippy::too_many_arguments)]
     fn long_model(

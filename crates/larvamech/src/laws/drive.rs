@@ -200,6 +200,24 @@ impl Clock {
         self.n = n + 1;
     }
 
+    /// Whether the next step is an anchor's ([`Clock::step`] evaluates the phasors afresh
+    /// there, a libm call; [`Clock::turn`] does the other steps).
+    #[inline(always)]
+    pub fn anchor_next(&self) -> bool {
+        (self.n + 1).is_multiple_of(ANCHOR_EVERY)
+    }
+
+    /// One step on where that is not an anchor's ([`Clock::anchor_next`]): [`Clock::step`]
+    /// without its call, for a loop that keeps its registers over the steps between anchors.
+    #[inline(always)]
+    pub fn turn(&mut self) {
+        debug_assert!(!self.anchor_next(), "a turn onto an anchor");
+        for (p, r) in self.phasors.iter_mut().zip(&self.turns) {
+            *p = self::turn(*p, *r);
+        }
+        self.n += 1;
+    }
+
     /// The phasors where they are.
     pub fn phasors(&self) -> &[Phasor<f64>] {
         &self.phasors
@@ -264,6 +282,23 @@ impl One {
             turn(self.phasor, self.turn)
         };
         self.n = n + 1;
+    }
+
+    /// Whether the next step is an anchor's ([`One::step_by`] evaluates the phasor afresh
+    /// there, a libm call; [`One::turn_by`] does the other steps).
+    #[inline(always)]
+    pub fn anchor_next(&self) -> bool {
+        (self.n + 1).is_multiple_of(ANCHOR_EVERY)
+    }
+
+    /// One step on where that is not an anchor's ([`One::anchor_next`]): [`One::step_by`]
+    /// without its call, for a loop that keeps its registers over the steps between anchors
+    /// (a call clobbers every vector register).
+    #[inline(always)]
+    pub fn turn_by(&mut self, turn: impl FnOnce(Phasor<f64>, Turn<f64>) -> Phasor<f64>) {
+        debug_assert!(!self.anchor_next(), "a turn onto an anchor");
+        self.phasor = turn(self.phasor, self.turn);
+        self.n += 1;
     }
 }
 

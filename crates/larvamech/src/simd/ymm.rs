@@ -374,6 +374,14 @@ impl Y4 {
         let [cos, sin]: [f64; 2] = cast(s.sse3._mm_addsub_pd(a, b));
         Phasor { cos, sin }
     }
+    /// `t` where `m` is set, else the lane of `off`, given that `off` is `+0` where `m` is
+    /// set: `(t & m) | off`, the select of `t` and `off` in an `and` and an `or`, each of which
+    /// can take its mask or pattern from memory (a `vblendvpd` needs its mask in a register).
+    #[inline(always)]
+    pub(crate) fn keep_or(m: Y4M, t: Y4, off: Y4) -> Y4 {
+        let a = t.s.avx;
+        t.with(a._mm256_or_pd(a._mm256_and_pd(t.v, m.v), off.v))
+    }
     /// Lanes that are infinite or NaN.
     #[inline(always)]
     pub(crate) fn non_finite(self) -> Y4M {
