@@ -139,7 +139,26 @@ struct Tolerances {
     muscle_limit: f64,
 }
 
+/// Which tolerance of [`Tolerances`] an event function takes ([`Exact::scan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Velocity,
+    Band,
+    Muscle,
+    MuscleLimit,
+}
+
 impl Tolerances {
+    #[inline(always)]
+    fn by(&self, kind: Kind) -> f64 {
+        match kind {
+            Kind::Velocity => self.velocity,
+            Kind::Band => self.band,
+            Kind::Muscle => self.muscle,
+            Kind::MuscleLimit => self.muscle_limit,
+        }
+    }
+
     fn of(&self, e: EventFn) -> f64 {
         match e {
             EventFn::Velocity(_) => self.velocity,
@@ -234,16 +253,19 @@ pub struct Exact {
     change: Vec<f64>,
     /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
     rates: Vec<[f64; LANES]>,
-    /// Event functions of the current modes, kept until a mode changes (`events_valid`).
-    events: Vec<EventFn>,
+    /// Whether `node_fns` and `muscle_fns` are those of the current modes.
     events_valid: bool,
     /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
     /// modes (cleared with `events_valid`).
     masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
-    /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
-    heading: Vec<bool>,
+    /// The components with event functions under the current modes, in order, for the scans
+    /// that look at every one of them ([`Exact::scan`]): each sliding node with the sign of its
+    /// velocity function (`0` for a stuck node, which has its two band functions), each muscle
+    /// that can pull with its mode.
+    node_fns: Vec<(usize, f64)>,
+    muscle_fns: Vec<(usize, MuscleMode)>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
     touched: Vec<bool>,
 }
@@ -350,11 +372,11 @@ impl Exact {
             powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
-            events: Vec::with_capacity(2 * n + 2 * segments),
             events_valid: false,
             masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
-            heading: Vec::with_capacity(2 * n + 2 * segments),
+            node_fns: Vec::with_capacity(n),
+            muscle_fns: Vec::with_capacity(segments),
             touched: vec![false; n + segments],
         })
     }
@@ -794,16 +816,92 @@ impl Exact {
         (scale_v + 1e-300, scale_f)
     }
 
-    /// Lists the event functions of the current modes in `self.events`, unless they are
-    /// there already: between events, span after span, the modes do not change.
+    /// Lists the components with event functions under the current modes in `node_fns` and
+    /// `muscle_fns`, unless they are there already: between events, span after span, the modes
+    /// do not change.
     fn refresh_events(&mut self) {
         if !self.events_valid {
-            let mut events = std::mem::take(&mut self.events);
-            events.clear();
-            self.for_each_event(|e| events.push(e));
-            self.events = events;
+            let mut nodes = std::mem::take(&mut self.node_fns);
+            let mut muscles = std::mem::take(&mut self.muscle_fns);
+            nodes.clear();
+            muscles.clear();
+            // As `for_each_event`.
+            let skip = self.pair.map(|(_, q)| q);
+            for (i, &mode) in self.node.iter().enumerate() {
+                let sign = match mode {
+                    NodeMode::Forward => 1.0,
+                    NodeMode::Backward => -1.0,
+                    NodeMode::Stuck => 0.0,
+                    NodeMode::Pinned | NodeMode::Free => continue,
+                };
+                if Some(i) != skip {
+                    nodes.push((i, sign));
+                }
+            }
+            if self.muscles {
+                for (j, (&mode, &has)) in self.muscle.iter().zip(&self.has_muscle).enumerate() {
+                    if has {
+                        muscles.push((j, mode));
+                    }
+                }
+            }
+            self.node_fns = nodes;
+            self.muscle_fns = muscles;
             self.events_valid = true;
         }
+    }
+
+    /// Calls `visit(e, start, kind)` with every event function `e` of the current modes (listed
+    /// by [`Exact::refresh_events`]), in the order of [`Exact::for_each_event`], with its value
+    /// at the start of the current terms (as [`Exact::start_of`]) and the kind of its
+    /// tolerance, until `visit` returns `false`; returns whether it never did. One loop per kind of component,
+    /// with no dispatch on the function: it runs over every function in every span and round.
+    #[inline(always)]
+    fn scan(&self, mut visit: impl FnMut(EventFn, f64, Kind) -> bool) -> bool {
+        let n = self.n;
+        let (w, f) = (&self.w[..self.dim], &self.f[..n]);
+        let v = &w[n..2 * n];
+        for &(i, sign) in &self.node_fns {
+            if sign != 0.0 {
+                // `-v` backward, `v` forward: the same number as `sign * v`.
+                if !visit(EventFn::Velocity(i), sign * v[i], Kind::Velocity) {
+                    return false;
+                }
+                continue;
+            }
+            let force = self.table_force(f, i);
+            if !visit(EventFn::BandHigh(i), self.band_high - force, Kind::Band)
+                || !visit(EventFn::BandLow(i), force - self.band_low, Kind::Band)
+            {
+                return false;
+            }
+        }
+        let (neg_beta, limit) = (-self.beta, self.limit);
+        for &(j, mode) in &self.muscle_fns {
+            let h = if j + 1 == n { 0 } else { j + 1 };
+            let command = laws::feedback_command(neg_beta, v[h] - v[j]);
+            let go = match mode {
+                MuscleMode::Off => visit(EventFn::MuscleOn(j), -command, Kind::Muscle),
+                MuscleMode::Linear => {
+                    visit(EventFn::MuscleOff(j), command, Kind::Muscle)
+                        && (!limit.is_finite()
+                            || visit(
+                                EventFn::MuscleSaturate(j),
+                                limit - command,
+                                Kind::MuscleLimit,
+                            ))
+                }
+                MuscleMode::Saturated => visit(
+                    EventFn::MuscleRelease(j),
+                    command - limit,
+                    Kind::MuscleLimit,
+                ),
+            };
+            if !go {
+                return false;
+            }
+        }
+        true
     }
 
     /// Calls `visit` with every event function of the current modes.
@@ -913,8 +1011,6 @@ impl Exact {
             self.load(state);
             self.refresh_events();
             let mut flips = std::mem::take(&mut self.list);
-            flips.clear();
-            flips.extend_from_slice(&self.events);
             if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
                 if flips.is_empty() {
                     self.list = flips;
@@ -930,7 +1026,7 @@ impl Exact {
             flips.retain(|&e| {
                 // Only a function on its boundary can head out: most are far from it.
                 let tol = tols.of(e);
-                if self.start_and_reach(e, 0.0, 0.0).0 > tol {
+                if self.start_of(e) > tol {
                     return false;
                 }
                 self.event_coefficients(e, &mut coeffs);
@@ -958,9 +1054,10 @@ impl Exact {
     }
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
-    /// where that decision is certain to be the probe's: if so keeps in `list` the event
-    /// functions heading out and returns `true`; otherwise leaves `list` alone and returns
-    /// `false` (the round then takes the probe's [`PROBE_TERMS`] terms).
+    /// where that decision is certain to be the probe's: if so fills `list` with the event
+    /// functions heading out and returns `true`; otherwise fills it with every event function
+    /// of the current modes and returns `false` (the round then takes the probe's
+    /// [`PROBE_TERMS`] terms).
     ///
     /// The probe's tolerances depend on its terms through `Σ_k max_i |ẋ_i|`, which lies between
     /// that of the first term and the first term's plus a bound on the later ones (each at most
@@ -987,43 +1084,46 @@ impl Exact {
         // A generous margin for the rounding of the terms' own arithmetic.
         let tail_hi = (self.tails.0 + later) * (1.0 + 1e-6);
         if !tail_hi.is_finite() {
+            list.clear();
+            self.for_each_event(|e| list.push(e));
             return false;
         }
         let (v_lo, f_lo) = self.scales();
         let (v_hi, f_hi) = self.scales_with(tail_hi);
         let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
-        let mut heading = std::mem::take(&mut self.heading);
-        heading.clear();
-        let mut certain = true;
-        for &e in list.iter() {
-            let (tol_lo, tol_hi) = (lo.of(e), hi.of(e));
-            // As the probe: a function off its boundary cannot head out.
-            let start = self.start_and_reach(e, 0.0, 0.0).0;
-            if start > tol_hi {
-                heading.push(false);
-                continue;
-            }
-            if start > tol_lo || start.is_nan() {
-                certain = false;
-                break;
-            }
-            // As `heads_out` with the probe's tolerance.
-            self.event_coefficients(e, coeffs);
-            let (a0, a1) = (coeffs[0], coeffs[1]);
-            if a0 < -tol_hi {
-                heading.push(true);
-            } else if a0 >= -tol_lo && a1.abs() > tol_hi {
-                heading.push(a1 < 0.0);
-            } else {
-                certain = false;
-                break;
-            }
+        list.clear();
+        let this = &*self;
+        let certain = this.scan(
+            #[inline(always)]
+            |e, start, kind| {
+                let (tol_lo, tol_hi) = (lo.by(kind), hi.by(kind));
+                // As the probe: a function off its boundary cannot head out.
+                if start > tol_hi {
+                    return true;
+                }
+                if start > tol_lo || start.is_nan() {
+                    return false;
+                }
+                // As `heads_out` with the probe's tolerance.
+                this.event_coefficients(e, coeffs);
+                let (a0, a1) = (coeffs[0], coeffs[1]);
+                if a0 < -tol_hi {
+                    list.push(e);
+                } else if a0 >= -tol_lo && a1.abs() > tol_hi {
+                    if a1 < 0.0 {
+                        list.push(e);
+                    }
+                } else {
+                    return false;
+                }
+                true
+            },
+        );
+        if !certain {
+            // Left to the probe: every function.
+            list.clear();
+            self.for_each_event(|e| list.push(e));
         }
-        if certain {
-            let mut decided = heading.iter();
-            list.retain(|_| *decided.next().expect("one decision per function"));
-        }
-        self.heading = heading;
         certain
     }
 
@@ -1278,35 +1378,29 @@ impl Exact {
         }
     }
 
-    /// Event function `e` at the start of the span, and a bound on how far its higher terms can
-    /// move it over the span.
-    /// Inlined into its loops over the event functions: it is a few operations, called for
-    /// every function in every span and round.
-    #[inline(always)]
-    fn start_and_reach(&self, e: EventFn, tail_v: f64, tail_f: f64) -> (f64, f64) {
+    /// Event function `e` at the start of the span (the same number as [`Exact::scan`] gives).
+    fn start_of(&self, e: EventFn) -> f64 {
         let n = self.n;
         let (w, f) = (&self.w[..self.dim], &self.f[..n]);
         let command = |j: usize| {
             let h = if j + 1 == n { 0 } else { j + 1 };
             laws::feedback_command(-self.beta, w[n + h] - w[n + j])
         };
-        let muscle_reach = 2.0 * self.beta * tail_v;
         match e {
             EventFn::Velocity(i) => {
                 let v = w[n + i];
-                let start = if self.node[i] == NodeMode::Backward {
+                if self.node[i] == NodeMode::Backward {
                     -v
                 } else {
                     v
-                };
-                (start, tail_v)
+                }
             }
-            EventFn::BandHigh(i) => (self.band_high - self.table_force(f, i), tail_f),
-            EventFn::BandLow(i) => (self.table_force(f, i) - self.band_low, tail_f),
-            EventFn::MuscleOn(j) => (-command(j), muscle_reach),
-            EventFn::MuscleOff(j) => (command(j), muscle_reach),
-            EventFn::MuscleSaturate(j) => (self.limit - command(j), muscle_reach),
-            EventFn::MuscleRelease(j) => (command(j) - self.limit, muscle_reach),
+            EventFn::BandHigh(i) => self.band_high - self.table_force(f, i),
+            EventFn::BandLow(i) => self.table_force(f, i) - self.band_low,
+            EventFn::MuscleOn(j) => -command(j),
+            EventFn::MuscleOff(j) => command(j),
+            EventFn::MuscleSaturate(j) => self.limit - command(j),
+            EventFn::MuscleRelease(j) => command(j) - self.limit,
         }
     }
 
@@ -1317,23 +1411,32 @@ impl Exact {
         let mut coeffs = std::mem::take(&mut self.coeffs);
         let mut best: Option<f64> = None;
         self.refresh_events();
-        let events = std::mem::take(&mut self.events);
         let (tail_v, tail_f) = self.tails;
-        for &e in &events {
-            // Cheap exclusion first: the function's value now, less the most its terms can
-            // change it over the span, still above its tolerance means no root.
-            let (start, reach) = self.start_and_reach(e, tail_v, tail_f);
-            let tol = tols.of(e);
-            if start - reach > tol {
-                continue;
-            }
-            self.event_coefficients(e, &mut coeffs);
-            let limit = best.unwrap_or(1.0);
-            if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
-                best = Some(best.map_or(s, |b| b.min(s)));
-            }
-        }
-        self.events = events;
+        // `|Δc_j| ≤ β (Σ_k |ẋ_{j+1}| + Σ_k |ẋ_j|)` over the span.
+        let muscle_reach = 2.0 * self.beta * tail_v;
+        let this = &*self;
+        this.scan(
+            #[inline(always)]
+            |e, start, kind| {
+                // Cheap exclusion first: the function's value now, less the most its terms can
+                // change it over the span, still above its tolerance means no root.
+                let reach = match kind {
+                    Kind::Velocity => tail_v,
+                    Kind::Band => tail_f,
+                    Kind::Muscle | Kind::MuscleLimit => muscle_reach,
+                };
+                let tol = tols.by(kind);
+                if start - reach > tol {
+                    return true;
+                }
+                this.event_coefficients(e, &mut coeffs);
+                let limit = best.unwrap_or(1.0);
+                if let Some(s) = first_root(&coeffs[..this.terms], tol, limit) {
+                    best = Some(best.map_or(s, |b| b.min(s)));
+                }
+                true
+            },
+        );
         self.coeffs = coeffs;
         best
     }
