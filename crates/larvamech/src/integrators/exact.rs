@@ -260,15 +260,6 @@ pub struct Exact {
     masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
-    /// The probe's first term in [`Exact::confirm_from_span`] (`dim`).
-    probe: Vec<f64>,
-    /// The span whose terms [`Exact::resolve`] left for `advance`'s next span, if any.
-    prepared: Option<f64>,
-    /// Whether [`Exact::resolve`] tries [`Exact::confirm_from_span`] (off only in a test that
-    /// compares the two ways).
-    confirm_from_spans: bool,
-    /// Rounds decided by [`Exact::confirm_from_span`] (for that test).
-    confirmed: u64,
     /// The components with event functions under the current modes, in order, for the scans
     /// that look at every one of them ([`Exact::scan`]): each sliding node with the sign of its
     /// velocity function (`0` for a stuck node, which has its two band functions), each muscle
@@ -384,10 +375,6 @@ impl Exact {
             events_valid: false,
             masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
-            probe: vec![0.0; dim],
-            prepared: None,
-            confirm_from_spans: true,
-            confirmed: 0,
             node_fns: Vec::with_capacity(n),
             muscle_fns: Vec::with_capacity(segments),
             touched: vec![false; n + segments],
@@ -550,17 +537,11 @@ impl Exact {
     /// Under AVX2 where the CPU has it ([`Exact::series_in`]'s loops vectorise across nodes);
     /// the instructions differ, the operations and so the bits do not (no fused multiply–add).
     fn series(&mut self, h: f64, limit: usize) -> bool {
-        self.series_with(h, limit, true)
-    }
-
-    /// [`Exact::series`], with `first_forces = false` when `f[..n]` already holds the forces
-    /// on `w_0` under the current modes (the terms are then the same numbers).
-    fn series_with(&mut self, h: f64, limit: usize, first_forces: bool) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = self.v3 {
-            return v3.vectorize(Series(self, h, limit, first_forces));
+            return v3.vectorize(Series(self, h, limit));
         }
-        self.series_in(h, limit, first_forces)
+        self.series_in(h, limit)
     }
 
     /// [`Exact::series`], compiled inside the vectorised function.
@@ -570,7 +551,7 @@ impl Exact {
     /// pair, the pair's average force), a node that does not move has none, and each drive's
     /// oscillator turns by `ω`.
     #[inline(always)]
-    fn series_in(&mut self, h: f64, limit: usize, first_forces: bool) -> bool {
+    fn series_in(&mut self, h: f64, limit: usize) -> bool {
         let (dim, n) = (self.dim, self.n);
         let mut w = std::mem::take(&mut self.w);
         let mut f = std::mem::take(&mut self.f);
@@ -600,9 +581,7 @@ impl Exact {
             .pair
             .filter(|&(p, _)| self.node[p].moving())
             .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
-        if first_forces {
-            self.force_of(&w[..dim], &mut f[..n], &linear, &saturated, &mut tensions);
-        }
+        self.force_of(&w[..dim], &mut f[..n], &linear, &saturated, &mut tensions);
         let scale = max_abs(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
@@ -795,16 +774,10 @@ impl Exact {
 
     /// The roundoffs of every kind of event function, from the magnitudes involved.
     fn tolerances(&self, scale_v: f64, scale_f: f64) -> Tolerances {
-        self.tolerances_at(self.span_of_terms, scale_v, scale_f)
-    }
-
-    /// [`Exact::tolerances`] of terms over `span`.
-    #[inline(always)]
-    fn tolerances_at(&self, span: f64, scale_v: f64, scale_f: f64) -> Tolerances {
         // A velocity's Taylor coefficients past the first are the span times forces, so they
         // carry the forces' rounding: at a breakaway with γ_ks = 1 the acceleration is a
         // difference of two equal forces, zero to within the band function's tolerance.
-        let velocity = scale_v + span * scale_f;
+        let velocity = scale_v + self.span_of_terms * scale_f;
         Tolerances {
             velocity: TOL_ULPS * velocity,
             band: TOL_ULPS * scale_f,
@@ -1028,34 +1001,16 @@ impl Exact {
     /// whose event function is on its boundary and heading out, until none is. Velocities of
     /// nodes that came to rest are set to exactly zero in `state`. Returns the number of mode
     /// changes and counts movements into `tally`.
-    ///
-    /// With `next = Some(t_target)` (`advance`'s, which takes a span from here), a round after
-    /// a switch is first tried on the next span's series ([`Exact::confirm_from_span`]); when
-    /// it settles the modes, that series is left in `prepared` for `advance`.
-    fn resolve(&mut self, state: &mut State, tally: &mut Tally, next: Option<f64>) -> u64 {
+    fn resolve(&mut self, state: &mut State, tally: &mut Tally) -> u64 {
         let n = self.n;
         let mut changes = 0u64;
         let span = self.max_span();
         let mut coeffs = std::mem::take(&mut self.coeffs);
         let rounds = 4 * (n + self.segments) + 8;
-        for round in 0..rounds {
+        for _ in 0..rounds {
+            self.load(state);
             self.refresh_events();
             let mut flips = std::mem::take(&mut self.list);
-            if round > 0
-                && self.confirm_from_spans
-                && let Some(t_target) = next
-                && let Some(h) = self.confirm_from_span(state, t_target, span, &mut flips)
-            {
-                self.list = flips;
-                self.confirmed += 1;
-                if self.list.is_empty() {
-                    self.prepared = Some(h);
-                    break;
-                }
-                changes += self.switch(state);
-                continue;
-            }
-            self.load(state);
             if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
                 if flips.is_empty() {
                     self.list = flips;
@@ -1119,183 +1074,57 @@ impl Exact {
     ) -> bool {
         self.series(span, 2);
         let dim = self.dim;
-        let first = (max_abs(&self.w[dim..2 * dim]), self.tails.0);
-        let this = &*self;
-        this.decide_round(
-            span,
-            first,
-            list,
-            #[inline(always)]
-            |e| {
-                this.event_coefficients(e, coeffs);
-                Some(coeffs[1])
-            },
-        )
-    }
-
-    /// The decision of [`Exact::settle_from_two_terms`] for a probe over `span` whose first
-    /// term has largest magnitude `first.0` over every state and `first.1` over the velocities,
-    /// with `slope(e)` the first Taylor coefficient of function `e` over the probe (`None`: not
-    /// known, the round is left to the probe). The functions' values are those at the start of
-    /// the current terms (the state of the probe).
-    #[inline(always)]
-    fn decide_round(
-        &self,
-        span: f64,
-        (first, tail): (f64, f64),
-        list: &mut Vec<EventFn>,
-        mut slope: impl FnMut(EventFn) -> Option<f64>,
-    ) -> bool {
         let rho = span * self.growth;
-        let mut term = first;
+        let mut term = max_abs(&self.w[dim..2 * dim]);
         let mut later = 0.0;
         for k in 2..PROBE_TERMS {
             term *= rho / k as f64;
             later += term;
         }
-        list.clear();
         // A generous margin for the rounding of the terms' own arithmetic.
-        let tail_hi = (tail + later) * (1.0 + 1e-6);
-        let certain = tail_hi.is_finite() && {
-            let (v_lo, f_lo) = self.scales_with(tail);
-            let (v_hi, f_hi) = self.scales_with(tail_hi);
-            let (lo, hi) = (
-                self.tolerances_at(span, v_lo, f_lo),
-                self.tolerances_at(span, v_hi, f_hi),
-            );
-            self.scan(
-                #[inline(always)]
-                |e, start, kind| {
-                    let (tol_lo, tol_hi) = (lo.by(kind), hi.by(kind));
-                    // As the probe: a function off its boundary cannot head out.
-                    if start > tol_hi {
-                        return true;
-                    }
-                    if start > tol_lo || start.is_nan() {
-                        return false;
-                    }
-                    // As `heads_out` with the probe's tolerance (its first coefficient is the
-                    // function's value, up to the sign of a zero).
-                    if start < -tol_hi {
+        let tail_hi = (self.tails.0 + later) * (1.0 + 1e-6);
+        if !tail_hi.is_finite() {
+            list.clear();
+            self.for_each_event(|e| list.push(e));
+            return false;
+        }
+        let (v_lo, f_lo) = self.scales();
+        let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
+        list.clear();
+        let this = &*self;
+        let certain = this.scan(
+            #[inline(always)]
+            |e, start, kind| {
+                let (tol_lo, tol_hi) = (lo.by(kind), hi.by(kind));
+                // As the probe: a function off its boundary cannot head out.
+                if start > tol_hi {
+                    return true;
+                }
+                if start > tol_lo || start.is_nan() {
+                    return false;
+                }
+                // As `heads_out` with the probe's tolerance.
+                this.event_coefficients(e, coeffs);
+                let (a0, a1) = (coeffs[0], coeffs[1]);
+                if a0 < -tol_hi {
+                    list.push(e);
+                } else if a0 >= -tol_lo && a1.abs() > tol_hi {
+                    if a1 < 0.0 {
                         list.push(e);
-                        return true;
                     }
-                    match slope(e) {
-                        Some(a1) if start >= -tol_lo && a1.abs() > tol_hi => {
-                            if a1 < 0.0 {
-                                list.push(e);
-                            }
-                            true
-                        }
-                        _ => false,
-                    }
-                },
-            )
-        };
+                } else {
+                    return false;
+                }
+                true
+            },
+        );
         if !certain {
             // Left to the probe: every function.
             list.clear();
             self.for_each_event(|e| list.push(e));
         }
         certain
-    }
-
-    /// A round of [`Exact::resolve`] after a switch, decided without the probe where that
-    /// decision is certain to be [`Exact::settle_from_two_terms`]'s, and then the next span's
-    /// terms, which `advance` takes instead of its own. The decision needs the forces on the
-    /// state and the probe's first term over `span`, which are the same numbers as the probe's
-    /// (`w_1 = (A w_0) · span`, from the forces on `w_0`), except the first term's forces,
-    /// which it needs only for a stuck node on an edge of its band: then, as for every round
-    /// that is not certain, `None`. With `Some(h)`, `list` holds the functions heading out; if
-    /// none does, the terms are those of `advance`'s next span (`t_target` as there), of length
-    /// `h`, computed as `advance` computes them.
-    ///
-    /// Only for bodies without drives, rigid pair or frictionless nodes (the probe's first term
-    /// then has no oscillator or pair states, and `advance` takes no other series first).
-    fn confirm_from_span(
-        &mut self,
-        state: &State,
-        t_target: f64,
-        span: f64,
-        list: &mut Vec<EventFn>,
-    ) -> Option<f64> {
-        let remaining = t_target - state.t;
-        if remaining <= 0.0 || !self.drives.is_empty() || self.pair.is_some() {
-            return None;
-        }
-        if self.node.contains(&NodeMode::Free) {
-            return None;
-        }
-        // The forces on `w_0` (and the modes' masks): all the decision needs.
-        self.load(state);
-        self.series(0.0, 1);
-        // The probe's first term: positions and velocities as `series_in` computes them
-        // (`factor = span / 1`, the constant state `c = 1`), its constant state `0 · span`.
-        let n = self.n;
-        let mut first = std::mem::take(&mut self.probe);
-        let c = self.w[2 * n];
-        {
-            let (w, f) = (&self.w[..2 * n], &self.f[..n]);
-            let (moving, kinetic) = (&self.moving[..n], &self.kinetic_of_node[..n]);
-            let (x1, v1) = first[..2 * n].split_at_mut(n);
-            for i in 0..n {
-                let (a, b) = (w[n + i] * span, (f[i] + kinetic[i] * c) * span);
-                x1[i] = f64::from_bits(a.to_bits() & moving[i]);
-                v1[i] = f64::from_bits(b.to_bits() & moving[i]);
-            }
-        }
-        let constant = 0.0 * span;
-        first[2 * n] = constant;
-        let sizes = (max_abs(&first[..2 * n + 1]), max_abs(&first[n..2 * n]));
-        let this = &*self;
-        let v1 = &first[n..2 * n];
-        let neg_beta = -this.beta;
-        let certain = this.decide_round(
-            span,
-            sizes,
-            list,
-            #[inline(always)]
-            |e| {
-                // As `event_coefficients` on the probe's first term.
-                let command = |j: usize| {
-                    let h = if j + 1 == n { 0 } else { j + 1 };
-                    laws::feedback_command(neg_beta, v1[h] - v1[j])
-                };
-                match e {
-                    EventFn::Velocity(i) => {
-                        let sign = if this.node[i] == NodeMode::Backward {
-                            -1.0
-                        } else {
-                            1.0
-                        };
-                        Some(sign * v1[i] + 0.0)
-                    }
-                    EventFn::BandHigh(_) | EventFn::BandLow(_) => None,
-                    EventFn::MuscleOn(j) => Some(-1.0 * command(j) + 0.0),
-                    EventFn::MuscleOff(j) => Some(1.0 * command(j) + 0.0),
-                    EventFn::MuscleSaturate(j) => Some(-1.0 * command(j) + this.limit * constant),
-                    EventFn::MuscleRelease(j) => Some(1.0 * command(j) + -this.limit * constant),
-                }
-            },
-        );
-        self.probe = first;
-        if !certain {
-            return None;
-        }
-        if !list.is_empty() {
-            return Some(0.0);
-        }
-        // The next span's terms, as `advance` computes them (its forces on `w_0` are those
-        // above).
-        let mut h = self.span.min(self.max_span()).min(remaining);
-        loop {
-            self.load(state);
-            if self.series_with(h, MAX_TERMS, false) || h < 1e-300 {
-                break;
-            }
-            h *= 0.5;
-        }
-        Some(h)
     }
 
     /// Switches the component of every event function in `self.list` (which is heading out of
@@ -1616,15 +1445,15 @@ impl Exact {
 /// [`Exact::series_in`] under `V3::vectorize` (a function object, whose call is inlined there,
 /// as [`quads::Horner`]).
 #[cfg(target_arch = "x86_64")]
-struct Series<'a>(&'a mut Exact, f64, usize, bool);
+struct Series<'a>(&'a mut Exact, f64, usize);
 
 #[cfg(target_arch = "x86_64")]
 impl pulp::NullaryFnOnce for Series<'_> {
     type Output = bool;
     #[inline(always)]
     fn call(self) -> bool {
-        let Series(exact, h, limit, first_forces) = self;
-        exact.series_in(h, limit, first_forces)
+        let Series(exact, h, limit) = self;
+        exact.series_in(h, limit)
     }
 }
 
@@ -2113,12 +1942,10 @@ impl Integrator for Exact {
         let n = self.n;
         if !self.initialised {
             self.classify(state);
-            tally.events += self.resolve(state, tally, None);
+            tally.events += self.resolve(state, tally);
             self.initialised = true;
         }
         let frozen_at_rest = self.drives.is_empty() && !system.controller.is_time_dependent();
-        // Terms left by the last call's last event are not taken: the state may have changed.
-        self.prepared = None;
         loop {
             // Forces of the current state, for the rest test of frictionless nodes.
             if self.node.contains(&NodeMode::Free) {
@@ -2146,22 +1973,14 @@ impl Integrator for Exact {
 
             // Spans adapt to the spacing of events: a span much longer than the next event only
             // costs Taylor terms that are never used.
-            // The terms of this span, unless the last event's resolution left them (the same
-            // numbers: `Exact::confirm_from_span` computes them as here).
-            let h = match self.prepared.take() {
-                Some(h) => h,
-                None => {
-                    let mut h = self.span.min(self.max_span()).min(remaining);
-                    loop {
-                        self.load(state);
-                        if self.series(h, MAX_TERMS) || h < 1e-300 {
-                            break;
-                        }
-                        h *= 0.5;
-                    }
-                    h
+            let mut h = self.span.min(self.max_span()).min(remaining);
+            loop {
+                self.load(state);
+                if self.series(h, MAX_TERMS) || h < 1e-300 {
+                    break;
                 }
-            };
+                h *= 0.5;
+            }
             let event = self.first_event();
             let s = event.unwrap_or(1.0);
             self.evaluate_at(s);
@@ -2195,7 +2014,7 @@ impl Integrator for Exact {
                 SPAN_GROWTH * h
             };
             if event.is_some() {
-                let changes = self.resolve(state, tally, Some(t_target));
+                let changes = self.resolve(state, tally);
                 tally.events += changes;
                 self.stalled = if advanced { 0 } else { self.stalled + 1 };
                 if self.stalled > MAX_STALLED || tally.events > self.max_events {
@@ -2307,74 +2126,6 @@ mod tests {
         for (p, beta) in bodies {
             let (a, b) = (run(p.clone(), beta, true), run(p.clone(), beta, false));
             assert_eq!(a, b, "{p:?}");
-        }
-    }
-
-    /// Rounds of `resolve` decided from the next span's terms (`Exact::confirm_from_span`)
-    /// make the same decisions as the probe and leave the span the terms it would compute: the
-    /// same runs with and without them compare equal, bit for bit (printed in full), on bodies
-    /// where they apply (and on a driven one, where they do not).
-    #[test]
-    fn rounds_confirmed_from_the_next_span_give_the_same_bits() {
-        use crate::{Drive, ModelParams, PositiveFeedback, Topology};
-        let run = |p: ModelParams, beta: f64, confirm: bool| {
-            let model = Model::new(p).unwrap();
-            let n = model.nodes();
-            let feedback = PositiveFeedback::new(beta).unwrap();
-            let x: Vec<f64> = (0..n)
-                .map(|i| match i {
-                    _ if model.is_pinned(i) => 0.0,
-                    _ if i + 1 == n => -2.0,
-                    _ => 0.1 * i as f64,
-                })
-                .collect();
-            let v: Vec<f64> = (0..n).map(|i| if i % 3 == 1 { 0.3 } else { 0.0 }).collect();
-            let mut state = State::fitted(&model, x, v).unwrap();
-            let mut tally = Tally::open(&model, &state);
-            let mut exact = Exact::new(&model, &feedback).unwrap();
-            exact.confirm_from_spans = confirm;
-            let system = System {
-                model: &model,
-                controller: &feedback,
-                cancel: None,
-            };
-            // Several targets, so that some spans end on one.
-            let mut ends = Vec::new();
-            for t in [3.0, 7.5, 15.0] {
-                ends.push(exact.advance(system, &mut state, &mut tally, t, false));
-            }
-            (format!("{ends:?} {state:?} {tally:?}"), exact.confirmed)
-        };
-        let mut fig6 = ModelParams::default();
-        fig6.body.topology = Topology::Ring;
-        fig6.friction.gamma_fb = 0.4;
-        fig6.muscle_limit = 0.1;
-        let mut bodies = vec![(fig6.clone(), 0.105)];
-        let mut chain = fig6.clone();
-        chain.body.topology = Topology::Open;
-        chain.body.pinned = vec![3];
-        chain.zeta = 0.7;
-        bodies.push((chain.clone(), 0.3));
-        let mut sticky = fig6.clone();
-        sticky.friction.gamma_ks = 1.0;
-        sticky.muscle_limit = f64::INFINITY;
-        bodies.push((sticky, 0.4));
-        chain.drives = vec![Drive {
-            nodes: vec![0, 5],
-            amplitude: 0.8,
-            omega: 2.0,
-            phase: 0.3,
-        }];
-        bodies.push((chain, 0.3));
-        for (p, beta) in bodies {
-            let driven = !p.drives.is_empty();
-            let ((a, confirmed), (b, none)) =
-                (run(p.clone(), beta, true), run(p.clone(), beta, false));
-            assert_eq!(a, b, "{p:?}");
-            assert!(!a.contains("TooManyEvents"), "{a}");
-            // The way under test was taken (most events), and only where it applies.
-            assert_eq!(none, 0);
-            assert_eq!(confirmed == 0, driven, "{confirmed} {p:?}");
         }
     }
 
