@@ -158,15 +158,6 @@ impl Tolerances {
             Kind::MuscleLimit => self.muscle_limit,
         }
     }
-
-    fn of(&self, e: EventFn) -> f64 {
-        match e {
-            EventFn::Velocity(_) => self.velocity,
-            EventFn::BandHigh(_) | EventFn::BandLow(_) => self.band,
-            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => self.muscle,
-            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => self.muscle_limit,
-        }
-    }
 }
 
 /// The exact event-driven integrator (module docs; docs/model.md §4 `exact`).
@@ -793,11 +784,20 @@ impl Exact {
 
     /// [`Exact::scales`] with `tail_v` for `Σ_{k≥1} max_i |ẋ_i|` of the terms.
     fn scales_with(&self, tail_v: f64) -> (f64, f64) {
+        self.scales_of(self.first_sizes(), tail_v)
+    }
+
+    /// `max_i |ẋ_i|` and `max_i |x_i|` of the first term (the state), for [`Exact::scales_of`].
+    fn first_sizes(&self) -> (f64, f64) {
         let n = self.n;
         let w = &self.w[..self.dim];
+        (max_abs(&w[n..2 * n]), max_abs(&w[..n]))
+    }
+
+    /// [`Exact::scales_with`] from the first term's [`Exact::first_sizes`].
+    fn scales_of(&self, (first_v, scale_x): (f64, f64), tail_v: f64) -> (f64, f64) {
         // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail.
-        let scale_v = max_abs(&w[n..2 * n]) + tail_v;
-        let scale_x = max_abs(&w[..n]);
+        let scale_v = first_v + tail_v;
         let drive: f64 = self
             .drives
             .iter()
@@ -853,7 +853,7 @@ impl Exact {
 
     /// Calls `visit(e, start, kind)` with every event function `e` of the current modes (listed
     /// by [`Exact::refresh_events`]), in the order of [`Exact::for_each_event`], with its value
-    /// at the start of the current terms (as [`Exact::start_of`]) and the kind of its
+    /// at the start of the current terms (as `event_coefficients`' first) and the kind of its
     /// tolerance, until `visit` returns `false`; returns whether it never did. One loop per kind of component,
     /// with no dispatch on the function: it runs over every function in every span and round.
     #[inline(always)]
@@ -904,7 +904,9 @@ impl Exact {
         true
     }
 
-    /// Calls `visit` with every event function of the current modes.
+    /// Calls `visit` with every event function of the current modes (the reference for
+    /// [`Exact::scan`]'s order, in a test).
+    #[cfg(test)]
     fn for_each_event(&self, mut visit: impl FnMut(EventFn)) {
         let skip = self.pair.map(|(_, q)| q);
         for i in 0..self.n {
@@ -1023,15 +1025,23 @@ impl Exact {
             self.series(span, PROBE_TERMS);
             let (scale_v, scale_f) = self.scales();
             let tols = self.tolerances(scale_v, scale_f);
-            flips.retain(|&e| {
-                // Only a function on its boundary can head out: most are far from it.
-                let tol = tols.of(e);
-                if self.start_of(e) > tol {
-                    return false;
-                }
-                self.event_coefficients(e, &mut coeffs);
-                heads_out(&coeffs[..self.terms], tol)
-            });
+            flips.clear();
+            let this = &*self;
+            this.scan(
+                #[inline(always)]
+                |e, start, kind| {
+                    // Only a function on its boundary can head out: most are far from it.
+                    let tol = tols.by(kind);
+                    if start > tol {
+                        return true;
+                    }
+                    this.event_coefficients(e, &mut coeffs);
+                    if heads_out(&coeffs[..this.terms], tol) {
+                        flips.push(e);
+                    }
+                    true
+                },
+            );
             if flips.is_empty() {
                 self.list = flips;
                 break;
@@ -1055,9 +1065,8 @@ impl Exact {
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
     /// where that decision is certain to be the probe's: if so fills `list` with the event
-    /// functions heading out and returns `true`; otherwise fills it with every event function
-    /// of the current modes and returns `false` (the round then takes the probe's
-    /// [`PROBE_TERMS`] terms).
+    /// functions heading out and returns `true`; otherwise returns `false` (the round then
+    /// takes the probe's [`PROBE_TERMS`] terms, and `list` is filled there).
     ///
     /// The probe's tolerances depend on its terms through `Σ_k max_i |ẋ_i|`, which lies between
     /// that of the first term and the first term's plus a bound on the later ones (each at most
@@ -1084,16 +1093,15 @@ impl Exact {
         // A generous margin for the rounding of the terms' own arithmetic.
         let tail_hi = (self.tails.0 + later) * (1.0 + 1e-6);
         if !tail_hi.is_finite() {
-            list.clear();
-            self.for_each_event(|e| list.push(e));
             return false;
         }
-        let (v_lo, f_lo) = self.scales();
-        let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let sizes = self.first_sizes();
+        let (v_lo, f_lo) = self.scales_of(sizes, self.tails.0);
+        let (v_hi, f_hi) = self.scales_of(sizes, tail_hi);
         let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
         list.clear();
         let this = &*self;
-        let certain = this.scan(
+        this.scan(
             #[inline(always)]
             |e, start, kind| {
                 let (tol_lo, tol_hi) = (lo.by(kind), hi.by(kind));
@@ -1118,13 +1126,7 @@ impl Exact {
                 }
                 true
             },
-        );
-        if !certain {
-            // Left to the probe: every function.
-            list.clear();
-            self.for_each_event(|e| list.push(e));
-        }
-        certain
+        )
     }
 
     /// Switches the component of every event function in `self.list` (which is heading out of
@@ -1375,32 +1377,6 @@ impl Exact {
         }
         if s == 0.0 {
             self.z.copy_from_slice(&self.w[..dim]);
-        }
-    }
-
-    /// Event function `e` at the start of the span (the same number as [`Exact::scan`] gives).
-    fn start_of(&self, e: EventFn) -> f64 {
-        let n = self.n;
-        let (w, f) = (&self.w[..self.dim], &self.f[..n]);
-        let command = |j: usize| {
-            let h = if j + 1 == n { 0 } else { j + 1 };
-            laws::feedback_command(-self.beta, w[n + h] - w[n + j])
-        };
-        match e {
-            EventFn::Velocity(i) => {
-                let v = w[n + i];
-                if self.node[i] == NodeMode::Backward {
-                    -v
-                } else {
-                    v
-                }
-            }
-            EventFn::BandHigh(i) => self.band_high - self.table_force(f, i),
-            EventFn::BandLow(i) => self.table_force(f, i) - self.band_low,
-            EventFn::MuscleOn(j) => -command(j),
-            EventFn::MuscleOff(j) => command(j),
-            EventFn::MuscleSaturate(j) => self.limit - command(j),
-            EventFn::MuscleRelease(j) => command(j) - self.limit,
         }
     }
 
@@ -2126,6 +2102,71 @@ mod tests {
         for (p, beta) in bodies {
             let (a, b) = (run(p.clone(), beta, true), run(p.clone(), beta, false));
             assert_eq!(a, b, "{p:?}");
+        }
+    }
+
+    /// `Exact::scan` visits the event functions of `for_each_event`, in its order, each with its
+    /// first Taylor coefficient as its value (equal as numbers), under many mixes of modes.
+    #[test]
+    fn scan_visits_every_event_function_with_its_value() {
+        use crate::{ModelParams, PositiveFeedback, Topology};
+        let modes = [
+            NodeMode::Forward,
+            NodeMode::Backward,
+            NodeMode::Stuck,
+            NodeMode::Pinned,
+        ];
+        let muscles = [MuscleMode::Off, MuscleMode::Linear, MuscleMode::Saturated];
+        for (topology, limit) in [(Topology::Ring, 0.1), (Topology::Open, f64::INFINITY)] {
+            let mut p = ModelParams::default();
+            p.body.topology = topology;
+            p.muscle_limit = limit;
+            let model = Model::new(p).unwrap();
+            let n = model.nodes();
+            let feedback = PositiveFeedback::new(0.3).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| 0.37 * i as f64 - 0.02 * (i * i) as f64)
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 1.7).sin()).collect();
+            let state = State::new(&model, x, v).unwrap();
+            let mut exact = Exact::new(&model, &feedback).unwrap();
+            let mut seed = 7u64;
+            for _ in 0..50 {
+                for i in 0..n {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    exact.node[i] = modes[(seed >> 33) as usize % modes.len()];
+                }
+                for j in 0..exact.segments {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let mode = muscles[(seed >> 33) as usize % muscles.len()];
+                    exact.muscle[j] = if limit.is_finite() || mode != MuscleMode::Saturated {
+                        mode
+                    } else {
+                        MuscleMode::Linear
+                    };
+                }
+                exact.events_valid = false;
+                exact.masks_valid = false;
+                exact.load(&state);
+                exact.series(0.2, 4);
+                exact.refresh_events();
+                let mut listed = Vec::new();
+                exact.for_each_event(|e| listed.push(e));
+                let mut scanned = Vec::new();
+                let mut coeffs = vec![0.0; MAX_TERMS + 1];
+                exact.scan(|e, start, _| {
+                    exact.event_coefficients(e, &mut coeffs);
+                    assert_eq!(start, coeffs[0], "{e:?}");
+                    scanned.push(e);
+                    true
+                });
+                assert_eq!(scanned, listed);
+                assert!(!listed.is_empty());
+            }
         }
     }
 
