@@ -139,13 +139,23 @@ struct Tolerances {
     muscle_limit: f64,
 }
 
+/// Which tolerance of [`Tolerances`] an event function takes ([`Exact::scan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Velocity,
+    Band,
+    Muscle,
+    MuscleLimit,
+}
+
 impl Tolerances {
-    fn of(&self, e: EventFn) -> f64 {
-        match e {
-            EventFn::Velocity(_) => self.velocity,
-            EventFn::BandHigh(_) | EventFn::BandLow(_) => self.band,
-            EventFn::MuscleOn(_) | EventFn::MuscleOff(_) => self.muscle,
-            EventFn::MuscleSaturate(_) | EventFn::MuscleRelease(_) => self.muscle_limit,
+    #[inline(always)]
+    fn by(&self, kind: Kind) -> f64 {
+        match kind {
+            Kind::Velocity => self.velocity,
+            Kind::Band => self.band,
+            Kind::Muscle => self.muscle,
+            Kind::MuscleLimit => self.muscle_limit,
         }
     }
 }
@@ -234,16 +244,19 @@ pub struct Exact {
     change: Vec<f64>,
     /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
     rates: Vec<[f64; LANES]>,
-    /// Event functions of the current modes, kept until a mode changes (`events_valid`).
-    events: Vec<EventFn>,
+    /// Whether `node_fns` and `muscle_fns` are those of the current modes.
     events_valid: bool,
     /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
     /// modes (cleared with `events_valid`).
     masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
-    /// Whether each function of `list` heads out ([`Exact::settle_from_two_terms`]).
-    heading: Vec<bool>,
+    /// The components with event functions under the current modes, in order, for the scans
+    /// that look at every one of them ([`Exact::scan`]): each sliding node with the sign of its
+    /// velocity function (`0` for a stuck node, which has its two band functions), each muscle
+    /// that can pull with its mode.
+    node_fns: Vec<(usize, f64)>,
+    muscle_fns: Vec<(usize, MuscleMode)>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
     touched: Vec<bool>,
 }
@@ -350,11 +363,11 @@ impl Exact {
             powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
-            events: Vec::with_capacity(2 * n + 2 * segments),
             events_valid: false,
             masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
-            heading: Vec::with_capacity(2 * n + 2 * segments),
+            node_fns: Vec::with_capacity(n),
+            muscle_fns: Vec::with_capacity(segments),
             touched: vec![false; n + segments],
         })
     }
@@ -771,11 +784,20 @@ impl Exact {
 
     /// [`Exact::scales`] with `tail_v` for `Σ_{k≥1} max_i |ẋ_i|` of the terms.
     fn scales_with(&self, tail_v: f64) -> (f64, f64) {
+        self.scales_of(self.first_sizes(), tail_v)
+    }
+
+    /// `max_i |ẋ_i|` and `max_i |x_i|` of the first term (the state), for [`Exact::scales_of`].
+    fn first_sizes(&self) -> (f64, f64) {
         let n = self.n;
         let w = &self.w[..self.dim];
+        (max_abs(&w[n..2 * n]), max_abs(&w[..n]))
+    }
+
+    /// [`Exact::scales_with`] from the first term's [`Exact::first_sizes`].
+    fn scales_of(&self, (first_v, scale_x): (f64, f64), tail_v: f64) -> (f64, f64) {
         // Σ_k max_i |ẋ_i| over the terms: the first term's, plus the tail.
-        let scale_v = max_abs(&w[n..2 * n]) + tail_v;
-        let scale_x = max_abs(&w[..n]);
+        let scale_v = first_v + tail_v;
         let drive: f64 = self
             .drives
             .iter()
@@ -794,19 +816,97 @@ impl Exact {
         (scale_v + 1e-300, scale_f)
     }
 
-    /// Lists the event functions of the current modes in `self.events`, unless they are
-    /// there already: between events, span after span, the modes do not change.
+    /// Lists the components with event functions under the current modes in `node_fns` and
+    /// `muscle_fns`, unless they are there already: between events, span after span, the modes
+    /// do not change.
     fn refresh_events(&mut self) {
         if !self.events_valid {
-            let mut events = std::mem::take(&mut self.events);
-            events.clear();
-            self.for_each_event(|e| events.push(e));
-            self.events = events;
+            let mut nodes = std::mem::take(&mut self.node_fns);
+            let mut muscles = std::mem::take(&mut self.muscle_fns);
+            nodes.clear();
+            muscles.clear();
+            // As `for_each_event`.
+            let skip = self.pair.map(|(_, q)| q);
+            for (i, &mode) in self.node.iter().enumerate() {
+                let sign = match mode {
+                    NodeMode::Forward => 1.0,
+                    NodeMode::Backward => -1.0,
+                    NodeMode::Stuck => 0.0,
+                    NodeMode::Pinned | NodeMode::Free => continue,
+                };
+                if Some(i) != skip {
+                    nodes.push((i, sign));
+                }
+            }
+            if self.muscles {
+                for (j, (&mode, &has)) in self.muscle.iter().zip(&self.has_muscle).enumerate() {
+                    if has {
+                        muscles.push((j, mode));
+                    }
+                }
+            }
+            self.node_fns = nodes;
+            self.muscle_fns = muscles;
             self.events_valid = true;
         }
     }
 
-    /// Calls `visit` with every event function of the current modes.
+    /// Calls `visit(e, start, kind)` with every event function `e` of the current modes (listed
+    /// by [`Exact::refresh_events`]), in the order of [`Exact::for_each_event`], with its value
+    /// at the start of the current terms (as `event_coefficients`' first) and the kind of its
+    /// tolerance, until `visit` returns `false`; returns whether it never did. One loop per kind of component,
+    /// with no dispatch on the function: it runs over every function in every span and round.
+    #[inline(always)]
+    fn scan(&self, mut visit: impl FnMut(EventFn, f64, Kind) -> bool) -> bool {
+        let n = self.n;
+        let (w, f) = (&self.w[..self.dim], &self.f[..n]);
+        let v = &w[n..2 * n];
+        for &(i, sign) in &self.node_fns {
+            if sign != 0.0 {
+                // `-v` backward, `v` forward: the same number as `sign * v`.
+                if !visit(EventFn::Velocity(i), sign * v[i], Kind::Velocity) {
+                    return false;
+                }
+                continue;
+            }
+            let force = self.table_force(f, i);
+            if !visit(EventFn::BandHigh(i), self.band_high - force, Kind::Band)
+                || !visit(EventFn::BandLow(i), force - self.band_low, Kind::Band)
+            {
+                return false;
+            }
+        }
+        let (neg_beta, limit) = (-self.beta, self.limit);
+        for &(j, mode) in &self.muscle_fns {
+            let h = if j + 1 == n { 0 } else { j + 1 };
+            let command = laws::feedback_command(neg_beta, v[h] - v[j]);
+            let go = match mode {
+                MuscleMode::Off => visit(EventFn::MuscleOn(j), -command, Kind::Muscle),
+                MuscleMode::Linear => {
+                    visit(EventFn::MuscleOff(j), command, Kind::Muscle)
+                        && (!limit.is_finite()
+                            || visit(
+                                EventFn::MuscleSaturate(j),
+                                limit - command,
+                                Kind::MuscleLimit,
+                            ))
+                }
+                MuscleMode::Saturated => visit(
+                    EventFn::MuscleRelease(j),
+                    command - limit,
+                    Kind::MuscleLimit,
+                ),
+            };
+            if !go {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Calls `visit` with every event function of the current modes (the reference for
+    /// [`Exact::scan`]'s order, in a test).
+    #[cfg(test)]
     fn for_each_event(&self, mut visit: impl FnMut(EventFn)) {
         let skip = self.pair.map(|(_, q)| q);
         for i in 0..self.n {
@@ -913,8 +1013,6 @@ impl Exact {
             self.load(state);
             self.refresh_events();
             let mut flips = std::mem::take(&mut self.list);
-            flips.clear();
-            flips.extend_from_slice(&self.events);
             if self.settle_from_two_terms(span, &mut flips, &mut coeffs) {
                 if flips.is_empty() {
                     self.list = flips;
@@ -927,15 +1025,23 @@ impl Exact {
             self.series(span, PROBE_TERMS);
             let (scale_v, scale_f) = self.scales();
             let tols = self.tolerances(scale_v, scale_f);
-            flips.retain(|&e| {
-                // Only a function on its boundary can head out: most are far from it.
-                let tol = tols.of(e);
-                if self.start_and_reach(e, 0.0, 0.0).0 > tol {
-                    return false;
-                }
-                self.event_coefficients(e, &mut coeffs);
-                heads_out(&coeffs[..self.terms], tol)
-            });
+            flips.clear();
+            let this = &*self;
+            this.scan(
+                #[inline(always)]
+                |e, start, kind| {
+                    // Only a function on its boundary can head out: most are far from it.
+                    let tol = tols.by(kind);
+                    if start > tol {
+                        return true;
+                    }
+                    this.event_coefficients(e, &mut coeffs);
+                    if heads_out(&coeffs[..this.terms], tol) {
+                        flips.push(e);
+                    }
+                    true
+                },
+            );
             if flips.is_empty() {
                 self.list = flips;
                 break;
@@ -958,9 +1064,9 @@ impl Exact {
     }
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
-    /// where that decision is certain to be the probe's: if so keeps in `list` the event
-    /// functions heading out and returns `true`; otherwise leaves `list` alone and returns
-    /// `false` (the round then takes the probe's [`PROBE_TERMS`] terms).
+    /// where that decision is certain to be the probe's: if so fills `list` with the event
+    /// functions heading out and returns `true`; otherwise returns `false` (the round then
+    /// takes the probe's [`PROBE_TERMS`] terms, and `list` is filled there).
     ///
     /// The probe's tolerances depend on its terms through `Σ_k max_i |ẋ_i|`, which lies between
     /// that of the first term and the first term's plus a bound on the later ones (each at most
@@ -989,42 +1095,38 @@ impl Exact {
         if !tail_hi.is_finite() {
             return false;
         }
-        let (v_lo, f_lo) = self.scales();
-        let (v_hi, f_hi) = self.scales_with(tail_hi);
+        let sizes = self.first_sizes();
+        let (v_lo, f_lo) = self.scales_of(sizes, self.tails.0);
+        let (v_hi, f_hi) = self.scales_of(sizes, tail_hi);
         let (lo, hi) = (self.tolerances(v_lo, f_lo), self.tolerances(v_hi, f_hi));
-        let mut heading = std::mem::take(&mut self.heading);
-        heading.clear();
-        let mut certain = true;
-        for &e in list.iter() {
-            let (tol_lo, tol_hi) = (lo.of(e), hi.of(e));
-            // As the probe: a function off its boundary cannot head out.
-            let start = self.start_and_reach(e, 0.0, 0.0).0;
-            if start > tol_hi {
-                heading.push(false);
-                continue;
-            }
-            if start > tol_lo || start.is_nan() {
-                certain = false;
-                break;
-            }
-            // As `heads_out` with the probe's tolerance.
-            self.event_coefficients(e, coeffs);
-            let (a0, a1) = (coeffs[0], coeffs[1]);
-            if a0 < -tol_hi {
-                heading.push(true);
-            } else if a0 >= -tol_lo && a1.abs() > tol_hi {
-                heading.push(a1 < 0.0);
-            } else {
-                certain = false;
-                break;
-            }
-        }
-        if certain {
-            let mut decided = heading.iter();
-            list.retain(|_| *decided.next().expect("one decision per function"));
-        }
-        self.heading = heading;
-        certain
+        list.clear();
+        let this = &*self;
+        this.scan(
+            #[inline(always)]
+            |e, start, kind| {
+                let (tol_lo, tol_hi) = (lo.by(kind), hi.by(kind));
+                // As the probe: a function off its boundary cannot head out.
+                if start > tol_hi {
+                    return true;
+                }
+                if start > tol_lo || start.is_nan() {
+                    return false;
+                }
+                // As `heads_out` with the probe's tolerance.
+                this.event_coefficients(e, coeffs);
+                let (a0, a1) = (coeffs[0], coeffs[1]);
+                if a0 < -tol_hi {
+                    list.push(e);
+                } else if a0 >= -tol_lo && a1.abs() > tol_hi {
+                    if a1 < 0.0 {
+                        list.push(e);
+                    }
+                } else {
+                    return false;
+                }
+                true
+            },
+        )
     }
 
     /// Switches the component of every event function in `self.list` (which is heading out of
@@ -1278,38 +1380,6 @@ impl Exact {
         }
     }
 
-    /// Event function `e` at the start of the span, and a bound on how far its higher terms can
-    /// move it over the span.
-    /// Inlined into its loops over the event functions: it is a few operations, called for
-    /// every function in every span and round.
-    #[inline(always)]
-    fn start_and_reach(&self, e: EventFn, tail_v: f64, tail_f: f64) -> (f64, f64) {
-        let n = self.n;
-        let (w, f) = (&self.w[..self.dim], &self.f[..n]);
-        let command = |j: usize| {
-            let h = if j + 1 == n { 0 } else { j + 1 };
-            laws::feedback_command(-self.beta, w[n + h] - w[n + j])
-        };
-        let muscle_reach = 2.0 * self.beta * tail_v;
-        match e {
-            EventFn::Velocity(i) => {
-                let v = w[n + i];
-                let start = if self.node[i] == NodeMode::Backward {
-                    -v
-                } else {
-                    v
-                };
-                (start, tail_v)
-            }
-            EventFn::BandHigh(i) => (self.band_high - self.table_force(f, i), tail_f),
-            EventFn::BandLow(i) => (self.table_force(f, i) - self.band_low, tail_f),
-            EventFn::MuscleOn(j) => (-command(j), muscle_reach),
-            EventFn::MuscleOff(j) => (command(j), muscle_reach),
-            EventFn::MuscleSaturate(j) => (self.limit - command(j), muscle_reach),
-            EventFn::MuscleRelease(j) => (command(j) - self.limit, muscle_reach),
-        }
-    }
-
     /// The first event of the current span in `σ ∈ [0, 1]`, if any.
     fn first_event(&mut self) -> Option<f64> {
         let (scale_v, scale_f) = self.scales();
@@ -1317,23 +1387,32 @@ impl Exact {
         let mut coeffs = std::mem::take(&mut self.coeffs);
         let mut best: Option<f64> = None;
         self.refresh_events();
-        let events = std::mem::take(&mut self.events);
         let (tail_v, tail_f) = self.tails;
-        for &e in &events {
-            // Cheap exclusion first: the function's value now, less the most its terms can
-            // change it over the span, still above its tolerance means no root.
-            let (start, reach) = self.start_and_reach(e, tail_v, tail_f);
-            let tol = tols.of(e);
-            if start - reach > tol {
-                continue;
-            }
-            self.event_coefficients(e, &mut coeffs);
-            let limit = best.unwrap_or(1.0);
-            if let Some(s) = first_root(&coeffs[..self.terms], tol, limit) {
-                best = Some(best.map_or(s, |b| b.min(s)));
-            }
-        }
-        self.events = events;
+        // `|Δc_j| ≤ β (Σ_k |ẋ_{j+1}| + Σ_k |ẋ_j|)` over the span.
+        let muscle_reach = 2.0 * self.beta * tail_v;
+        let this = &*self;
+        this.scan(
+            #[inline(always)]
+            |e, start, kind| {
+                // Cheap exclusion first: the function's value now, less the most its terms can
+                // change it over the span, still above its tolerance means no root.
+                let reach = match kind {
+                    Kind::Velocity => tail_v,
+                    Kind::Band => tail_f,
+                    Kind::Muscle | Kind::MuscleLimit => muscle_reach,
+                };
+                let tol = tols.by(kind);
+                if start - reach > tol {
+                    return true;
+                }
+                this.event_coefficients(e, &mut coeffs);
+                let limit = best.unwrap_or(1.0);
+                if let Some(s) = first_root(&coeffs[..this.terms], tol, limit) {
+                    best = Some(best.map_or(s, |b| b.min(s)));
+                }
+                true
+            },
+        );
         self.coeffs = coeffs;
         best
     }
@@ -2023,6 +2102,71 @@ mod tests {
         for (p, beta) in bodies {
             let (a, b) = (run(p.clone(), beta, true), run(p.clone(), beta, false));
             assert_eq!(a, b, "{p:?}");
+        }
+    }
+
+    /// `Exact::scan` visits the event functions of `for_each_event`, in its order, each with its
+    /// first Taylor coefficient as its value (equal as numbers), under many mixes of modes.
+    #[test]
+    fn scan_visits_every_event_function_with_its_value() {
+        use crate::{ModelParams, PositiveFeedback, Topology};
+        let modes = [
+            NodeMode::Forward,
+            NodeMode::Backward,
+            NodeMode::Stuck,
+            NodeMode::Pinned,
+        ];
+        let muscles = [MuscleMode::Off, MuscleMode::Linear, MuscleMode::Saturated];
+        for (topology, limit) in [(Topology::Ring, 0.1), (Topology::Open, f64::INFINITY)] {
+            let mut p = ModelParams::default();
+            p.body.topology = topology;
+            p.muscle_limit = limit;
+            let model = Model::new(p).unwrap();
+            let n = model.nodes();
+            let feedback = PositiveFeedback::new(0.3).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| 0.37 * i as f64 - 0.02 * (i * i) as f64)
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 1.7).sin()).collect();
+            let state = State::new(&model, x, v).unwrap();
+            let mut exact = Exact::new(&model, &feedback).unwrap();
+            let mut seed = 7u64;
+            for _ in 0..50 {
+                for i in 0..n {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    exact.node[i] = modes[(seed >> 33) as usize % modes.len()];
+                }
+                for j in 0..exact.segments {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let mode = muscles[(seed >> 33) as usize % muscles.len()];
+                    exact.muscle[j] = if limit.is_finite() || mode != MuscleMode::Saturated {
+                        mode
+                    } else {
+                        MuscleMode::Linear
+                    };
+                }
+                exact.events_valid = false;
+                exact.masks_valid = false;
+                exact.load(&state);
+                exact.series(0.2, 4);
+                exact.refresh_events();
+                let mut listed = Vec::new();
+                exact.for_each_event(|e| listed.push(e));
+                let mut scanned = Vec::new();
+                let mut coeffs = vec![0.0; MAX_TERMS + 1];
+                exact.scan(|e, start, _| {
+                    exact.event_coefficients(e, &mut coeffs);
+                    assert_eq!(start, coeffs[0], "{e:?}");
+                    scanned.push(e);
+                    true
+                });
+                assert_eq!(scanned, listed);
+                assert!(!listed.is_empty());
+            }
         }
     }
 
