@@ -2,12 +2,13 @@
 //! a time and of a size to run under a profiler or `valgrind --tool=callgrind` (instruction
 //! counts per node-step, whatever else the machine does):
 //!
-//! `cargo run --release -p larvamech --example paths -- driven|plain|long|long_batched [steps]`
+//! `cargo run --release -p larvamech --example paths -- driven|plain|long|long_batched [steps] [nodes]`
 //!
 //! `driven`: 64 driven 11-node rings in the batch (the bench's bodies, ζ 0–0.5, ω 0.5–1.5, φ per
 //! body, friction); `plain`: 64 frictionless undriven 11-node rings in the batch; `long`: one
 //! frictionless 101-node ring on the long-body path; `long_batched`: 64 of them in the batch.
-//! It prints the node-steps taken, to divide a count by.
+//! `nodes` (default 101) sets the node count of `long` and `long_batched` (the `scaling` group's
+//! sizes: 201, 501, 1001). It prints the node-steps taken, to divide a count by.
 
 use larvamech::batch::run_batch;
 use larvamech::*;
@@ -21,6 +22,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let what = args.get(1).map_or("driven", String::as_str);
     let steps: u64 = args.get(2).map_or(20_000, |s| s.parse().unwrap());
+    let nodes: usize = args.get(3).map_or(101, |s| s.parse().unwrap());
     let settings = RunSettings {
         scheme: Scheme::Symplectic,
         dt: 1e-3,
@@ -46,9 +48,9 @@ fn main() {
         "plain" => (0..bodies)
             .map(|k| ring(11, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
             .collect(),
-        "long" => vec![ring(101, 0.01, 0.0, vec![])],
+        "long" => vec![ring(nodes, 0.01, 0.0, vec![])],
         "long_batched" => (0..bodies)
-            .map(|k| ring(101, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
+            .map(|k| ring(nodes, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
             .collect(),
         other => panic!("unknown workload {other}: driven, plain, long or long_batched"),
     };
