@@ -193,7 +193,6 @@ struct Consts<L: Block> {
     s: L::Ctx,
     n: usize,
     blocks: usize,
-    ring: bool,
     passive_link: bool,
     rigid: bool,
     /// The scalar coefficients (for the link and the rigid pair).
@@ -217,6 +216,8 @@ struct Consts<L: Block> {
     /// Last block: the lane of a link that is not there (`open`, `rigid`), whose tension is
     /// `+0`.
     no_link: L::Mask,
+    /// Last block: the lanes of nodes (not padding).
+    real: L::Mask,
     /// The rigid pair's lane in the first block and in the last.
     pair_first: L::Mask,
     pair_last: L::Mask,
@@ -277,12 +278,12 @@ fn tension<L: Lane, const MUSCLES: u8>(
 #[inline(always)]
 fn scalar_tension<L: Eight, const MUSCLES: u8>(
     k: &Coefficients<f64>,
-    rows: &Rows<L>,
+    rows: &In<'_, L>,
     a: usize,
     b: usize,
 ) -> f64 {
-    let strain = lane(&rows.x, b) - lane(&rows.x, a);
-    let rate = lane(&rows.v, b) - lane(&rows.v, a);
+    let strain = lane(rows.x, b) - lane(rows.x, a);
+    let rate = lane(rows.v, b) - lane(rows.v, a);
     let (t, _, u) = tension::<f64, MUSCLES>(strain, rate, k.two_zeta, k.neg_beta, k.limit);
     if MUSCLES == muscles::FEEDBACK {
         t + u
@@ -461,7 +462,6 @@ impl Long {
             s,
             n,
             blocks,
-            ring: self.ring,
             passive_link: self.passive_link,
             rigid: self.rigid,
             k: *k,
@@ -487,6 +487,7 @@ impl Long {
             } else {
                 last_lane(last)
             },
+            real: mask(((1u16 << (n - (blocks - 1) * W)) - 1) as u8),
             pair_first: if self.rigid {
                 last_lane(0)
             } else {
@@ -571,8 +572,10 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, con
     };
     // Both sets start equal: the rows a step does not write (drive work of undriven blocks,
     // muscle work without muscles) stay so.
-    let mut now = block_rows(rows);
-    let mut next = now.clone();
+    let mut set = block_rows(rows);
+    let mut other = set.clone();
+    // The two sets swap by reference (two pointers a step, not their fourteen rows' headers).
+    let (mut now, mut next) = (&mut set, &mut other);
     if !PLAIN {
         clock.at(*steps);
     }
@@ -595,7 +598,7 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, con
             // step is thrown away (pinned and padding lanes have velocity 0).
             let sliding = now.v.iter().any(|&v| L::any(v.ne(zero)));
             let at_rest =
-                !sliding && step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, &now, &mut next).0;
+                !sliding && step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, now, next).0;
             note(&mut rest_since, step_count, at_rest);
             break if stop_at_rest && at_rest {
                 Ended::AtRest
@@ -603,8 +606,7 @@ fn run_in<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, con
                 Ended::Reached
             };
         }
-        let (at_rest, probe) =
-            step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, &now, &mut next);
+        let (at_rest, probe) = step::<L, EULER, MUSCLES, PLAIN, STICK>(&c, phasors, now, next);
         note(&mut rest_since, step_count, at_rest);
         if stop_at_rest && at_rest {
             break Ended::AtRest;
@@ -646,14 +648,28 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const
 ) -> (bool, L) {
     let s = c.s;
     let (n, last) = (c.n, c.blocks - 1);
-    // The link's tension (`kernel::step_with`: formed first), `+0` without a link.
-    let t_link = if !c.ring {
-        0.0
-    } else if c.passive_link {
-        scalar_tension::<L, { muscles::NONE }>(&c.k, old, n - 1, 0)
-    } else {
-        scalar_tension::<L, MUSCLES>(&c.k, old, n - 1, 0)
+    // Cut to the block count where the pass indexes them: one bound for every row.
+    let b = c.blocks;
+    let (old, new) = (&In::of(old, b, b), &mut Out::of(new, b, b));
+    let bands = &Bands {
+        forward_static: &c.forward_static[..b],
+        neg_backward_static: &c.neg_backward_static[..b],
     };
+    let (x_first, v_first) = (old.x[0], old.v[0]);
+    let (x_last, v_last) = (old.x[last], old.v[last]);
+    // The last block's tensions first: its lane of the ring's link is the link's tension
+    // (`kernel::step_with`: formed first), which the first block needs; `+0` without a link.
+    // (The same operations as the kernel's on the link's two nodes, in one lane.)
+    let last_tensions = tensions::<L, MUSCLES, LAST>(
+        c,
+        [
+            x_last,
+            v_last,
+            L::permute2(x_last, x_first, c.right),
+            L::permute2(v_last, v_first, c.right),
+        ],
+    );
+    let t_link = last_tensions.0.to_array()[(n - 1) % W];
     // The rigid pair's force: the mean of the two ends' forces (docs/model.md §1).
     let pair = if c.rigid {
         let mut f0 = scalar_tension::<L, MUSCLES>(&c.k, old, 0, 1) - t_link;
@@ -670,32 +686,33 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const
     } else {
         L::splat(s, 0.0)
     };
-    let b = c.blocks;
-    let (old, new) = (&In::of(old, b, b), &mut Out::of(new, b, b));
-    let bands = &Bands {
-        forward_static: &c.forward_static[..b],
-        neg_backward_static: &c.neg_backward_static[..b],
-    };
     let mut sliding = L::flag(s, false);
+    // A block that took the frictionless path for blocks without a node at rest: it slides.
+    let mut moving = false;
     let mut probe = L::splat(s, 0.0);
-    let (x_first, v_first) = (old.x[0], old.v[0]);
-    let (x1, v1) = (old.x[1], old.v[1]);
+    let x1 = old.x[1];
+    let v1 = old.v[1];
     let first = block::<L, EULER, MUSCLES, PLAIN, STICK, FIRST>(
         c,
         phasors,
         0,
         pair,
-        [
-            x_first,
-            v_first,
-            L::right(x_first, x1),
-            L::right(v_first, v1),
-        ],
+        [x_first, v_first],
+        tensions::<L, MUSCLES, FIRST>(
+            c,
+            [
+                x_first,
+                v_first,
+                L::right(x_first, x1),
+                L::right(v_first, v1),
+            ],
+        ),
         L::splat(s, t_link),
         old,
         bands,
         new,
         &mut sliding,
+        &mut moving,
         &mut probe,
     );
     // Each block's state is read again rather than carried from the previous block's right
@@ -711,34 +728,32 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const
             phasors,
             b,
             pair,
-            [x, v, L::right(x, x_next), L::right(v, v_next)],
+            [x, v],
+            tensions::<L, MUSCLES, MID>(c, [x, v, L::right(x, x_next), L::right(v, v_next)]),
             prev.t,
             old,
             bands,
             new,
             &mut sliding,
+            &mut moving,
             &mut probe,
         );
         segment_ledger::<L, MUSCLES>(b - 1, &prev, L::right(prev.sum, seg.sum), old, new);
         prev = seg;
     }
-    let (x, v) = (old.x[last], old.v[last]);
     let seg = block::<L, EULER, MUSCLES, PLAIN, STICK, LAST>(
         c,
         phasors,
         last,
         pair,
-        [
-            x,
-            v,
-            L::permute2(x, x_first, c.right),
-            L::permute2(v, v_first, c.right),
-        ],
+        [x_last, v_last],
+        last_tensions,
         prev.t,
         old,
         bands,
         new,
         &mut sliding,
+        &mut moving,
         &mut probe,
     );
     segment_ledger::<L, MUSCLES>(last - 1, &prev, L::right(prev.sum, seg.sum), old, new);
@@ -749,38 +764,18 @@ fn step<L: Block, const EULER: bool, const MUSCLES: u8, const PLAIN: bool, const
         old,
         new,
     );
-    (!L::any(sliding), probe)
+    (!moving && !L::any(sliding), probe)
 }
 
-/// The step of block `b`'s nodes (`kernel::advance_node` on each lane), given the block's
-/// state and its right neighbours' (`[x, v, x_right, v_right]`) and the previous block's
-/// tensions: writes the block's state, movements, friction and drive ledgers into `new`, and
-/// returns what its segment ledgers need.
-#[allow(clippy::too_many_arguments)]
+/// Block `b`'s segment tensions (segment `j` in lane `j`, `kernel::segment`) from the block's
+/// state and its right neighbours' (`[x, v, x_right, v_right]`): the full tension (muscle
+/// included; `+0` on the link an `open` or `rigid` body does not have), the damper's part and
+/// the muscle's.
 #[inline(always)]
-fn block<
-    L: Block,
-    const EULER: bool,
-    const MUSCLES: u8,
-    const PLAIN: bool,
-    const STICK: bool,
-    const EDGE: u8,
->(
+fn tensions<L: Block, const MUSCLES: u8, const EDGE: u8>(
     c: &Consts<L>,
-    phasors: &[Phasor<f64>],
-    b: usize,
-    pair: L,
     [x, v, x_right, v_right]: [L; 4],
-    t_prev: L,
-    old: &In<'_, L>,
-    bands: &Bands<'_, L>,
-    new: &mut Out<'_, L>,
-    sliding: &mut L::Mask,
-    probe: &mut L,
-) -> Seg<L> {
-    let s = c.s;
-    let zero = L::splat(s, 0.0);
-    // Segment j in lane j (`kernel::segment`).
+) -> (L, L, L) {
     let rate = v_right - v;
     let (t, damper, mut u) =
         tension::<L, MUSCLES>(x_right - x, rate, c.two_zeta, c.neg_beta, c.limit);
@@ -799,6 +794,44 @@ fn block<
     if EDGE == LAST {
         // No link (`open`, `rigid`): the head's right tension is `+0`.
         t = L::clear(c.no_link, t);
+    }
+    (t, damper, u)
+}
+
+/// The step of block `b`'s nodes (`kernel::advance_node` on each lane), given the block's
+/// state (`[x, v]`), its [`tensions`] and the previous block's tensions: writes the block's state, movements, friction and drive ledgers into `new`, and
+/// returns what its segment ledgers need. Its sliding nodes go into `sliding`, or, where every
+/// node of a frictionless block moves, `moving` is set.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block<
+    L: Block,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const PLAIN: bool,
+    const STICK: bool,
+    const EDGE: u8,
+>(
+    c: &Consts<L>,
+    phasors: &[Phasor<f64>],
+    b: usize,
+    pair: L,
+    [x, v]: [L; 2],
+    (t, damper, u): (L, L, L),
+    t_prev: L,
+    old: &In<'_, L>,
+    bands: &Bands<'_, L>,
+    new: &mut Out<'_, L>,
+    sliding: &mut L::Mask,
+    moving: &mut bool,
+    probe: &mut L,
+) -> Seg<L> {
+    let s = c.s;
+    let zero = L::splat(s, 0.0);
+    // (Stored at once: held until the block's end, it was spilled and reloaded.)
+    new.viscous[b] = damper;
+    if MUSCLES != muscles::NONE {
+        new.muscle[b] = u;
     }
     // Node i's force: T_i - T_{i-1}.
     let mut f = t - L::left(t_prev, t);
@@ -825,16 +858,42 @@ fn block<
         f = L::select(lanes, pair, f);
     }
     let m = laws::motion(v);
-    let band = Band {
-        forward_static: bands.forward_static[b],
-        neg_backward_static: bands.neg_backward_static[b],
-        neg_forward_kinetic: c.neg_forward_kinetic,
-        backward_kinetic: c.backward_kinetic,
+    // Frictionless (`!STICK`), a block none of whose nodes is at rest — every block, on a
+    // frictionless body, but at the start, where a node is pinned, in the last block's padding
+    // and at an exact zero of a velocity, so the branch is predictable: every node slides the
+    // way it moves (`laws::kinetic`, the table's row for it, no static limit to compare), and
+    // none starts a movement.
+    // (The last block's padding lanes, at rest, do not count: held, `ẍ = +0`, as their band
+    // would hold them.)
+    let all_moving = !STICK
+        && !L::any(if EDGE == LAST {
+            m.rest & c.real
+        } else {
+            m.rest
+        });
+    let a = if all_moving {
+        *moving = true;
+        let band = Band {
+            forward_static: zero,
+            neg_backward_static: zero,
+            neg_forward_kinetic: c.neg_forward_kinetic,
+            backward_kinetic: c.backward_kinetic,
+        };
+        let a = laws::kinetic(&band, m.forward, f);
+        if EDGE == LAST { L::keep(c.real, a) } else { a }
+    } else {
+        let band = Band {
+            forward_static: bands.forward_static[b],
+            neg_backward_static: bands.neg_backward_static[b],
+            neg_forward_kinetic: c.neg_forward_kinetic,
+            backward_kinetic: c.backward_kinetic,
+        };
+        // (Pinned and padding lanes: held, `ẍ = +0`, by their infinite band.)
+        let fr = laws::friction(&band, &m, f);
+        *sliding = *sliding | fr.sliding();
+        fr.a
     };
-    // (Pinned and padding lanes: held, `ẍ = +0`, by their infinite band.)
-    let fr = laws::friction(&band, &m, f);
-    *sliding = *sliding | fr.sliding();
-    let raw = v + c.h * fr.a;
+    let raw = v + c.h * a;
     // Without friction nothing stops a node.
     let v_new = if STICK {
         L::clear(laws::stops_sliding(&m, raw), raw)
@@ -845,18 +904,17 @@ fn block<
     new.x[b] = x_new;
     new.v[b] = v_new;
     *probe = *probe + if EULER { x_new + v_new } else { x_new };
-    let started = laws::starts(&m, v_new);
     let count = old.movements[b];
-    new.movements[b] = L::select(started, count + L::splat(s, 1.0), count);
+    new.movements[b] = if all_moving {
+        count
+    } else {
+        L::select(laws::starts(&m, v_new), count + L::splat(s, 1.0), count)
+    };
     let sum = v + v_new;
     new.friction[b] = old.friction[b] - ((v_new - v) - c.h * f) * sum;
     if driven {
         let work = old.drive[b];
         new.drive[b] = L::select(c.driven[b], work + drive * sum, work);
-    }
-    new.viscous[b] = damper;
-    if MUSCLES != muscles::NONE {
-        new.muscle[b] = u;
     }
     Seg { t, sum }
 }

@@ -168,6 +168,19 @@ pub(crate) fn friction<L: Lane>(band: &Band<L>, m: &Motion<L::Mask>, f: L) -> Fr
     }
 }
 
+/// [`friction`]'s acceleration for a node that is not at rest (`v ≠ 0`, so it slides the way
+/// it moves; `forward` is `v > 0`): `f` plus the kinetic friction of its direction. The same
+/// operations on the same numbers as [`friction`] takes for such a node, for a caller that
+/// knows no lane of `f` is at rest (the long path's frictionless blocks).
+#[inline(always)]
+pub(crate) fn kinetic<L: Lane>(band: &Band<L>, forward: L::Mask, f: L) -> L {
+    L::select(
+        forward,
+        f + band.neg_forward_kinetic,
+        f + band.backward_kinetic,
+    )
+}
+
 /// The stick rule (docs/model.md §4) where there is friction: whether a node moving as `m`
 /// whose velocity would become `raw` is stopped — it was sliding and `raw` is zero or reversed.
 /// Forward: `!(raw > 0)`, so a NaN stops; backward: `raw >= 0`, so a NaN does not.
@@ -262,8 +275,10 @@ mod tests {
     /// What one lane type gives for eight `(v, f)` pairs: the lanes' accelerations and flags.
     type Eval = Box<dyn Fn(&Band<f64>, [f64; N], [f64; N]) -> [(f64, bool, bool); N]>;
     type Rule = Box<dyn Fn([f64; N], [f64; N]) -> [bool; N]>;
+    /// [`kinetic`] on one lane type for eight `(v, f)` pairs (`forward` from `v > 0`).
+    type Kinetic = Box<dyn Fn(&Band<f64>, [f64; N], [f64; N]) -> [f64; N]>;
 
-    fn eight<L: Eight + 'static>(ctx: L::Ctx) -> (Eval, Rule, Rule, Rule)
+    fn eight<L: Eight + 'static>(ctx: L::Ctx) -> (Eval, Rule, Rule, Rule, Kinetic)
     where
         L::Ctx: 'static,
     {
@@ -287,7 +302,12 @@ mod tests {
             // Compared as bits below: a lane is "true" where it equals the scalar law's.
             std::array::from_fn(|l| c[l].to_bits() == clamp(raw[l], limit[l]).to_bits())
         });
-        (table, stop, start, clamped)
+        let moving: Kinetic = Box::new(move |band, v, f| {
+            let b = Band::<L>::splat(ctx, band);
+            let v = L::from_array(ctx, v);
+            kinetic(&b, motion(v).forward, L::from_array(ctx, f)).to_array()
+        });
+        (table, stop, start, clamped, moving)
     }
 
     /// Every `(v, x)` pair of two lists, in chunks of eight lanes (the last one padded).
@@ -308,10 +328,14 @@ mod tests {
             .collect()
     }
 
-    fn check_lane_type(name: &str, (table, stop, start, clamped): (Eval, Rule, Rule, Rule)) {
+    fn check_lane_type(
+        name: &str,
+        (table, stop, start, clamped, moving): (Eval, Rule, Rule, Rule, Kinetic),
+    ) {
         for band in bands() {
             for (v, f) in chunks(&VELOCITIES, &forces(&band)) {
                 let got = table(&band, v, f);
+                let kinetic_a = moving(&band, v, f);
                 for l in 0..N {
                     let scalar = friction(&band, &motion(v[l]), f[l]);
                     let documented = documented_table(&band, v[l], f[l]);
@@ -331,6 +355,18 @@ mod tests {
                         f[l]
                     );
                     assert_eq!(scalar.a.to_bits(), expected.to_bits());
+                    if v[l] != 0.0 {
+                        // A moving node: `kinetic` is the table's acceleration, to the bit.
+                        assert_eq!(
+                            kinetic_a[l].to_bits(),
+                            expected.to_bits(),
+                            "{name}: kinetic, v = {}, f = {:e}",
+                            v[l],
+                            f[l]
+                        );
+                        let k = kinetic(&band, v[l] > 0.0, f[l]);
+                        assert_eq!(k.to_bits(), expected.to_bits());
+                    }
                 }
             }
         }
