@@ -799,9 +799,11 @@ fn tensions<L: Block, const MUSCLES: u8, const EDGE: u8>(
 }
 
 /// The step of block `b`'s nodes (`kernel::advance_node` on each lane), given the block's
-/// state (`[x, v]`), its [`tensions`] and the previous block's tensions: writes the block's state, movements, friction and drive ledgers into `new`, and
-/// returns what its segment ledgers need. Its sliding nodes go into `sliding`, or, where every
-/// node of a frictionless block moves, `moving` is set.
+/// state (`[x, v]`), its [`tensions`] and the previous block's tensions: writes the block's
+/// state, movements, friction and drive ledgers into `new` (and its damper forces and muscle
+/// tensions, for its segment ledgers), and returns what its segment ledgers need. Its sliding
+/// nodes go into `sliding`, or, where every node of a frictionless block moves, `moving` is
+/// set.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn block<
