@@ -432,6 +432,13 @@ fn a_sweep_streams_the_rows_larvamech_sweep_writes() {
         ("done", Some("completed"))
     );
     assert!(evs.iter().any(|(e, d)| e == "progress" && d["done"] == 6));
+    let (code, _, body) = send("GET", &format!("{}/api/sweep/{id}", s.url), None, "");
+    assert_eq!(code, 200, "{body}");
+    let status: Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(
+        status,
+        json!({"id": id, "status": "completed", "done": 6, "total": 6, "error": null})
+    );
 
     // The same sweep through `larvamech sweep`: the same table, byte for byte.
     let file = dir.path().join("sweep.toml");
@@ -527,17 +534,33 @@ fn delete_cancels_a_sweep_and_so_does_its_client_going_away() {
     let id = job["id"].as_u64().unwrap();
     let first = events(&format!("{sweeps}/{id}/events"), Some(1));
     assert_eq!(first[0].0, "progress");
+    // Asked without listening: a new listener opened before the server has seen the first one
+    // go would keep the sweep alive (it is the last to leave that cancels).
     let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        // A new listener sees how it ended.
-        let evs = events(&format!("{sweeps}/{id}/events"), None);
-        if let Some((_, done)) = evs.last().filter(|(e, _)| e == "done") {
-            assert_eq!(done["status"], "cancelled");
-            assert!(done["done"].as_u64().unwrap() < 1000);
-            break;
+    let status = loop {
+        let (code, _, body) = send("GET", &format!("{sweeps}/{id}"), None, "");
+        assert_eq!(code, 200, "{body}");
+        let status: Value = serde_json::from_str(&body).unwrap();
+        if status["status"] != "running" {
+            break status;
         }
-        assert!(Instant::now() < deadline, "the sweep was not cancelled");
-    }
+        assert!(
+            Instant::now() < deadline,
+            "the sweep was not cancelled: {status}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(status["status"], "cancelled", "{status}");
+    assert!(status["done"].as_u64().unwrap() < 1000, "{status}");
+    assert_eq!(status["total"], 1000, "{status}");
+    // A new listener sees how it ended.
+    let evs = events(&format!("{sweeps}/{id}/events"), None);
+    let (event, done) = evs.last().unwrap();
+    assert_eq!(event, "done");
+    assert_eq!(done["status"], "cancelled");
+    assert_eq!(done["done"], status["done"]);
+    let (code, _, _) = send("GET", &format!("{sweeps}/999999"), None, "");
+    assert_eq!(code, 404);
 }
 
 /// Posts a run and gives up after `millis`: panics unless it timed out (so it was running).

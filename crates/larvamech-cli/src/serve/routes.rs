@@ -10,6 +10,7 @@
 //! | `POST /api/sweep` | a sweep (config + `sweep` table) → `{id, runs, columns}` (202) |
 //! | `GET /api/sweep/{id}/events` | Server-Sent Events: `progress`, `row`, `done` |
 //! | `GET /api/sweep/{id}/runs.csv` | the rows so far, as `larvamech sweep` writes them |
+//! | `GET /api/sweep/{id}` | `{id, status, done, total, error}`: where it is, without listening |
 //! | `DELETE /api/sweep/{id}` | cancels it |
 
 use super::api::{self, ApiError};
@@ -38,7 +39,7 @@ pub fn router(jobs: Jobs) -> Router {
         .route("/api/run/files/{name}", post(run_file))
         .route("/api/config/toml", post(config_toml))
         .route("/api/sweep", post(sweep))
-        .route("/api/sweep/{id}", delete(cancel_sweep))
+        .route("/api/sweep/{id}", get(sweep_status).delete(cancel_sweep))
         .route("/api/sweep/{id}/events", get(events))
         .route("/api/sweep/{id}/runs.csv", get(runs_csv))
         .fallback(asset)
@@ -248,6 +249,31 @@ fn find_sweep(jobs: &Jobs, id: &str) -> Result<Arc<Sweep>, ApiError> {
         .ok_or_else(|| ApiError::new(StatusCode::NOT_FOUND, format!("no sweep {id:?}"), None))
 }
 
+/// A sweep's status as the API names it (`running`, `completed`, `cancelled`, `failed`) and
+/// its error, if it failed: what `GET /api/sweep/{id}` and the `done` event say.
+fn status_of(done: Option<&Done>) -> (&'static str, Option<String>) {
+    match done {
+        None => ("running", None),
+        Some(Done::Completed) => ("completed", None),
+        Some(Done::Cancelled) => ("cancelled", None),
+        Some(Done::Failed(e)) => ("failed", Some(e.clone())),
+    }
+}
+
+/// Where a sweep is, read without becoming one of its listeners (a listener that leaves last
+/// cancels it).
+async fn sweep_status(
+    State(jobs): State<Jobs>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let job = find_sweep(&jobs, &id)?;
+    let st = job.lock();
+    let (status, error) = status_of(st.done.as_ref());
+    let body = json!({ "id": job.id, "status": status, "done": st.rows.len(), "total": job.total, "error": error });
+    drop(st);
+    Ok(Json(body).into_response())
+}
+
 async fn cancel_sweep(
     State(jobs): State<Jobs>,
     Path(id): Path<String>,
@@ -358,12 +384,8 @@ async fn events(
                     );
                     continue;
                 }
-                if let Some(done) = &st.done {
-                    let (status, error) = match done {
-                        Done::Completed => ("completed", None),
-                        Done::Cancelled => ("cancelled", None),
-                        Done::Failed(e) => ("failed", Some(e.clone())),
-                    };
+                if st.done.is_some() {
+                    let (status, error) = status_of(st.done.as_ref());
                     let data = json!({ "status": status, "done": c.sent, "total": job.total, "error": error });
                     c.pending
                         .push_back(Event::default().event("done").data(data.to_string()));
