@@ -395,8 +395,20 @@ mod tests {
             stop_at_rest: true,
             ..RunSettings::default()
         };
+        run_from(model, controller, initial, settings, compact)
+    }
+
+    /// Runs `model` from `initial` on the compact (or long) path if `compact`, else on the
+    /// generic kernel; also says whether the integrator had a compact path to take.
+    fn run_from(
+        model: &Model,
+        controller: &dyn Controller,
+        initial: State,
+        settings: RunSettings,
+        compact: bool,
+    ) -> (RunResult, bool) {
         let mut sim = Simulation::new(model, controller, initial, settings).unwrap();
-        let mut integrator = FixedStep::new(scheme, model, settings.dt).unwrap();
+        let mut integrator = FixedStep::new(settings.scheme, model, settings.dt).unwrap();
         let had = integrator.compact.is_some();
         if !compact {
             integrator.compact = None;
@@ -563,15 +575,7 @@ mod tests {
                         record_every: 1001,
                         ..RunSettings::default()
                     };
-                    let mut sim = Simulation::new(&model, &feedback, initial, settings).unwrap();
-                    let mut integrator = FixedStep::new(scheme, &model, settings.dt).unwrap();
-                    let had = integrator.compact.is_some();
-                    if !compact {
-                        integrator.compact = None;
-                        integrator.long = None;
-                    }
-                    sim.replace_integrator(Box::new(integrator));
-                    (sim.run(&mut NoRecord), had)
+                    run_from(&model, &feedback, initial, settings, compact)
                 };
                 let ((fast, had), (slow, _)) = (run(true), run(false));
                 assert!(slow.divergence().is_some(), "{scheme}: {slow:?}");
