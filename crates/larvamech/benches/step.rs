@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 #[path = "common/bodies.rs"]
 mod bodies;
-use bodies::{ring, start};
+use bodies::{moving_start, ring, start};
 
 const STEPS: u64 = 20_000;
 
@@ -272,7 +272,7 @@ const SCALING_STEPS: u64 = 2_000;
 
 /// How the cost of a step grows with the node count (#15 target 3): the frictionless ring of
 /// `one_body`, one body and 64 bodies batched, N from 5 to 1001 (33 is the first size past the
-/// compact one-body path).
+/// compact one-body path), every node moving from the start (`moving_start`: why not `start`).
 fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("scaling");
     g.sample_size(10);
@@ -283,7 +283,7 @@ fn scaling(c: &mut Criterion) {
     };
     for n in [5, 11, 21, 32, 33, 51, 101, 201, 501, 1001] {
         let m = model(n, 0.01);
-        let s = start(&m);
+        let s = moving_start(&m);
         g.throughput(Throughput::Elements(SCALING_STEPS * n as u64));
         g.bench_with_input(BenchmarkId::new("one_body", n), &n, |b, _| {
             b.iter(|| {
@@ -300,7 +300,7 @@ fn scaling(c: &mut Criterion) {
             .collect();
         let refs: Vec<&Model> = models.iter().collect();
         let ctrls: Vec<&dyn Controller> = vec![&Passive; bodies];
-        let states: Vec<State> = models.iter().map(start).collect();
+        let states: Vec<State> = models.iter().map(moving_start).collect();
         g.throughput(Throughput::Elements(SCALING_STEPS * (bodies * n) as u64));
         g.bench_with_input(BenchmarkId::new("batched_64", n), &n, |b, _| {
             b.iter(|| black_box(run_batch(&refs, &ctrls, &states, short).unwrap().len()))

@@ -25,3 +25,25 @@ pub fn start(m: &Model) -> State {
     x[n - 1] = -2.0;
     State::new(m, x, vec![0.0; n]).unwrap()
 }
+
+/// At rest, every node displaced by two sine waves over the body (one and three wavelengths):
+/// every node feels a force from the first step, at the size of the motion.
+///
+/// The `scaling` group starts here rather than at [`start`]: from a tail stretched alone, the
+/// step reaches one node further each step with values that fall off as `(dt²)^distance`, so
+/// for hundreds of steps the far nodes hold numbers around `1e-200` whose squares and products
+/// (the ledger's damper power, the strain rates) are subnormal, which this CPU computes far
+/// slower; on a 1001-node body most nodes are still exactly at rest after 2 000 steps. That is a
+/// cost of the start, not of a step of a moving body, which is what the group measures.
+#[allow(dead_code)] // `examples/paths.rs` shares this file and uses only `ring` and `start`.
+pub fn moving_start(m: &Model) -> State {
+    let n = m.nodes();
+    let turn = std::f64::consts::TAU / n as f64;
+    let x = (0..n)
+        .map(|i| {
+            let a = turn * i as f64;
+            0.3 * a.sin() + 0.1 * (3.0 * a + 1.0).sin()
+        })
+        .collect();
+    State::new(m, x, vec![0.0; n]).unwrap()
+}
