@@ -240,6 +240,8 @@ pub struct Exact {
     coeffs2: Vec<f64>,
     /// `σ^m / m` for the ledger's integrals.
     powers: Vec<f64>,
+    /// `σ^m` (each the running product `powers` is divided from), for the displacements.
+    raw_powers: Vec<f64>,
     /// Each node's displacement over the span, for the ledger.
     change: Vec<f64>,
     /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
@@ -361,6 +363,7 @@ impl Exact {
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
             powers: vec![0.0; 2 * MAX_TERMS + 3],
+            raw_powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             events_valid: false,
@@ -1233,8 +1236,16 @@ impl Exact {
     fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
         let (n, dim, terms) = (self.n, self.dim, self.terms);
         let mut owned = std::mem::take(&mut self.powers);
+        let mut owned_raw = std::mem::take(&mut self.raw_powers);
         let mut p = s;
-        for (m, slot) in owned.iter_mut().enumerate().take(2 * terms + 1).skip(1) {
+        for (m, (slot, raw)) in owned
+            .iter_mut()
+            .zip(owned_raw.iter_mut())
+            .enumerate()
+            .take(2 * terms + 1)
+            .skip(1)
+        {
+            *raw = p;
             *slot = p / m as f64;
             p *= s;
         }
@@ -1262,12 +1273,28 @@ impl Exact {
         let mut owned_change = std::mem::take(&mut self.change);
         let mut owned_rates = std::mem::take(&mut self.rates);
         let change = &mut owned_change[..n];
-        change.fill(0.0);
-        let mut sk = 1.0;
-        for k in 1..terms {
-            sk *= s;
-            for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
-                *c += x * sk;
+        #[cfg(target_arch = "x86_64")]
+        let vectorised = match self.v3 {
+            Some(v3) if n >= 4 => {
+                v3.vectorize(quads::Displacement(
+                    v3,
+                    &w[..terms * dim],
+                    dim,
+                    &owned_raw,
+                    change,
+                ));
+                true
+            }
+            _ => false,
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let vectorised = false;
+        if !vectorised {
+            change.fill(0.0);
+            for (k, &sk) in owned_raw.iter().enumerate().take(terms).skip(1) {
+                for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
+                    *c += x * sk;
+                }
             }
         }
         let ledger = &mut tally.ledger;
@@ -1349,6 +1376,7 @@ impl Exact {
         self.coeffs = rate;
         self.coeffs2 = speed;
         self.powers = owned;
+        self.raw_powers = owned_raw;
         self.change = owned_change;
         self.rates = owned_rates;
     }
@@ -1694,6 +1722,40 @@ mod quads {
                         acc = a._mm256_add_pd(a._mm256_mul_pd(acc, sigma), load(w, k * dim + at));
                     }
                     store(z, at, acc);
+                },
+            );
+        }
+    }
+
+    /// Every node's displacement `Σ_{k≥1} w_k σ^k` (the rows `w_k` of `.1`, each `.2` long,
+    /// `σ^k` from `.3`) into `.4`: each value is `Exact::integrate_ledger`'s scalar sum, `+0`
+    /// then one product added per term in `k` order, so the bits are its.
+    pub(super) struct Displacement<'a>(
+        pub V3,
+        pub &'a [f64],
+        pub usize,
+        pub &'a [f64],
+        pub &'a mut [f64],
+    );
+
+    impl pulp::NullaryFnOnce for Displacement<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn call(self) {
+            let Displacement(s, w, dim, raw, change) = self;
+            let a = s.avx;
+            let terms = w.len() / dim;
+            let raw = &raw[..terms];
+            each_start(
+                change.len(),
+                #[inline(always)]
+                |at| {
+                    let mut acc = a._mm256_set1_pd(0.0);
+                    for (k, &sk) in raw.iter().enumerate().skip(1) {
+                        let x = load(w, k * dim + at);
+                        acc = a._mm256_add_pd(acc, a._mm256_mul_pd(x, a._mm256_set1_pd(sk)));
+                    }
+                    store(change, at, acc);
                 },
             );
         }
