@@ -240,9 +240,8 @@ pub struct Exact {
     coeffs2: Vec<f64>,
     /// `σ^m / m` for the ledger's integrals.
     powers: Vec<f64>,
-    /// `σ^m` (each the running product `powers` is divided from), for the displacements.
-    raw_powers: Vec<f64>,
-    /// Each node's displacement over the span, for the ledger.
+    /// Each node's displacement over the span up to the point of [`Exact::evaluate_at`], for
+    /// the ledger.
     change: Vec<f64>,
     /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
     rates: Vec<[f64; LANES]>,
@@ -363,7 +362,6 @@ impl Exact {
             coeffs: vec![0.0; MAX_TERMS + 1],
             coeffs2: vec![0.0; MAX_TERMS + 1],
             powers: vec![0.0; 2 * MAX_TERMS + 3],
-            raw_powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
             rates: vec![[0.0; LANES]; MAX_TERMS + 1],
             events_valid: false,
@@ -1236,16 +1234,8 @@ impl Exact {
     fn integrate_ledger(&mut self, s: f64, h: f64, tally: &mut Tally) {
         let (n, dim, terms) = (self.n, self.dim, self.terms);
         let mut owned = std::mem::take(&mut self.powers);
-        let mut owned_raw = std::mem::take(&mut self.raw_powers);
         let mut p = s;
-        for (m, (slot, raw)) in owned
-            .iter_mut()
-            .zip(owned_raw.iter_mut())
-            .enumerate()
-            .take(2 * terms + 1)
-            .skip(1)
-        {
-            *raw = p;
+        for (m, slot) in owned.iter_mut().enumerate().take(2 * terms + 1).skip(1) {
             *slot = p / m as f64;
             p *= s;
         }
@@ -1269,37 +1259,14 @@ impl Exact {
             total
         };
         let w = &self.w;
-        // Change of every position over the span, Σ_{k≥1} w_k s^k (no cancellation against w_0).
-        let mut owned_change = std::mem::take(&mut self.change);
+        // Change of every position over the span, Σ_{k≥1} w_k s^k (no cancellation against
+        // w_0), from `evaluate_at(s)`.
+        let owned_change = std::mem::take(&mut self.change);
         let mut owned_rates = std::mem::take(&mut self.rates);
-        let change = &mut owned_change[..n];
-        #[cfg(target_arch = "x86_64")]
-        let vectorised = match self.v3 {
-            Some(v3) if n >= 4 => {
-                v3.vectorize(quads::Displacement(
-                    v3,
-                    &w[..terms * dim],
-                    dim,
-                    &owned_raw,
-                    change,
-                ));
-                true
-            }
-            _ => false,
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let vectorised = false;
-        if !vectorised {
-            change.fill(0.0);
-            for (k, &sk) in owned_raw.iter().enumerate().take(terms).skip(1) {
-                for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
-                    *c += x * sk;
-                }
-            }
-        }
+        let change = &owned_change[..n];
         let ledger = &mut tally.ledger;
         let mut friction = 0.0;
-        for (&mode, &dx) in self.node.iter().zip(&*change) {
+        for (&mode, &dx) in self.node.iter().zip(change) {
             let g = self.kinetic(mode);
             if g != 0.0 {
                 friction -= g * dx;
@@ -1376,31 +1343,40 @@ impl Exact {
         self.coeffs = rate;
         self.coeffs2 = speed;
         self.powers = owned;
-        self.raw_powers = owned_raw;
         self.change = owned_change;
         self.rates = owned_rates;
     }
 
-    /// The augmented state at `σ = s` of the current span into `self.z`.
+    /// The augmented state at `σ = s` of the current span into `self.z`, and each node's
+    /// displacement `Σ_{k≥1} w_k s^k` (for the ledger: no cancellation against `w_0`) into
+    /// `self.change`.
     fn evaluate_at(&mut self, s: f64) {
-        let dim = self.dim;
+        let (n, dim, terms) = (self.n, self.dim, self.terms);
+        let w = &self.w[..terms * dim];
+        let change = &mut self.change[..n];
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = self.v3
-            && dim >= 4
+            && n >= 4
         {
-            let terms = &self.w[..self.terms * dim];
-            v3.vectorize(quads::Horner(v3, terms, &mut self.z, s));
+            v3.vectorize(quads::Horner(v3, w, &mut self.z, change, s));
             if s == 0.0 {
                 self.z.copy_from_slice(&self.w[..dim]);
             }
             return;
         }
-        self.z
-            .copy_from_slice(&self.w[(self.terms - 1) * dim..self.terms * dim]);
-        for k in (0..self.terms - 1).rev() {
-            let w = &self.w[k * dim..(k + 1) * dim];
+        self.z.copy_from_slice(&w[(terms - 1) * dim..]);
+        for k in (0..terms - 1).rev() {
+            let w = &w[k * dim..(k + 1) * dim];
             for (z, wk) in self.z.iter_mut().zip(w) {
                 *z = *z * s + wk;
+            }
+        }
+        change.fill(0.0);
+        let mut sk = 1.0;
+        for k in 1..terms {
+            sk *= s;
+            for (c, &x) in change.iter_mut().zip(&w[k * dim..k * dim + n]) {
+                *c += x * sk;
             }
         }
         if s == 0.0 {
@@ -1700,59 +1676,62 @@ mod quads {
         (reduce!(mx), reduce!(mv), reduce!(mf))
     }
 
-    /// `Exact::evaluate_at`'s Horner sums, `z = Σ_k w_k s^k` for the rows `w_k` of `.1` (each
-    /// `z.len()` long), under `V3::vectorize` (a function object, whose call is inlined there).
-    pub(super) struct Horner<'a>(pub V3, pub &'a [f64], pub &'a mut [f64], pub f64);
+    /// The first four values of `row` from `at` (`at + 4 <= row.len()`).
+    #[inline(always)]
+    fn four(row: &[f64], at: usize) -> __m256d {
+        let lanes: [f64; 4] = row[at..at + 4].try_into().expect("four lanes");
+        cast(lanes)
+    }
+
+    /// `Exact::evaluate_at`'s sums: its Horner sums `z = Σ_k w_k s^k` for the rows `w_k` of
+    /// `.1` (each `z.len()` long), and the displacements `Σ_{k≥1} w_k s^k` of the first
+    /// `change.len()` states (`≥ 4`) into `.3` (from `+0`, one product added per term in `k`
+    /// order, `s^k` the running product), under `V3::vectorize` (a function object, whose call
+    /// is inlined there). The rows are cut to `z.len()` once, so that the loops over them keep
+    /// no bounds checks.
+    pub(super) struct Horner<'a>(
+        pub V3,
+        pub &'a [f64],
+        pub &'a mut [f64],
+        pub &'a mut [f64],
+        pub f64,
+    );
 
     impl pulp::NullaryFnOnce for Horner<'_> {
         type Output = ();
         #[inline(always)]
         fn call(self) {
-            let Horner(s, w, z, sigma) = self;
+            let Horner(s, w, z, change, sigma) = self;
             let a = s.avx;
             let dim = z.len();
             let terms = w.len() / dim;
-            let sigma = a._mm256_set1_pd(sigma);
+            let w = &w[..terms * dim];
+            let (below, last) = w.split_at((terms - 1) * dim);
+            let vsigma = a._mm256_set1_pd(sigma);
             each_start(
                 dim,
                 #[inline(always)]
                 |at| {
-                    let mut acc = load(w, (terms - 1) * dim + at);
-                    for k in (0..terms - 1).rev() {
-                        acc = a._mm256_add_pd(a._mm256_mul_pd(acc, sigma), load(w, k * dim + at));
+                    assert!(at + 4 <= dim);
+                    let mut acc = four(last, at);
+                    for row in below.chunks_exact(dim).rev() {
+                        acc = a._mm256_add_pd(a._mm256_mul_pd(acc, vsigma), four(row, at));
                     }
                     store(z, at, acc);
                 },
             );
-        }
-    }
-
-    /// Every node's displacement `Σ_{k≥1} w_k σ^k` (the rows `w_k` of `.1`, each `.2` long,
-    /// `σ^k` from `.3`) into `.4`: each value is `Exact::integrate_ledger`'s scalar sum, `+0`
-    /// then one product added per term in `k` order, so the bits are its.
-    pub(super) struct Displacement<'a>(
-        pub V3,
-        pub &'a [f64],
-        pub usize,
-        pub &'a [f64],
-        pub &'a mut [f64],
-    );
-
-    impl pulp::NullaryFnOnce for Displacement<'_> {
-        type Output = ();
-        #[inline(always)]
-        fn call(self) {
-            let Displacement(s, w, dim, raw, change) = self;
-            let a = s.avx;
-            let terms = w.len() / dim;
-            let raw = &raw[..terms];
+            let n = change.len();
+            assert!(n <= dim);
             each_start(
-                change.len(),
+                n,
                 #[inline(always)]
                 |at| {
+                    assert!(at + 4 <= dim);
                     let mut acc = a._mm256_set1_pd(0.0);
-                    for (k, &sk) in raw.iter().enumerate().skip(1) {
-                        let x = load(w, k * dim + at);
+                    let mut sk = 1.0;
+                    for row in w.chunks_exact(dim).skip(1) {
+                        sk *= sigma;
+                        let x = four(row, at);
                         acc = a._mm256_add_pd(acc, a._mm256_mul_pd(x, a._mm256_set1_pd(sk)));
                     }
                     store(change, at, acc);
