@@ -574,7 +574,7 @@ impl Exact {
             .filter(|&(p, _)| self.node[p].moving())
             .map(|(p, q)| (p, q, self.kinetic(self.node[p])));
         self.force_of(&w[..dim], &mut f[..n], &linear, &saturated, &mut tensions);
-        let scale = max_abs(&w[..dim]).max(1.0);
+        let scale = self.max_abs_of(&w[..dim]).max(1.0);
         let mut converged = false;
         let mut k = 1;
         let mut previous = f64::INFINITY;
@@ -588,7 +588,8 @@ impl Exact {
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
             let (fd, fr) = f.split_at_mut(k * n);
             let fp = &fd[(k - 1) * n..k * n];
-            let factor = h / k as f64;
+            // `k < MAX_TERMS`: through `u32`, one conversion instruction, the same number.
+            let factor = h / f64::from(k as u32);
             let c = prev[2 * n];
             let pv = &prev[n..2 * n];
             // A body without drives or rigid pair (most): the whole term in one call.
@@ -1236,7 +1237,7 @@ impl Exact {
         let mut owned = std::mem::take(&mut self.powers);
         let mut p = s;
         for (m, slot) in owned.iter_mut().enumerate().take(2 * terms + 1).skip(1) {
-            *slot = p / m as f64;
+            *slot = p / f64::from(m as u32);
             p *= s;
         }
         let powers = &owned[..];
