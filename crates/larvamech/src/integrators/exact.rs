@@ -208,6 +208,11 @@ pub struct Exact {
     counted: Vec<bool>,
     initialised: bool,
     stalled: u32,
+    /// Whether the last [`Exact::resolve`] skipped its confirming round (see there).
+    unconfirmed: bool,
+    /// Whether [`Exact::advance`] takes every confirming round in its resolutions (the old
+    /// method, for a test: the runs are the same bits).
+    always_confirm: bool,
     /// Length of the next span (adapted to the spacing of events, at most `θ / ‖A‖∞`).
     span: f64,
 
@@ -345,6 +350,8 @@ impl Exact {
             counted: vec![false; n],
             initialised: false,
             stalled: 0,
+            unconfirmed: false,
+            always_confirm: false,
             span: f64::INFINITY,
             w: vec![0.0; (MAX_TERMS + 1) * dim],
             f: vec![0.0; (MAX_TERMS + 1) * n],
@@ -1005,7 +1012,19 @@ impl Exact {
     /// whose event function is on its boundary and heading out, until none is. Velocities of
     /// nodes that came to rest are set to exactly zero in `state`. Returns the number of mode
     /// changes and counts movements into `tally`.
-    fn resolve(&mut self, state: &mut State, tally: &mut Tally) -> u64 {
+    ///
+    ///
+    /// With `confirm` false (at an event found by [`Exact::first_event`]) it stops after the
+    /// first round that switches anything, leaving the round that would confirm that nothing
+    /// else heads out under the new modes (almost always so, and as costly as the switching
+    /// round) to the next span's own search, and sets `unconfirmed` (movements are then counted
+    /// by [`Exact::confirmed`]). A function on its boundary heading out is a root at `σ = 0`
+    /// there ([`first_root`]'s leading-term test, as [`heads_out`]'s): then
+    /// [`Exact::advance`] drops that span and calls `resolve` again on the same state and
+    /// modes, which is the round that was skipped. So is every return from `advance` that
+    /// shows the modes while they are unconfirmed (at rest, at the target time, cancelled, too
+    /// many events).
+    fn resolve(&mut self, state: &mut State, tally: &mut Tally, confirm: bool) -> u64 {
         let n = self.n;
         let mut changes = 0u64;
         let span = self.max_span();
@@ -1022,6 +1041,10 @@ impl Exact {
                 }
                 self.list = flips;
                 changes += self.switch(state);
+                if !confirm {
+                    self.unconfirmed = true;
+                    break;
+                }
                 continue;
             }
             self.series(span, PROBE_TERMS);
@@ -1050,8 +1073,35 @@ impl Exact {
             }
             self.list = flips;
             changes += self.switch(state);
+            if !confirm {
+                self.unconfirmed = true;
+                break;
+            }
         }
         self.coeffs = coeffs;
+        if !self.unconfirmed {
+            self.count_movements(tally);
+        }
+        changes
+    }
+
+    /// The skipped confirming round of an unconfirmed [`Exact::resolve`], run now (on the
+    /// same state and modes); returns its mode changes (rare: a cascade).
+    fn confirm(&mut self, state: &mut State, tally: &mut Tally) -> u64 {
+        self.unconfirmed = false;
+        self.resolve(state, tally, true)
+    }
+
+    /// The modes of an unconfirmed [`Exact::resolve`] are confirmed: the next span's search
+    /// found no function heading out of its region at its start. Counts the movements.
+    fn confirmed(&mut self, tally: &mut Tally) {
+        self.unconfirmed = false;
+        self.count_movements(tally);
+    }
+
+    /// Counts the nodes that started sliding into `tally` (at the end of a resolution).
+    fn count_movements(&mut self, tally: &mut Tally) {
+        let n = self.n;
         for i in 0..n {
             if self.node[i].sliding() {
                 if !self.counted[i] {
@@ -1062,7 +1112,6 @@ impl Exact {
                 self.counted[i] = false;
             }
         }
-        changes
     }
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
@@ -1960,11 +2009,17 @@ impl Integrator for Exact {
         let n = self.n;
         if !self.initialised {
             self.classify(state);
-            tally.events += self.resolve(state, tally);
+            tally.events += self.resolve(state, tally, true);
             self.initialised = true;
         }
         let frozen_at_rest = self.drives.is_empty() && !system.controller.is_time_dependent();
         loop {
+            if self.unconfirmed
+                && (t_target - state.t <= 0.0 || self.at_rest(state) || system.cancelled())
+            {
+                // A return below shows the modes: confirm them first.
+                tally.events += self.confirm(state, tally);
+            }
             // Forces of the current state, for the rest test of frictionless nodes.
             if self.node.contains(&NodeMode::Free) {
                 self.load(state);
@@ -2000,6 +2055,21 @@ impl Integrator for Exact {
                 h *= 0.5;
             }
             let event = self.first_event();
+            if self.unconfirmed {
+                if event == Some(0.0) {
+                    // A function heads out at the start: the skipped round, which may switch
+                    // it, on the same state and modes; this span is not taken.
+                    tally.events += self.confirm(state, tally);
+                    if tally.events > self.max_events {
+                        return Advance::TooManyEvents {
+                            t: state.t,
+                            events: tally.events,
+                        };
+                    }
+                    continue;
+                }
+                self.confirmed(tally);
+            }
             let s = event.unwrap_or(1.0);
             self.evaluate_at(s);
             if let Some(d) = first_non_finite(state.t + s * h, &self.z[..n], &self.z[n..2 * n]) {
@@ -2032,10 +2102,13 @@ impl Integrator for Exact {
                 SPAN_GROWTH * h
             };
             if event.is_some() {
-                let changes = self.resolve(state, tally);
+                let changes = self.resolve(state, tally, self.always_confirm);
                 tally.events += changes;
                 self.stalled = if advanced { 0 } else { self.stalled + 1 };
                 if self.stalled > MAX_STALLED || tally.events > self.max_events {
+                    if self.unconfirmed {
+                        tally.events += self.confirm(state, tally);
+                    }
                     return Advance::TooManyEvents {
                         t: state.t,
                         events: tally.events,
@@ -2149,6 +2222,82 @@ mod tests {
 
     /// `Exact::scan` visits the event functions of `for_each_event`, in its order, each with its
     /// first Taylor coefficient as its value (equal as numbers), under many mixes of modes.
+    #[test]
+    fn skipping_the_confirming_round_gives_the_same_bits() {
+        use crate::{Drive, ModelParams, PositiveFeedback, Topology};
+        let run = |p: ModelParams, beta: f64, stop_at_rest: bool, always: bool| {
+            let model = Model::new(p).unwrap();
+            let n = model.nodes();
+            let feedback = PositiveFeedback::new(beta).unwrap();
+            let x: Vec<f64> = (0..n)
+                .map(|i| match i {
+                    _ if model.is_pinned(i) => 0.0,
+                    _ if i + 1 == n => -2.0,
+                    _ => 0.05 * i as f64,
+                })
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| if i % 4 == 1 { 0.2 } else { 0.0 }).collect();
+            let mut state = State::fitted(&model, x, v).unwrap();
+            let mut tally = Tally::open(&model, &state);
+            let mut exact = Exact::new(&model, &feedback).unwrap();
+            exact.always_confirm = always;
+            let system = System {
+                model: &model,
+                controller: &feedback,
+                cancel: None,
+            };
+            // Several calls, as a run's samples make them: each return shows the modes.
+            let mut out = String::new();
+            for k in 1..=30 {
+                let end =
+                    exact.advance(system, &mut state, &mut tally, 0.5 * k as f64, stop_at_rest);
+                out += &format!("{end:?} {state:?} {tally:?}\n");
+                if !matches!(end, Advance::Reached) {
+                    break;
+                }
+            }
+            (out, tally.events)
+        };
+        let mut fig6 = ModelParams::default();
+        fig6.body.topology = Topology::Ring;
+        fig6.friction.gamma_fb = 0.4;
+        fig6.muscle_limit = 0.1;
+        let mut bodies = vec![(fig6.clone(), 0.105, false)];
+        let mut passive = fig6.clone();
+        passive.friction.gamma_fb = 0.9;
+        bodies.push((passive.clone(), 0.0, true));
+        passive.friction.gamma_ks = 1.0;
+        bodies.push((passive, 0.0, true));
+        let mut driven = fig6.clone();
+        driven.body.topology = Topology::Open;
+        driven.body.pinned = vec![3];
+        driven.drives = vec![Drive {
+            nodes: vec![0, 5],
+            amplitude: 0.8,
+            omega: 2.0,
+            phase: 0.3,
+        }];
+        bodies.push((driven, 0.3, true));
+        let mut rigid = fig6.clone();
+        rigid.body.topology = Topology::Rigid;
+        bodies.push((rigid, 0.2, false));
+        let mut small = fig6.clone();
+        small.body.nodes = 3;
+        small.muscle_limit = f64::INFINITY;
+        bodies.push((small, 0.4, true));
+        let mut frictionless = fig6;
+        frictionless.friction.gamma = 0.0;
+        bodies.push((frictionless, 0.1, false));
+        for (p, beta, stop) in bodies {
+            let (a, b) = (
+                run(p.clone(), beta, stop, false),
+                run(p.clone(), beta, stop, true),
+            );
+            assert!(a.1 > 0, "{p:?}");
+            assert_eq!(a, b, "{p:?}");
+        }
+    }
+
     #[test]
     fn scan_visits_every_event_function_with_its_value() {
         use crate::{ModelParams, PositiveFeedback, Topology};
