@@ -2,13 +2,17 @@
 //! a time and of a size to run under a profiler or `valgrind --tool=callgrind` (instruction
 //! counts per node-step, whatever else the machine does):
 //!
-//! `cargo run --release -p larvamech --example paths -- driven|plain|long|long_batched [steps] [nodes]`
+//! `cargo run --release -p larvamech --example paths -- driven|plain|long|long_batched|scaling|scaling_batched [steps] [nodes]`
 //!
 //! `driven`: 64 driven 11-node rings in the batch (the bench's bodies, ζ 0–0.5, ω 0.5–1.5, φ per
 //! body, friction); `plain`: 64 frictionless undriven 11-node rings in the batch; `long`: one
 //! frictionless 101-node ring on the long-body path; `long_batched`: 64 of them in the batch.
 //! `nodes` (default 101) sets the node count of `long` and `long_batched` (the `scaling` group's
-//! sizes: 201, 501, 1001). It prints the node-steps taken, to divide a count by.
+//! sizes: 201, 501, 1001). `scaling` and `scaling_batched` are the `scaling` group's workloads
+//! themselves: `long` and `long_batched` started from `moving_start` (every node moving from
+//! the first step) rather than from the stretched tail, at any `nodes` from 2 (what
+//! `bench/scaling_instructions.sh` counts). It prints the node-steps taken, to divide a count
+//! by.
 
 use larvamech::batch::run_batch;
 use larvamech::*;
@@ -16,7 +20,7 @@ use larvamech::*;
 // The benches' builders (`benches/step.rs`), one copy for both.
 #[path = "../benches/common/bodies.rs"]
 mod bodies;
-use bodies::{ring, start};
+use bodies::{moving_start, ring, start};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -48,14 +52,21 @@ fn main() {
         "plain" => (0..bodies)
             .map(|k| ring(11, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
             .collect(),
-        "long" => vec![ring(nodes, 0.01, 0.0, vec![])],
-        "long_batched" => (0..bodies)
+        "long" | "scaling" => vec![ring(nodes, 0.01, 0.0, vec![])],
+        "long_batched" | "scaling_batched" => (0..bodies)
             .map(|k| ring(nodes, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
             .collect(),
-        other => panic!("unknown workload {other}: driven, plain, long or long_batched"),
+        other => panic!(
+            "unknown workload {other}: driven, plain, long, long_batched, scaling or scaling_batched"
+        ),
     };
-    let states: Vec<State> = models.iter().map(start).collect();
-    let node_steps: u64 = if what == "long" {
+    let first = if what.starts_with("scaling") {
+        moving_start
+    } else {
+        start
+    };
+    let states: Vec<State> = models.iter().map(first).collect();
+    let node_steps: u64 = if what == "long" || what == "scaling" {
         let r = run(
             &models[0],
             &Passive,

@@ -35,7 +35,6 @@ pub fn start(m: &Model) -> State {
 /// (the ledger's damper power, the strain rates) are subnormal, which this CPU computes far
 /// slower; on a 1001-node body most nodes are still exactly at rest after 2 000 steps. That is a
 /// cost of the start, not of a step of a moving body, which is what the group measures.
-#[allow(dead_code)] // `examples/paths.rs` shares this file and uses only `ring` and `start`.
 pub fn moving_start(m: &Model) -> State {
     let n = m.nodes();
     let turn = std::f64::consts::TAU / n as f64;
