@@ -67,6 +67,9 @@ const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
 const SPAN_GROWTH: f64 = 2.0;
 /// Segments whose ledger integrals are computed together, one per lane.
 const LANES: usize = 4;
+/// Groups of [`LANES`] segments whose ledger integrals are computed in one pass, which shares
+/// each power of `σ` and the loop between them.
+const QUADS: usize = 3;
 /// Events at one instant, in a row, after which the run is declared chattering.
 const MAX_STALLED: u32 = 1000;
 /// Iterations of the safe root search on one event function before it settles for a
@@ -248,8 +251,8 @@ pub struct Exact {
     /// Each node's displacement over the span up to the point of [`Exact::evaluate_at`], for
     /// the ledger.
     change: Vec<f64>,
-    /// Strain-rate Taylor coefficients of up to [`LANES`] segments, for the ledger.
-    rates: Vec<[f64; LANES]>,
+    /// Strain-rate Taylor coefficients of up to [`QUADS`] × [`LANES`] segments, for the ledger.
+    rates: Vec<[[f64; LANES]; QUADS]>,
     /// Whether `node_fns` and `muscle_fns` are those of the current modes.
     events_valid: bool,
     /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
@@ -370,7 +373,7 @@ impl Exact {
             coeffs2: vec![0.0; MAX_TERMS + 1],
             powers: vec![0.0; 2 * MAX_TERMS + 3],
             change: vec![0.0; n],
-            rates: vec![[0.0; LANES]; MAX_TERMS + 1],
+            rates: vec![[[0.0; LANES]; QUADS]; MAX_TERMS + 1],
             events_valid: false,
             masks_valid: false,
             list: Vec::with_capacity(2 * n + 2 * segments),
@@ -587,10 +590,29 @@ impl Exact {
         let mut previous = f64::INFINITY;
         let (mut tail_v, mut tail_f) = (0.0, 0.0);
         let (moving_of, kinetic_of) = (&moving[..n], &kinetic[..n]);
-        // The whole term in one call ([`quads::term`]) where its conditions hold.
+        // A body without drives or rigid pair (most): every term in one call, each term's
+        // work in one call of [`quads::term`].
         #[cfg(target_arch = "x86_64")]
-        let fused = n >= 5 && pair.is_none() && self.drives.is_empty();
-        while k < limit {
+        let fused = match self.v3 {
+            Some(s) if n >= 5 && pair.is_none() && self.drives.is_empty() => {
+                let link = (self.segments == n).then(|| self.muscle[n - 1]);
+                let (terms, tails, done) = quads::series(
+                    s,
+                    (&mut w[..limit * dim], &mut f[..limit * n], dim),
+                    (kinetic_of, moving_of),
+                    (&linear, &saturated),
+                    (h, -self.beta, self.two_zeta, self.limit),
+                    (&mut tensions, link),
+                    scale,
+                );
+                (k, (tail_v, tail_f), converged) = (terms, tails, done);
+                true
+            }
+            _ => false,
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let fused = false;
+        while !fused && k < limit {
             let (done, rest) = w.split_at_mut(k * dim);
             let (prev, next) = (&done[(k - 1) * dim..], &mut rest[..dim]);
             let (fd, fr) = f.split_at_mut(k * n);
@@ -599,41 +621,6 @@ impl Exact {
             let factor = h / f64::from(k as u32);
             let c = prev[2 * n];
             let pv = &prev[n..2 * n];
-            // A body without drives or rigid pair (most): the whole term in one call.
-            #[cfg(target_arch = "x86_64")]
-            if let Some(s) = self.v3
-                && fused
-            {
-                next[2 * n] = 0.0 * factor;
-                let saturation = self.limit * next[2 * n];
-                let (neg_beta, two_zeta) = (-self.beta, self.two_zeta);
-                let (nx, rest) = next.split_at_mut(n);
-                let inner = n - 1;
-                let ring = self.segments == n;
-                let muscle = if ring {
-                    self.muscle[inner]
-                } else {
-                    MuscleMode::Off
-                };
-                let (size_x, speed, force) = quads::term(
-                    s,
-                    (pv, fp, kinetic_of, moving_of),
-                    (&linear, &saturated),
-                    (c, factor, neg_beta, two_zeta, saturation),
-                    (nx, &mut rest[..n], &mut tensions, &mut fr[..n]),
-                    ring.then_some(muscle),
-                );
-                let size = larger(size_x, speed);
-                tail_v += speed;
-                tail_f += force;
-                k += 1;
-                if size + previous <= TRUNCATION * scale {
-                    converged = true;
-                    break;
-                }
-                previous = size;
-                continue;
-            }
             let (nx, nv) = next[..2 * n].split_at_mut(n);
             #[cfg(target_arch = "x86_64")]
             let done = match self.v3 {
@@ -1325,32 +1312,37 @@ impl Exact {
         ledger.friction += friction;
 
         let (mut viscous, mut linear, mut saturated) = (0.0, 0.0, 0.0);
-        let mut group = [0usize; LANES];
+        let mut group = [0usize; QUADS * LANES];
         let mut filled = 0;
         let rates = &mut owned_rates[..terms];
-        // The integrals of the group's segments, added up in segment order.
+        // The integrals of the group's segments (lane `l` of quad `q` is segment
+        // `group[LANES * q + l]`), added up in segment order.
         macro_rules! flush {
             () => {
                 // The group's strain rates, lane by lane (padding lanes stay zero).
                 for (k, r) in rates.iter_mut().enumerate() {
                     let v = &w[k * dim + n..k * dim + 2 * n];
-                    *r = [0.0; LANES];
+                    *r = [[0.0; LANES]; QUADS];
                     for (l, &g) in group[..filled].iter().enumerate() {
                         let gh = if g + 1 == n { 0 } else { g + 1 };
-                        r[l] = v[gh] - v[g];
+                        r[l / LANES][l % LANES] = v[gh] - v[g];
                     }
                 }
+                let used = filled.div_ceil(LANES);
                 #[cfg(target_arch = "x86_64")]
-                let squared = match self.v3 {
-                    Some(v3) => v3.vectorize(quads::Squared(v3, rates, powers)),
-                    None => squared_integrals(rates, powers),
+                let squared = match (self.v3, used) {
+                    (Some(v3), 1) => v3.vectorize(quads::Squared::<1>(v3, rates, powers)),
+                    (Some(v3), 2) => v3.vectorize(quads::Squared::<2>(v3, rates, powers)),
+                    (Some(v3), _) => v3.vectorize(quads::Squared::<QUADS>(v3, rates, powers)),
+                    (None, _) => squared_integrals(rates, used, powers),
                 };
                 #[cfg(not(target_arch = "x86_64"))]
-                let squared = squared_integrals(rates, powers);
+                let squared = squared_integrals(rates, used, powers);
                 for (l, &g) in group[..filled].iter().enumerate() {
-                    viscous += squared[l];
+                    let integral = squared[l / LANES][l % LANES];
+                    viscous += integral;
                     if self.muscle[g] == MuscleMode::Linear {
-                        linear += squared[l];
+                        linear += integral;
                     }
                 }
             };
@@ -1366,7 +1358,7 @@ impl Exact {
             }
             group[filled] = j;
             filled += 1;
-            if filled == LANES {
+            if filled == QUADS * LANES {
                 flush!();
                 filled = 0;
             }
@@ -1726,6 +1718,64 @@ mod quads {
         (reduce!(mx), reduce!(mv), reduce!(mf))
     }
 
+    /// The Taylor terms `w_1, w_2, …` of `Exact::series_in` for a body without drives or rigid
+    /// pair, each by [`term`], into the rows of `w` (`dim` long) and their forces into those of
+    /// `f` (`n` long, `n = kinetic.len()`), the rows taken in turn from their iterators (no
+    /// index arithmetic or bounds check per term), until the terms no longer change the sum
+    /// or the rows run out; `w` and `f` hold `limit` rows, `w_0` and its forces in the first.
+    /// The operations and their order are `series_in`'s loop's, so the bits are its.
+    ///
+    /// Returns the number of terms (`w_0` included), the tails `Σ_{k≥1} max_i |ẋ_i|` and
+    /// `Σ_{k≥1} max_i |F_i|`, and whether the series converged.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    pub(super) fn series(
+        s: V3,
+        (w, f, dim): (&mut [f64], &mut [f64], usize),
+        (kinetic, moving): (&[f64], &[u64]),
+        (linear, saturated): (&[u64], &[u64]),
+        (h, neg_beta, two_zeta, limit): (f64, f64, f64, f64),
+        (tensions, link): (&mut [f64], Option<super::MuscleMode>),
+        scale: f64,
+    ) -> (usize, (f64, f64), bool) {
+        let n = kinetic.len();
+        let mut w_rows = w.chunks_exact_mut(dim);
+        let mut f_rows = f.chunks_exact_mut(n);
+        let (Some(mut prev), Some(mut f_prev)) = (w_rows.next(), f_rows.next()) else {
+            return (1, (0.0, 0.0), false);
+        };
+        let mut k = 1;
+        let mut previous = f64::INFINITY;
+        let (mut tail_v, mut tail_f) = (0.0, 0.0);
+        for (next, f_next) in w_rows.zip(f_rows) {
+            // `k < MAX_TERMS`: through `u32`, one conversion instruction, the same number.
+            let factor = h / f64::from(k as u32);
+            let c = prev[2 * n];
+            let (nx, rest) = next.split_at_mut(n);
+            let (nv, rest) = rest.split_at_mut(n);
+            rest[0] = 0.0 * factor;
+            let saturation = limit * rest[0];
+            let (size_x, speed, force) = term(
+                s,
+                (&prev[n..2 * n], f_prev, kinetic, moving),
+                (linear, saturated),
+                (c, factor, neg_beta, two_zeta, saturation),
+                (nx, nv, tensions, f_next),
+                link,
+            );
+            let size = super::larger(size_x, speed);
+            tail_v += speed;
+            tail_f += force;
+            k += 1;
+            if size + previous <= super::TRUNCATION * scale {
+                return (k, (tail_v, tail_f), true);
+            }
+            previous = size;
+            (prev, f_prev) = (next, f_next);
+        }
+        (k, (tail_v, tail_f), false)
+    }
+
     /// The first four values of `row` from `at` (`at + 4 <= row.len()`).
     #[inline(always)]
     fn four(row: &[f64], at: usize) -> __m256d {
@@ -1790,29 +1840,44 @@ mod quads {
         }
     }
 
-    /// `super::squared_integrals` (the same operations in each lane, in its order).
-    pub(super) struct Squared<'a>(pub V3, pub &'a [[f64; 4]], pub &'a [f64]);
+    /// `super::squared_integrals` of the first `G` quads (the same operations in each lane, in
+    /// its order; each power of `σ` broadcast once for all of them).
+    pub(super) struct Squared<'a, const G: usize>(
+        pub V3,
+        pub &'a [[[f64; 4]; super::QUADS]],
+        pub &'a [f64],
+    );
 
-    impl pulp::NullaryFnOnce for Squared<'_> {
-        type Output = [f64; 4];
+    impl<const G: usize> pulp::NullaryFnOnce for Squared<'_, G> {
+        type Output = [[f64; 4]; super::QUADS];
         #[inline(always)]
-        fn call(self) -> [f64; 4] {
+        fn call(self) -> [[f64; 4]; super::QUADS] {
             let Squared(s, rates, powers) = self;
             let a = s.avx;
             let zero = a._mm256_set1_pd(0.0);
-            let mut total = zero;
+            let mut total = [zero; G];
+            let powers = &powers[..2 * rates.len() + 1];
             for (k, r) in rates.iter().enumerate() {
-                let rk: __m256d = cast(*r);
-                let mut inner = a._mm256_set1_pd(-0.0);
+                let mut inner = [a._mm256_set1_pd(-0.0); G];
                 for (row, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
-                    let rl: __m256d = cast(*row);
-                    inner = a._mm256_add_pd(inner, a._mm256_mul_pd(rl, a._mm256_set1_pd(p)));
+                    let p = a._mm256_set1_pd(p);
+                    for (acc, quad) in inner.iter_mut().zip(row) {
+                        let rl: __m256d = cast(*quad);
+                        *acc = a._mm256_add_pd(*acc, a._mm256_mul_pd(rl, p));
+                    }
                 }
-                let add = a._mm256_add_pd(total, a._mm256_mul_pd(rk, inner));
-                // A zero coefficient adds nothing (not even a signed zero).
-                total = a._mm256_blendv_pd(add, total, a._mm256_cmp_pd::<_CMP_EQ_OQ>(rk, zero));
+                for ((t, quad), acc) in total.iter_mut().zip(r).zip(inner) {
+                    let rk: __m256d = cast(*quad);
+                    let add = a._mm256_add_pd(*t, a._mm256_mul_pd(rk, acc));
+                    // A zero coefficient adds nothing (not even a signed zero).
+                    *t = a._mm256_blendv_pd(add, *t, a._mm256_cmp_pd::<_CMP_EQ_OQ>(rk, zero));
+                }
             }
-            cast(total)
+            let mut out = [[0.0; 4]; super::QUADS];
+            for (o, t) in out.iter_mut().zip(total) {
+                *o = cast(t);
+            }
+            out
         }
     }
 
@@ -1836,26 +1901,33 @@ mod quads {
     }
 }
 
-/// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of `rates`, from
-/// `powers[m] = s^m / m`: for each lane exactly the scalar sum `Σ_k r_k Σ_l r_l powers[k+l+1]`
-/// (inner sums in `l` order, outer in `k` order, a zero `r_k` skipped), so that the vector
-/// loop gives the scalar formula's bits.
+/// `∫₀ˢ r(σ)² dσ` of the polynomials `r = Σ r_k σ^k` in the lanes of the first `used` quads of
+/// `rates`, from `powers[m] = s^m / m`: for each lane exactly the scalar sum
+/// `Σ_k r_k Σ_l r_l powers[k+l+1]` (inner sums in `l` order, outer in `k` order, a zero `r_k`
+/// skipped), so that the vector loop gives the scalar formula's bits.
 #[inline]
-fn squared_integrals(rates: &[[f64; LANES]], powers: &[f64]) -> [f64; LANES] {
-    let mut total = [0.0; LANES];
-    for (k, a) in rates.iter().enumerate() {
-        let mut inner = [-0.0; LANES];
-        for (r, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+fn squared_integrals(
+    rates: &[[[f64; LANES]; QUADS]],
+    used: usize,
+    powers: &[f64],
+) -> [[f64; LANES]; QUADS] {
+    let mut out = [[0.0; LANES]; QUADS];
+    for (q, total) in out.iter_mut().enumerate().take(used) {
+        for (k, a) in rates.iter().enumerate() {
+            let a = &a[q];
+            let mut inner = [-0.0; LANES];
+            for (r, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+                for l in 0..LANES {
+                    inner[l] += r[q][l] * p;
+                }
+            }
             for l in 0..LANES {
-                inner[l] += r[l] * p;
+                let add = total[l] + a[l] * inner[l];
+                total[l] = if a[l] == 0.0 { total[l] } else { add };
             }
         }
-        for l in 0..LANES {
-            let add = total[l] + a[l] * inner[l];
-            total[l] = if a[l] == 0.0 { total[l] } else { add };
-        }
     }
-    total
+    out
 }
 
 /// A segment's tension `s + 2ζ ṡ + u` (docs/model.md §2) with its muscle in `mode`: `u = 0`,
