@@ -72,6 +72,12 @@ const LANES: usize = 4;
 const QUADS: usize = 3;
 /// Events at one instant, in a row, after which the run is declared chattering.
 const MAX_STALLED: u32 = 1000;
+/// The relative margin by which [`Exact::first_event`]'s bounds from `speeds` exceed the sums
+/// they bound, for the rounding of both (at most `2·MAX_TERMS + 4` roundings of `2⁻⁵³` each).
+const BOUND_MARGIN: f64 = 1.0 + 1e-12;
+/// The absolute margin of the same bounds, for roundings among subnormal numbers (each off by
+/// at most `2⁻¹⁰⁷⁴`), which a relative margin does not cover.
+const BOUND_FLOOR: f64 = 1e-300;
 /// Iterations of the safe root search on one event function before it settles for a
 /// conservative event (never reached in practice: convergence is quadratic).
 const MAX_ROOT_ITERATIONS: usize = 400;
@@ -230,6 +236,11 @@ pub struct Exact {
     /// `Σ_{k≥1} max_i |ẋ_i|` and `Σ_{k≥1} max_i |F_i|` of the current terms: how far any
     /// velocity or force can move over the span.
     tails: (f64, f64),
+    /// Per node, at least `Σ_{k≥1} |ẋ_i|` of the current terms (some terms counted twice, where
+    /// [`quads::term`]'s chunks overlap), when `speeds_valid`: how far that one velocity can
+    /// move over the span ([`Exact::first_event`]).
+    speeds: Vec<f64>,
+    speeds_valid: bool,
     /// Kinetic friction of each node under the current modes, and whether it moves as a mask
     /// (all ones or zeros; filled by [`Exact::series`]).
     kinetic_of_node: Vec<f64>,
@@ -361,6 +372,8 @@ impl Exact {
             terms: 0,
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
+            speeds: vec![0.0; n],
+            speeds_valid: false,
             kinetic_of_node: vec![0.0; n],
             moving: vec![0; n],
             linear: vec![0; segments],
@@ -562,6 +575,8 @@ impl Exact {
         let mut linear = std::mem::take(&mut self.linear);
         let mut saturated = std::mem::take(&mut self.saturated);
         let mut tensions = std::mem::take(&mut self.tensions);
+        let mut speeds = std::mem::take(&mut self.speeds);
+        self.speeds_valid = false;
         if !self.masks_valid {
             // Between changes of modes (most calls), the masks are those of the last call.
             let mask = |b: bool| if b { u64::MAX } else { 0 };
@@ -603,9 +618,10 @@ impl Exact {
                     (&linear, &saturated),
                     (h, -self.beta, self.two_zeta, self.limit),
                     (&mut tensions, link),
-                    scale,
+                    (scale, &mut speeds),
                 );
                 (k, (tail_v, tail_f), converged) = (terms, tails, done);
+                self.speeds_valid = true;
                 true
             }
             _ => false,
@@ -681,6 +697,7 @@ impl Exact {
         self.linear = linear;
         self.saturated = saturated;
         self.tensions = tensions;
+        self.speeds = speeds;
         converged || limit < MAX_TERMS
     }
 
@@ -1436,6 +1453,8 @@ impl Exact {
         let (tail_v, tail_f) = self.tails;
         // `|Δc_j| ≤ β (Σ_k |ẋ_{j+1}| + Σ_k |ẋ_j|)` over the span.
         let muscle_reach = 2.0 * self.beta * tail_v;
+        let speeds = self.speeds_valid.then_some(&self.speeds[..self.n]);
+        let (n, beta) = (self.n, self.beta);
         let this = &*self;
         this.scan(
             #[inline(always)]
@@ -1451,8 +1470,29 @@ impl Exact {
                 if start - reach > tol {
                     return true;
                 }
-                this.event_coefficients(e, &mut coeffs);
                 let limit = best.unwrap_or(1.0);
+                // The same for this one function, from its own velocities: `first_root`'s
+                // first tests, `a_0 - Σ_{k≥1} |a_k| limit^k > tol`, with a bound on the sum
+                // (at most `limit` times `Σ_{k≥1} |a_k|`, itself at most the bound from
+                // `speeds` less its margin), so that a function they would pass is never
+                // skipped.
+                if let Some(speeds) = speeds {
+                    let sum = match e {
+                        EventFn::Velocity(i) => speeds[i],
+                        EventFn::MuscleOn(j)
+                        | EventFn::MuscleOff(j)
+                        | EventFn::MuscleSaturate(j)
+                        | EventFn::MuscleRelease(j) => {
+                            let h = if j + 1 == n { 0 } else { j + 1 };
+                            beta * (speeds[h] + speeds[j])
+                        }
+                        EventFn::BandHigh(_) | EventFn::BandLow(_) => f64::INFINITY,
+                    };
+                    if start - (sum * BOUND_MARGIN * limit + BOUND_FLOOR) > tol {
+                        return true;
+                    }
+                }
+                this.event_coefficients(e, &mut coeffs);
                 if let Some(s) = first_root(&coeffs[..this.terms], tol, limit) {
                     best = Some(best.map_or(s, |b| b.min(s)));
                 }
@@ -1623,7 +1663,8 @@ mod quads {
     /// its length once (no bounds check left in the loops). Each value is computed by the same
     /// operations in the same order as in those passes, so the bits are theirs.
     ///
-    /// Returns `(max |x|, max |ẋ|, max |F|)` of the new term.
+    /// Returns `(max |x|, max |ẋ|, max |F|)` of the new term, and adds each `|ẋ_i|` to
+    /// `speeds[i]` (twice where chunks overlap: an upper bound on the sum, for a test).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     pub(super) fn term(
@@ -1633,12 +1674,14 @@ mod quads {
         (c, factor, neg_beta, two_zeta, saturation): (f64, f64, f64, f64, f64),
         (nx, nv, tensions, f): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
         link: Option<super::MuscleMode>,
+        speeds: &mut [f64],
     ) -> (f64, f64, f64) {
         let a = s.avx;
         let n = nx.len();
         let inner = n - 1;
         let (pv, fp, kinetic, moving) = (&pv[..n], &fp[..n], &kinetic[..n], &moving[..n]);
         let nv = &mut nv[..n];
+        let speeds = &mut speeds[..n];
         let (linear, saturated) = (&linear[..inner], &saturated[..inner]);
         let tensions = &mut tensions[..n + 1];
         let f = &mut f[..n];
@@ -1672,6 +1715,8 @@ mod quads {
                 let (x, v) = (a._mm256_and_pd(x, m), a._mm256_and_pd(v, m));
                 store(nx, at, x);
                 store(nv, at, v);
+                let speed = a._mm256_and_pd(v, magnitude);
+                store(speeds, at, a._mm256_add_pd(load(speeds, at), speed));
                 mx = keep!(mx, x);
                 mv = keep!(mv, v);
             },
@@ -1726,7 +1771,8 @@ mod quads {
     /// The operations and their order are `series_in`'s loop's, so the bits are its.
     ///
     /// Returns the number of terms (`w_0` included), the tails `Σ_{k≥1} max_i |ẋ_i|` and
-    /// `Σ_{k≥1} max_i |F_i|`, and whether the series converged.
+    /// `Σ_{k≥1} max_i |F_i|`, and whether the series converged; `speeds` (`n`) receives each
+    /// node's `Σ_{k≥1} |ẋ_i|`, as [`term`] adds it up.
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     pub(super) fn series(
@@ -1736,9 +1782,11 @@ mod quads {
         (linear, saturated): (&[u64], &[u64]),
         (h, neg_beta, two_zeta, limit): (f64, f64, f64, f64),
         (tensions, link): (&mut [f64], Option<super::MuscleMode>),
-        scale: f64,
+        (scale, speeds): (f64, &mut [f64]),
     ) -> (usize, (f64, f64), bool) {
         let n = kinetic.len();
+        let speeds = &mut speeds[..n];
+        speeds.fill(0.0);
         let mut w_rows = w.chunks_exact_mut(dim);
         let mut f_rows = f.chunks_exact_mut(n);
         let (Some(mut prev), Some(mut f_prev)) = (w_rows.next(), f_rows.next()) else {
@@ -1762,6 +1810,7 @@ mod quads {
                 (c, factor, neg_beta, two_zeta, saturation),
                 (nx, nv, tensions, f_next),
                 link,
+                speeds,
             );
             let size = super::larger(size_x, speed);
             tail_v += speed;
