@@ -78,6 +78,17 @@ const BOUND_MARGIN: f64 = 1.0 + 1e-12;
 /// The absolute margin of the same bounds, for roundings among subnormal numbers (each off by
 /// at most `2⁻¹⁰⁷⁴`), which a relative margin does not cover.
 const BOUND_FLOOR: f64 = 1e-300;
+/// `k(k - 1)` as a number for every power `k` of a span's series, for [`first_root`]'s bound on
+/// the second derivative (exact: the products are small integers).
+const CURVATURE: [f64; MAX_TERMS + 1] = {
+    let mut weights = [0.0; MAX_TERMS + 1];
+    let mut k = 2;
+    while k <= MAX_TERMS {
+        weights[k] = (k * (k - 1)) as f64;
+        k += 1;
+    }
+    weights
+};
 /// Iterations of the safe root search on one event function before it settles for a
 /// conservative event (never reached in practice: convergence is quadratic).
 const MAX_ROOT_ITERATIONS: usize = 400;
@@ -1337,12 +1348,17 @@ impl Exact {
         macro_rules! flush {
             () => {
                 // The group's strain rates, lane by lane (padding lanes stay zero).
+                // Each lane's nodes once, then the lanes of every term in one flat run.
+                let mut ends = [(0, 0); QUADS * LANES];
+                for (end, &g) in ends.iter_mut().zip(&group[..filled]) {
+                    *end = (g, if g + 1 == n { 0 } else { g + 1 });
+                }
+                let ends = &ends[..filled];
                 for (k, r) in rates.iter_mut().enumerate() {
                     let v = &w[k * dim + n..k * dim + 2 * n];
                     *r = [[0.0; LANES]; QUADS];
-                    for (l, &g) in group[..filled].iter().enumerate() {
-                        let gh = if g + 1 == n { 0 } else { g + 1 };
-                        r[l / LANES][l % LANES] = v[gh] - v[g];
+                    for (lane, &(g, gh)) in r.as_flattened_mut().iter_mut().zip(ends) {
+                        *lane = v[gh] - v[g];
                     }
                 }
                 let used = filled.div_ceil(LANES);
@@ -2048,12 +2064,19 @@ pub fn first_root(a: &[f64], tol: f64, limit: f64) -> Option<f64> {
             return None;
         }
     }
-    let m2: f64 = a
+    // `Σ k(k-1)|a_k|` in `k` order, the weights from a table up to its end (a series' terms
+    // never pass it), past it computed.
+    let (listed, past) = a.split_at(a.len().min(CURVATURE.len()));
+    let mut m2: f64 = listed
         .iter()
-        .enumerate()
+        .zip(&CURVATURE)
         .skip(2)
-        .map(|(k, c)| (k * (k - 1)) as f64 * c.abs())
+        .map(|(c, &weight)| weight * c.abs())
         .sum();
+    for (k, c) in past.iter().enumerate() {
+        let k = k + CURVATURE.len();
+        m2 += (k * (k - 1)) as f64 * c.abs();
+    }
     let mut s = 0.0;
     if a[0] <= tol {
         // On the boundary at the start: the leading non-negligible term says which way it goes.
