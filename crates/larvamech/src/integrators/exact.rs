@@ -464,7 +464,7 @@ impl Exact {
         if let Some(s) = self.v3
             && inner >= 4
         {
-            quads::tensions(
+            quads::tensions::<true>(
                 s,
                 (x, v),
                 (linear, saturated),
@@ -1597,9 +1597,12 @@ mod quads {
     }
 
     /// The tensions of segments `0..out.len()` (each joining node `j` to `j + 1`) into `out`,
-    /// as `Exact::force_of`'s scalar loop.
+    /// as `Exact::force_of`'s scalar loop. With `SATURATION` false the saturated muscles' term
+    /// is left out, for a `saturation` whose bits are all zero (`d` times the `+0` constant state
+    /// of every Taylor term past the first), whose term is then `+0`'s bits, which the `or` would
+    /// leave unchanged.
     #[inline(always)]
-    pub(super) fn tensions(
+    pub(super) fn tensions<const SATURATION: bool>(
         s: V3,
         (x, v): (&[f64], &[f64]),
         (linear, saturated): (&[u64], &[u64]),
@@ -1615,10 +1618,12 @@ mod quads {
             |at| {
                 let strain = a._mm256_sub_pd(load(x, at + 1), load(x, at));
                 let rate = a._mm256_sub_pd(load(v, at + 1), load(v, at));
-                let u = a._mm256_or_pd(
-                    a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at)),
-                    a._mm256_and_pd(saturation, mask(saturated, at)),
-                );
+                let u = a._mm256_and_pd(a._mm256_mul_pd(neg_beta, rate), mask(linear, at));
+                let u = if SATURATION {
+                    a._mm256_or_pd(u, a._mm256_and_pd(saturation, mask(saturated, at)))
+                } else {
+                    u
+                };
                 let tension =
                     a._mm256_add_pd(a._mm256_add_pd(strain, a._mm256_mul_pd(two_zeta, rate)), u);
                 store(out, at, tension);
@@ -1679,11 +1684,12 @@ mod quads {
     /// its length once (no bounds check left in the loops). Each value is computed by the same
     /// operations in the same order as in those passes, so the bits are theirs.
     ///
-    /// Returns `(max |x|, max |ẋ|, max |F|)` of the new term, and adds each `|ẋ_i|` to
+    /// Returns `(max(|x|, |ẋ|), max |ẋ|, max |F|)` of the new term, and adds each `|ẋ_i|` to
     /// `speeds[i]` (twice where chunks overlap: an upper bound on the sum, for a test).
+    /// `SATURATION` as [`tensions`]'.
     #[inline(always)]
     #[allow(clippy::type_complexity)]
-    pub(super) fn term(
+    pub(super) fn term<const SATURATION: bool>(
         s: V3,
         (pv, fp, kinetic, moving): (&[f64], &[f64], &[f64], &[u64]),
         (linear, saturated): (&[u64], &[u64]),
@@ -1753,7 +1759,7 @@ mod quads {
         };
         tensions[0] = link;
         tensions[n] = link;
-        self::tensions(
+        self::tensions::<SATURATION>(
             s,
             (x, v),
             (linear, saturated),
@@ -1776,7 +1782,10 @@ mod quads {
                 mf = keep!(mf, force);
             },
         );
-        (reduce!(mx), reduce!(mv), reduce!(mf))
+        // The largest of both sets, lane by lane, then across lanes: the same number as the larger
+        // of their two largest (no lane holds a NaN).
+        let mxv = a._mm256_blendv_pd(mx, mv, a._mm256_cmp_pd::<_CMP_GT_OQ>(mv, mx));
+        (reduce!(mxv), reduce!(mv), reduce!(mf))
     }
 
     /// The Taylor terms `w_1, w_2, …` of `Exact::series_in` for a body without drives or rigid
@@ -1792,6 +1801,36 @@ mod quads {
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     pub(super) fn series(
+        s: V3,
+        (w, f, dim): (&mut [f64], &mut [f64], usize),
+        (kinetic, moving): (&[f64], &[u64]),
+        (linear, saturated): (&[u64], &[u64]),
+        (h, neg_beta, two_zeta, limit): (f64, f64, f64, f64),
+        (tensions, link): (&mut [f64], Option<super::MuscleMode>),
+        (scale, speeds): (f64, &mut [f64]),
+    ) -> (usize, (f64, f64), bool) {
+        // Every term's `saturation` is `d` times `0 · h/k`: for a finite `h` of positive sign
+        // and a finite `d` of positive sign, `+0`, all of whose bits are zero.
+        let parts = (
+            (w, f, dim),
+            (kinetic, moving),
+            (linear, saturated),
+            (h, neg_beta, two_zeta, limit),
+            (tensions, link),
+            (scale, speeds),
+        );
+        if h.is_finite() && h.is_sign_positive() && (limit * 0.0).to_bits() == 0 {
+            series_with::<false>(s, parts.0, parts.1, parts.2, parts.3, parts.4, parts.5)
+        } else {
+            series_with::<true>(s, parts.0, parts.1, parts.2, parts.3, parts.4, parts.5)
+        }
+    }
+
+    /// [`series`] with `SATURATION` as [`tensions`]': false only where every term's
+    /// `saturation` is `+0`.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn series_with<const SATURATION: bool>(
         s: V3,
         (w, f, dim): (&mut [f64], &mut [f64], usize),
         (kinetic, moving): (&[f64], &[u64]),
@@ -1819,7 +1858,7 @@ mod quads {
             let (nv, rest) = rest.split_at_mut(n);
             rest[0] = 0.0 * factor;
             let saturation = limit * rest[0];
-            let (size_x, speed, force) = term(
+            let (size, speed, force) = term::<SATURATION>(
                 s,
                 (&prev[n..2 * n], f_prev, kinetic, moving),
                 (linear, saturated),
@@ -1828,7 +1867,6 @@ mod quads {
                 link,
                 speeds,
             );
-            let size = super::larger(size_x, speed);
             tail_v += speed;
             tail_f += force;
             k += 1;
