@@ -1962,12 +1962,26 @@ mod quads {
             let powers = &powers[..2 * rates.len() + 1];
             for (k, r) in rates.iter().enumerate() {
                 let mut inner = [a._mm256_set1_pd(-0.0); G];
-                for (row, &p) in rates.iter().zip(&powers[k + 1..k + 1 + rates.len()]) {
+                let mut accumulate = |row: &[[f64; 4]; super::QUADS], p: f64| {
                     let p = a._mm256_set1_pd(p);
                     for (acc, quad) in inner.iter_mut().zip(row) {
                         let rl: __m256d = cast(*quad);
                         *acc = a._mm256_add_pd(*acc, a._mm256_mul_pd(rl, p));
                     }
+                };
+                // Four rows at a time, each added in turn (the same sums in the same order),
+                // then the rest: fewer loop steps per product.
+                let powers = &powers[k + 1..k + 1 + rates.len()];
+                let (rows, ps) = (rates.chunks_exact(4), powers.chunks_exact(4));
+                let (rows_left, ps_left) = (rows.remainder(), ps.remainder());
+                for (rows, ps) in rows.zip(ps) {
+                    accumulate(&rows[0], ps[0]);
+                    accumulate(&rows[1], ps[1]);
+                    accumulate(&rows[2], ps[2]);
+                    accumulate(&rows[3], ps[3]);
+                }
+                for (row, &p) in rows_left.iter().zip(ps_left) {
+                    accumulate(row, p);
                 }
                 for ((t, quad), acc) in total.iter_mut().zip(r).zip(inner) {
                     let rk: __m256d = cast(*quad);
