@@ -108,8 +108,11 @@ pub(crate) trait Register: Lane {
     /// The stick rule's velocity (`laws::stops_sliding`, then `+0` on the stopped lanes) of
     /// lanes whose velocity was `v`, at rest where `rest` is set, and would be `raw`: `raw` at
     /// rest; sliding backward (`v < 0`), `+0` where `raw >= 0`; forward, `+0` where `!(raw > 0)`.
+    /// (`way` is the friction table's, [`Held::way`], for a register that reads the case from
+    /// it.)
     #[inline(always)]
-    fn stick(v: Self, rest: Self::Mask, raw: Self) -> Self {
+    fn stick(v: Self, rest: Self::Mask, way: Self, raw: Self) -> Self {
+        let _ = way;
         let zero = Self::splat(raw.ctx(), 0.0);
         let forward = Self::keep(raw.gt(zero), raw);
         let backward = Self::clear(raw.ge(zero), raw);
@@ -132,6 +135,7 @@ pub(crate) trait Register: Lane {
             a: fr.a,
             held: !sliding,
             breaking: rest & sliding,
+            way: v,
         }
     }
     /// `t` where `m` is set, else `-0`, given `off`: `+0` where `m` is set, `-0` elsewhere
@@ -158,6 +162,9 @@ pub(crate) struct Held<Z: Lane> {
     pub held: Z::Mask,
     /// At rest and not held.
     pub breaking: Z::Mask,
+    /// Which way each lane slides or would, in its sign (set: backward): the velocity's, or at
+    /// rest the force's. ([`Register::stick`] on AVX2 reads its case from it.)
+    pub way: Z,
 }
 
 /// `WR` lanes in `R` registers.
@@ -603,8 +610,8 @@ impl Register for Y4 {
         Y4::keep_or(m, t, off)
     }
     #[inline(always)]
-    fn stick(v: Y4, rest: Y4M, raw: Y4) -> Y4 {
-        Y4::stick(v, rest, raw)
+    fn stick(_: Y4, _: Y4M, way: Y4, raw: Y4) -> Y4 {
+        Y4::stick(way, raw)
     }
     #[inline(always)]
     fn turn(s: V3, p: Phasor<f64>, r: Turn<f64>) -> Phasor<f64> {
@@ -612,8 +619,13 @@ impl Register for Y4 {
     }
     #[inline(always)]
     fn friction(band: &Band<Y4>, v: Y4, rest: Y4M, f: Y4) -> Held<Y4> {
-        let (a, held, breaking) = Y4::friction(band, v, rest, f);
-        Held { a, held, breaking }
+        let (a, held, breaking, way) = Y4::friction(band, v, rest, f);
+        Held {
+            a,
+            held,
+            breaking,
+            way,
+        }
     }
     #[cfg(test)]
     fn get(m: Y4M, l: usize) -> bool {
@@ -719,8 +731,8 @@ struct Stepped<Z: Register, const R: usize> {
     v: Pair<Z, R>,
     /// What it adds to the ledgers.
     terms: Terms<Z, R>,
-    /// The lanes that start a movement, as bits (lane `i`: bit `i`).
-    started: u32,
+    /// Some lane breaks away from rest (the only ones that can start a movement).
+    breaks: bool,
     /// The new state has a non-finite entry.
     suspect: bool,
 }
@@ -979,6 +991,16 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
     } else {
         One::IDLE
     };
+    // What the AVX2 stick rule (`Y4::stick`) relies on, and a validated model gives
+    // (`Band::of`, `γ_ks ≤ 1`; `dt > 0`): a lane breaking away from rest accelerates the way
+    // its force points.
+    assert!(
+        !k.stick
+            || (k.h > 0.0
+                && -k.band.neg_forward_kinetic <= k.band.forward_static
+                && k.band.backward_kinetic <= -k.band.neg_backward_static),
+        "a friction band whose kinetic friction exceeds its static limit"
+    );
     let c = Broadcast {
         s,
         h: Pair::splat(s, k.h),
@@ -1082,10 +1104,12 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
                     break Some(Ended::Diverged(d));
                 }
             }
+            let v = body.v;
             (body.x, body.v) = (stepped.x, stepped.v);
             k += 1;
-            if stepped.started != 0 {
-                count_starts(&mut movements, stepped.started);
+            // Starts are rare: looked for only on a step with a lane that breaks away.
+            if stepped.breaks {
+                count_starts(&mut movements, stepped.v.and_ne(v.eq(zero), zero).bits());
             }
             step_count += 1;
             match DRIVES {
@@ -1272,6 +1296,8 @@ struct Forces<Z: Register, const R: usize> {
     damper: Pair<Z, R>,
     u: Pair<Z, R>,
     rest: Flags<Z, R>,
+    /// The friction table's [`Held::way`].
+    way: Pair<Z, R>,
     /// Some lane breaks away from rest (only such a lane can start a movement).
     breaks: bool,
     at_rest: bool,
@@ -1321,7 +1347,7 @@ fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
     }
     let rest = v.eq(zero);
     // (Pinned lanes: held, `ẍ = +0`, by their infinite band.)
-    let (mut a, mut held, mut breaking) = (zero, rest, rest);
+    let (mut a, mut held, mut breaking, mut way) = (zero, rest, rest, zero);
     for r in 0..R {
         let band = Band {
             forward_static: c.band.forward_static.0[r],
@@ -1330,7 +1356,7 @@ fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
             backward_kinetic: c.band.backward_kinetic.0[r],
         };
         let t = Z::friction(&band, v.0[r], rest.0[r], f.0[r]);
-        (a.0[r], held.0[r], breaking.0[r]) = (t.a, t.held, t.breaking);
+        (a.0[r], held.0[r], breaking.0[r], way.0[r]) = (t.a, t.held, t.breaking, t.way);
     }
     // At rest: every lane held (padding lanes are: no velocity, no force).
     let at_rest = held.all();
@@ -1344,6 +1370,7 @@ fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
         damper,
         u,
         rest,
+        way,
         breaks,
         at_rest,
     }
@@ -1366,25 +1393,22 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
         damper,
         u,
         rest,
+        way,
         breaks,
         ..
     } = forces;
     let raw = v + c.h * a;
     // Without friction nothing stops a node (a loop-invariant branch).
     let v_new = if c.stick {
-        Pair(each!(raw.0, |r| Z::stick(v.0[r], rest.0[r], raw.0[r])))
+        Pair(each!(raw.0, |r| Z::stick(
+            v.0[r], rest.0[r], way.0[r], raw.0[r]
+        )))
     } else {
         raw
     };
-    // What needs the old velocities, the forces and the masks, right after `ẋ'`, so that they
-    // are dead for the rest of the step (fewer live registers): the starts, as bits, and
-    // friction's impulse `ẋ' - ẋ - hF` (`advance_node`) times the step's `ẋ + ẋ'`, with which
-    // every power is taken.
-    let started = if breaks {
-        v_new.and_ne(rest, zero).bits()
-    } else {
-        0
-    };
+    // What needs the old velocities and the forces, right after `ẋ'`, so that they are dead
+    // for the rest of the step (fewer live registers): friction's impulse `ẋ' - ẋ - hF`
+    // (`advance_node`) times the step's `ẋ + ẋ'`, with which every power is taken.
     let sum = v + v_new;
     let friction = ((v_new - v) - c.h * f) * sum;
     let x_new = x + c.h * if EULER { v } else { v_new };
@@ -1430,7 +1454,7 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
             muscle,
             drive,
         },
-        started,
+        breaks,
         suspect,
     }
 }

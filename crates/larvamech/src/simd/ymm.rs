@@ -331,28 +331,34 @@ impl Y4 {
         let halves: [u32; 8] = std::array::from_fn(|i| (2 * lanes[i / 2] + i % 2) as u32);
         cast(halves)
     }
-    /// The stick rule's velocity (`Register::stick` in `integrators/compact.rs`) in two
-    /// instructions for its two cases: `vmaxpd(raw, +0)` is `raw > 0 ? raw : +0` (a NaN or a
-    /// zero gives `+0`), forward's rule; `vminpd(+0, raw)` is `0 < raw ? +0 : raw`, backward's
-    /// (`raw >= 0` stops) but on a `raw` of `-0`, which a lane with `v < 0` never has (`v + h·a`
-    /// is `-0` only when both terms are). The case is the sign of `v`, which `vblendvpd` reads:
-    /// no mask of the motion but `rest` is kept live to here.
+    /// The stick rule's velocity (`Register::stick` in `integrators/compact.rs`) in three
+    /// instructions: `vmaxpd(raw, +0)` is `raw > 0 ? raw : +0` (a NaN or a zero gives `+0`),
+    /// forward's rule; `vminpd(+0, raw)` is `0 < raw ? +0 : raw`, backward's (`raw >= 0` stops)
+    /// but on a `raw` of `-0`, which a lane with `v < 0` never has (`v + h·a` is `-0` only when
+    /// both terms are). The case is the sign of `way` ([`Y4::friction`]'s), which `vblendvpd`
+    /// reads: the velocity's where it is not 0, so the sliding lanes get their rule. A lane at
+    /// rest must keep `raw` (no stick rule), and does: held, its `raw` is `±0 + h·(+0) = +0`,
+    /// which both rules keep; breaking away, `way` is its force's sign, and its `raw` has that
+    /// sign too (or is a zero of it, from an `h·a` that underflows), which that way's rule keeps:
+    /// forward, `f > γ_fb γ ≥ γ_fb γ_ks γ` (as rounded, `γ_ks ≤ 1`), so `ẍ = f - γ_fb γ_ks γ > 0`;
+    /// backward, `f < -γ ≤ -γ_ks γ`, so `ẍ = f + γ_ks γ < 0`; and `h > 0`. So no mask of the
+    /// motion, not even `rest`, is kept live from the friction table to here.
     #[inline(always)]
-    pub(crate) fn stick(v: Y4, rest: Y4M, raw: Y4) -> Y4 {
+    pub(crate) fn stick(way: Y4, raw: Y4) -> Y4 {
         let a = raw.s.avx;
         let zero = a._mm256_setzero_pd();
         let forward = a._mm256_max_pd(raw.v, zero);
         let backward = a._mm256_min_pd(zero, raw.v);
-        let moving = a._mm256_blendv_pd(forward, backward, v.v);
-        raw.with(a._mm256_blendv_pd(moving, raw.v, rest.v))
+        raw.with(a._mm256_blendv_pd(forward, backward, way.v))
     }
     /// The friction table (`Register::friction` in `integrators/compact.rs`) with the motion
     /// read from signs: a lane slides the way its velocity points, or, at rest, the way its
     /// force does when outside the band (`f > γ_fb γ ≥ 0`, `f < -γ ≤ 0`; else it is held, a NaN
     /// force too), so one `vblendvpd` on that sign picks the kinetic term, and no mask of the
-    /// velocity's direction is made. Returns `ẍ`, the held lanes and the lanes breaking away.
+    /// velocity's direction is made. Returns `ẍ`, the held lanes, the lanes breaking away and
+    /// that sign (`way`, for [`Y4::stick`]).
     #[inline(always)]
-    pub(crate) fn friction(band: &Band<Y4>, v: Y4, rest: Y4M, f: Y4) -> (Y4, Y4M, Y4M) {
+    pub(crate) fn friction(band: &Band<Y4>, v: Y4, rest: Y4M, f: Y4) -> (Y4, Y4M, Y4M, Y4) {
         let a = f.s.avx;
         let out = f.gt(band.forward_static) | f.lt(band.neg_backward_static);
         let held = a._mm256_andnot_pd(out.v, rest.v);
@@ -361,7 +367,7 @@ impl Y4 {
         let kinetic = a._mm256_blendv_pd(band.neg_forward_kinetic.v, band.backward_kinetic.v, way);
         let acc = a._mm256_andnot_pd(held, a._mm256_add_pd(f.v, kinetic));
         let held = Y4M { s: f.s, v: held };
-        (f.with(acc), held, breaking)
+        (f.with(acc), held, breaking, f.with(way))
     }
     /// `drive::turn` of one phasor: `[c, s]·cos ωh` and `[s, c]·sin ωh`, then `vaddsubpd`
     /// (`c cos ωh - s sin ωh`, `s cos ωh + c sin ωh`, each rounded once, as there).
