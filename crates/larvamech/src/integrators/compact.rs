@@ -597,7 +597,7 @@ impl Register for Y4 {
     }
     #[inline(always)]
     fn any(m: Y4M) -> bool {
-        m.bits() != 0
+        m.any()
     }
     #[inline(always)]
     fn bits(m: Y4M) -> u32 {

@@ -404,6 +404,11 @@ impl Y4M {
     pub(crate) fn bits(self) -> u32 {
         self.s.avx._mm256_movemask_pd(self.v) as u32
     }
+    /// Whether any flag is set (one `vtestpd`, no `vmovmskpd` and test).
+    #[inline(always)]
+    pub(crate) fn any(self) -> bool {
+        self.s.avx._mm256_testz_pd(self.v, self.v) == 0
+    }
     /// Flag `l` set to `flag`.
     #[inline(always)]
     pub(crate) fn set(&mut self, l: usize, flag: bool) {
