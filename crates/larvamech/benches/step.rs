@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 #[path = "common/bodies.rs"]
 mod bodies;
-use bodies::{moving_start, ring, start};
+use bodies::{fixed_steps, moving_start, ring, start};
 
 const STEPS: u64 = 20_000;
 
@@ -53,14 +53,7 @@ fn pinned() -> Model {
 }
 
 fn settings() -> RunSettings {
-    RunSettings {
-        scheme: Scheme::Symplectic,
-        dt: 1e-3,
-        t_end: STEPS as f64 * 1e-3,
-        record_every: STEPS,
-        stop_at_rest: false,
-        ..RunSettings::default()
-    }
+    fixed_steps(STEPS)
 }
 
 fn one_body(c: &mut Criterion) {

@@ -20,21 +20,14 @@ use larvamech::*;
 // The benches' builders (`benches/step.rs`), one copy for both.
 #[path = "../benches/common/bodies.rs"]
 mod bodies;
-use bodies::{moving_start, ring, start};
+use bodies::{fixed_steps, moving_start, ring, start};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let what = args.get(1).map_or("driven", String::as_str);
     let steps: u64 = args.get(2).map_or(20_000, |s| s.parse().unwrap());
     let nodes: usize = args.get(3).map_or(101, |s| s.parse().unwrap());
-    let settings = RunSettings {
-        scheme: Scheme::Symplectic,
-        dt: 1e-3,
-        t_end: steps as f64 * 1e-3,
-        record_every: steps,
-        stop_at_rest: false,
-        ..RunSettings::default()
-    };
+    let settings = fixed_steps(steps);
     let bodies = 64;
     let models: Vec<Model> = match what {
         "driven" => (0..bodies)

@@ -16,18 +16,7 @@ use std::time::Instant;
 
 #[path = "../benches/common/bodies.rs"]
 mod bodies;
-use bodies::{moving_start, ring, start};
-
-fn settings(steps: u64) -> RunSettings {
-    RunSettings {
-        scheme: Scheme::Symplectic,
-        dt: 1e-3,
-        t_end: steps as f64 * 1e-3,
-        record_every: steps,
-        stop_at_rest: false,
-        ..RunSettings::default()
-    }
-}
+use bodies::{fixed_steps, moving_start, ring, start};
 
 /// The state values whose square underflows (nonzero, below `sqrt(f64::MIN_POSITIVE)`), and the
 /// velocities exactly zero.
@@ -43,7 +32,7 @@ fn tiny_and_still(s: &State) -> (usize, usize) {
 
 fn best_of(m: &Model, s: &State, steps: u64, rounds: &mut Vec<f64>) {
     let t = Instant::now();
-    black_box(run(m, &Passive, s.clone(), settings(steps), &mut NoRecord).unwrap());
+    black_box(run(m, &Passive, s.clone(), fixed_steps(steps), &mut NoRecord).unwrap());
     rounds.push(t.elapsed().as_secs_f64());
 }
 
@@ -63,8 +52,8 @@ fn main() {
     println!("{nodes}-node frictionless ring, symplectic dt = 1e-3");
     println!("steps | from start: tiny values, still nodes | moving start: tiny, still");
     for k in [10u64, 50, 100, 200, 500, 1000, 2000, 5000] {
-        let a = run(&m, &Passive, local.clone(), settings(k), &mut NoRecord).unwrap();
-        let b = run(&m, &Passive, moving.clone(), settings(k), &mut NoRecord).unwrap();
+        let a = run(&m, &Passive, local.clone(), fixed_steps(k), &mut NoRecord).unwrap();
+        let b = run(&m, &Passive, moving.clone(), fixed_steps(k), &mut NoRecord).unwrap();
         let (ta, sa) = tiny_and_still(&a.state);
         let (tb, sb) = tiny_and_still(&b.state);
         println!("{k:5} | {ta:5} {sa:5} | {tb:5} {sb:5}");

@@ -18,6 +18,19 @@ pub fn ring(n: usize, zeta: f64, gamma: f64, drives: Vec<Drive>) -> Model {
     Model::new(p).unwrap()
 }
 
+/// `steps` symplectic steps of `dt = 1e-3`, one sample at the end, never stopped at rest: every
+/// run takes every step.
+pub fn fixed_steps(steps: u64) -> RunSettings {
+    RunSettings {
+        scheme: Scheme::Symplectic,
+        dt: 1e-3,
+        t_end: steps as f64 * 1e-3,
+        record_every: steps,
+        stop_at_rest: false,
+        ..RunSettings::default()
+    }
+}
+
 /// At rest, every node at 0 but the tail, stretched back to -2.
 pub fn start(m: &Model) -> State {
     let n = m.nodes();

@@ -2319,6 +2319,33 @@ impl Integrator for Exact {
 mod tests {
     use super::*;
 
+    /// Fig. 6's body: the ring, γ_fb = 0.4, saturating muscles (d = 0.1).
+    fn fig6_params() -> crate::ModelParams {
+        let mut p = crate::ModelParams::default();
+        p.body.topology = crate::Topology::Ring;
+        p.friction.gamma_fb = 0.4;
+        p.muscle_limit = 0.1;
+        p
+    }
+
+    /// Node `i` at `slope · i`, the tail at -2 and pinned nodes at their rest position (0), with
+    /// velocity `speed` on nodes 1, 1 + `every`, …, fitted to the model's constraints
+    /// (`fitted` fixes up only velocities, hence the pinned positions).
+    fn spread_start(model: &Model, slope: f64, every: usize, speed: f64) -> State {
+        let n = model.nodes();
+        let x: Vec<f64> = (0..n)
+            .map(|i| match i {
+                _ if model.is_pinned(i) => 0.0,
+                _ if i + 1 == n => -2.0,
+                _ => slope * i as f64,
+            })
+            .collect();
+        let v = (0..n)
+            .map(|i| if i % every == 1 { speed } else { 0.0 })
+            .collect();
+        State::fitted(model, x, v).unwrap()
+    }
+
     #[test]
     fn root_of_a_line_is_found_to_rounding() {
         // g = 1 - 3σ: root at 1/3.
@@ -2354,18 +2381,8 @@ mod tests {
         use crate::{Drive, ModelParams, PositiveFeedback, Topology};
         let run = |p: ModelParams, beta: f64, avx2: bool| {
             let model = Model::new(p).unwrap();
-            let n = model.nodes();
             let feedback = PositiveFeedback::new(beta).unwrap();
-            // Pinned nodes start at their rest position (`fitted` fixes up only velocities).
-            let x: Vec<f64> = (0..n)
-                .map(|i| match i {
-                    _ if model.is_pinned(i) => 0.0,
-                    _ if i + 1 == n => -2.0,
-                    _ => 0.1 * i as f64,
-                })
-                .collect();
-            let v: Vec<f64> = (0..n).map(|i| if i % 3 == 1 { 0.3 } else { 0.0 }).collect();
-            let mut state = State::fitted(&model, x, v).unwrap();
+            let mut state = spread_start(&model, 0.1, 3, 0.3);
             let mut tally = Tally::open(&model, &state);
             let mut exact = Exact::new(&model, &feedback).unwrap();
             #[cfg(target_arch = "x86_64")]
@@ -2381,10 +2398,7 @@ mod tests {
             format!("{end:?} {state:?} {tally:?}")
         };
         let mut bodies = Vec::new();
-        let mut fig6 = ModelParams::default();
-        fig6.body.topology = Topology::Ring;
-        fig6.friction.gamma_fb = 0.4;
-        fig6.muscle_limit = 0.1;
+        let fig6 = fig6_params();
         bodies.push((fig6.clone(), 0.105));
         let mut driven = fig6.clone();
         driven.body.topology = Topology::Open;
@@ -2416,24 +2430,16 @@ mod tests {
         }
     }
 
-    /// `Exact::scan` visits the event functions of `for_each_event`, in its order, each with its
-    /// first Taylor coefficient as its value (equal as numbers), under many mixes of modes.
+    /// `resolve` leaving its confirming round to the next span's search gives the bits of the
+    /// old method (`always_confirm`: every round taken at the event), over several `advance`
+    /// calls of bodies with feedback, drives, pins, a rigid pair, none or both frictions.
     #[test]
     fn skipping_the_confirming_round_gives_the_same_bits() {
         use crate::{Drive, ModelParams, PositiveFeedback, Topology};
         let run = |p: ModelParams, beta: f64, stop_at_rest: bool, always: bool| {
             let model = Model::new(p).unwrap();
-            let n = model.nodes();
             let feedback = PositiveFeedback::new(beta).unwrap();
-            let x: Vec<f64> = (0..n)
-                .map(|i| match i {
-                    _ if model.is_pinned(i) => 0.0,
-                    _ if i + 1 == n => -2.0,
-                    _ => 0.05 * i as f64,
-                })
-                .collect();
-            let v: Vec<f64> = (0..n).map(|i| if i % 4 == 1 { 0.2 } else { 0.0 }).collect();
-            let mut state = State::fitted(&model, x, v).unwrap();
+            let mut state = spread_start(&model, 0.05, 4, 0.2);
             let mut tally = Tally::open(&model, &state);
             let mut exact = Exact::new(&model, &feedback).unwrap();
             exact.always_confirm = always;
@@ -2454,10 +2460,7 @@ mod tests {
             }
             (out, tally.events)
         };
-        let mut fig6 = ModelParams::default();
-        fig6.body.topology = Topology::Ring;
-        fig6.friction.gamma_fb = 0.4;
-        fig6.muscle_limit = 0.1;
+        let fig6 = fig6_params();
         let mut bodies = vec![(fig6.clone(), 0.105, false)];
         let mut passive = fig6.clone();
         passive.friction.gamma_fb = 0.9;
@@ -2494,6 +2497,8 @@ mod tests {
         }
     }
 
+    /// `Exact::scan` visits the event functions of `for_each_event`, in its order, each with its
+    /// first Taylor coefficient as its value (equal as numbers), under many mixes of modes.
     #[test]
     fn scan_visits_every_event_function_with_its_value() {
         use crate::{ModelParams, PositiveFeedback, Topology};
