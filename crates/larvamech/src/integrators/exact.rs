@@ -65,6 +65,16 @@ const TRUNCATION: f64 = 1e-17;
 const TOL_ULPS: f64 = 64.0 * f64::EPSILON;
 /// The next span is this many times the time to the last event (or the last span).
 const SPAN_GROWTH: f64 = 2.0;
+/// After an event the next span is at least [`Exact::max_span`] over this. Events come in
+/// clusters: a cluster's short gaps make short spans, and the span after the cluster's last
+/// event would otherwise take several doublings, each a span of its own, to grow back. A span
+/// costs its setup (series, event search, state, ledger) more than its length in terms (a
+/// span twice as long takes two or three terms more), so a floor well above the shortest gaps
+/// is cheapest: Fig. 6 (697 events, `examples/exact_fig6`) takes 16.3 M instructions with the
+/// floor at 1/64 of the longest span (1 244 spans), 14.0 M at 1/8, 13.8 M at 1/7, 13.7 M at 1/6
+/// (813 spans), 13.8 M at 1/5, 13.9 M at 1/4, 16.1 M at 1/2 and 18.0 M at 1 (every span the
+/// longest, 699 spans).
+const SPAN_FLOOR: f64 = 6.0;
 /// Segments whose ledger integrals are computed together, one per lane.
 const LANES: usize = 4;
 /// Groups of [`LANES`] segments whose ledger integrals are computed in one pass, which shares
@@ -251,6 +261,11 @@ pub struct Exact {
     /// [`quads::term`]'s chunks overlap), when `speeds_valid`: how far that one velocity can
     /// move over the span ([`Exact::first_event`]).
     speeds: Vec<f64>,
+    /// `max(max_i |x_i|, max_i |ẋ_i|, …)` of each current term past the first (as the
+    /// convergence test of [`Exact::series`] measures them) and the scale that test compares
+    /// them with, for [`Exact::terms_within`].
+    sizes: Vec<f64>,
+    scale_of_terms: f64,
     speeds_valid: bool,
     /// Kinetic friction of each node under the current modes, and whether it moves as a mask
     /// (all ones or zeros; filled by [`Exact::series`]).
@@ -384,6 +399,8 @@ impl Exact {
             span_of_terms: 0.0,
             tails: (0.0, 0.0),
             speeds: vec![0.0; n],
+            sizes: vec![0.0; MAX_TERMS + 1],
+            scale_of_terms: 1.0,
             speeds_valid: false,
             kinetic_of_node: vec![0.0; n],
             moving: vec![0; n],
@@ -587,6 +604,7 @@ impl Exact {
         let mut saturated = std::mem::take(&mut self.saturated);
         let mut tensions = std::mem::take(&mut self.tensions);
         let mut speeds = std::mem::take(&mut self.speeds);
+        let mut sizes = std::mem::take(&mut self.sizes);
         self.speeds_valid = false;
         if !self.masks_valid {
             // Between changes of modes (most calls), the masks are those of the last call.
@@ -629,7 +647,7 @@ impl Exact {
                     (&linear, &saturated),
                     (h, -self.beta, self.two_zeta, self.limit),
                     (&mut tensions, link),
-                    (scale, &mut speeds),
+                    (scale, &mut speeds, &mut sizes),
                 );
                 (k, (tail_v, tail_f), converged) = (terms, tails, done);
                 self.speeds_valid = true;
@@ -689,6 +707,7 @@ impl Exact {
                 size = larger(size, max_abs(&next[2 * n + 1..]));
             }
             self.force_of(next, &mut fr[..n], &linear, &saturated, &mut tensions);
+            sizes[k] = size;
             tail_v += speed;
             tail_f += self.max_abs_of(&fr[..n]);
             k += 1;
@@ -701,6 +720,8 @@ impl Exact {
         self.terms = k;
         self.tails = (tail_v, tail_f);
         self.span_of_terms = h;
+        self.scale_of_terms = scale;
+        self.sizes = sizes;
         self.w = w;
         self.f = f;
         self.kinetic_of_node = kinetic;
@@ -1422,6 +1443,26 @@ impl Exact {
         self.rates = owned_rates;
     }
 
+    /// The number of the current terms that the span's polynomial needs on `σ ∈ [0, s]`: the
+    /// terms `w_k s^k` are those of a span `s h`, and [`Exact::series`]'s convergence test
+    /// (two terms in a row below [`TRUNCATION`] of the scale) applied to them says where that
+    /// shorter span's series would have stopped. The terms past it change no sum over
+    /// `[0, s]` beyond rounding, and the state and ledger of an event at `σ = s` (most spans end
+    /// well before `σ = 1`) are summed without them.
+    fn terms_within(&self, s: f64) -> usize {
+        let bound = TRUNCATION * self.scale_of_terms;
+        let (mut power, mut previous) = (1.0, f64::INFINITY);
+        for k in 1..self.terms {
+            power *= s;
+            let size = self.sizes[k] * power;
+            if size + previous <= bound {
+                return k + 1;
+            }
+            previous = size;
+        }
+        self.terms
+    }
+
     /// The augmented state at `σ = s` of the current span into `self.z`, and each node's
     /// displacement `Σ_{k≥1} w_k s^k` (for the ledger: no cancellation against `w_0`) into
     /// `self.change`.
@@ -1807,7 +1848,7 @@ mod quads {
         (linear, saturated): (&[u64], &[u64]),
         (h, neg_beta, two_zeta, limit): (f64, f64, f64, f64),
         (tensions, link): (&mut [f64], Option<super::MuscleMode>),
-        (scale, speeds): (f64, &mut [f64]),
+        (scale, speeds, sizes): (f64, &mut [f64], &mut [f64]),
     ) -> (usize, (f64, f64), bool) {
         // Every term's `saturation` is `d` times `0 · h/k`: for a finite `h` of positive sign
         // and a finite `d` of positive sign, `+0`, all of whose bits are zero.
@@ -1817,7 +1858,7 @@ mod quads {
             (linear, saturated),
             (h, neg_beta, two_zeta, limit),
             (tensions, link),
-            (scale, speeds),
+            (scale, speeds, sizes),
         );
         if h.is_finite() && h.is_sign_positive() && (limit * 0.0).to_bits() == 0 {
             series_with::<false>(s, parts.0, parts.1, parts.2, parts.3, parts.4, parts.5)
@@ -1837,7 +1878,7 @@ mod quads {
         (linear, saturated): (&[u64], &[u64]),
         (h, neg_beta, two_zeta, limit): (f64, f64, f64, f64),
         (tensions, link): (&mut [f64], Option<super::MuscleMode>),
-        (scale, speeds): (f64, &mut [f64]),
+        (scale, speeds, sizes): (f64, &mut [f64], &mut [f64]),
     ) -> (usize, (f64, f64), bool) {
         let n = kinetic.len();
         let speeds = &mut speeds[..n];
@@ -1867,6 +1908,7 @@ mod quads {
                 link,
                 speeds,
             );
+            sizes[k] = size;
             tail_v += speed;
             tail_f += force;
             k += 1;
@@ -2267,6 +2309,11 @@ impl Integrator for Exact {
                 self.confirmed(tally);
             }
             let s = event.unwrap_or(1.0);
+            // The span ends at `s`: its state and ledger need only the terms significant there
+            // (the next span computes its own).
+            if event.is_some() {
+                self.terms = self.terms_within(s);
+            }
             self.evaluate_at(s);
             if let Some(d) = first_non_finite(state.t + s * h, &self.z[..n], &self.z[n..2 * n]) {
                 return Advance::Diverged(d);
@@ -2293,7 +2340,7 @@ impl Integrator for Exact {
             state.t = t_new;
             tally.steps += 1;
             self.span = if event.is_some() {
-                (SPAN_GROWTH * s * h).max(self.max_span() / 64.0)
+                (SPAN_GROWTH * s * h).max(self.max_span() / SPAN_FLOOR)
             } else {
                 SPAN_GROWTH * h
             };
