@@ -1375,11 +1375,16 @@ impl Exact {
                     *end = (g, if g + 1 == n { 0 } else { g + 1 });
                 }
                 let ends = &ends[..filled];
-                for (k, r) in rates.iter_mut().enumerate() {
-                    let v = &w[k * dim + n..k * dim + 2 * n];
+                for r in rates.iter_mut() {
                     *r = [[0.0; LANES]; QUADS];
-                    for (lane, &(g, gh)) in r.as_flattened_mut().iter_mut().zip(ends) {
-                        *lane = v[gh] - v[g];
+                }
+                // Lane by lane down the terms' velocity columns, each index checked once.
+                let rows = w[..rates.len() * dim].chunks_exact(dim);
+                for (l, &(g, gh)) in ends.iter().enumerate() {
+                    let (q, lane) = (l / LANES, l % LANES);
+                    assert!(q < QUADS && n + g < dim && n + gh < dim);
+                    for (r, row) in rates.iter_mut().zip(rows.clone()) {
+                        r[q][lane] = row[n + gh] - row[n + g];
                     }
                 }
                 let used = filled.div_ceil(LANES);
