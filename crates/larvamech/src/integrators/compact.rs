@@ -799,18 +799,29 @@ struct Job<'a> {
 /// [`run_in`] on `R` registers, as a function object whose call is inlined into
 /// `vectorize`'s function for the register's instructions (a closure's body was not, and
 /// every intrinsic became a call).
-struct Run<'a, Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
-    Job<'a>,
-    Z::Ctx,
-);
+struct Run<
+    'a,
+    Z: Register,
+    const R: usize,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const DRIVES: u8,
+    const DR: usize,
+>(Job<'a>, Z::Ctx);
 
-impl<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>
-    pulp::NullaryFnOnce for Run<'_, Z, R, EULER, MUSCLES, DRIVES>
+impl<
+    Z: Register,
+    const R: usize,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const DRIVES: u8,
+    const DR: usize,
+> pulp::NullaryFnOnce for Run<'_, Z, R, EULER, MUSCLES, DRIVES, DR>
 {
     type Output = Ended;
     #[inline(always)]
     fn call(self) -> Ended {
-        run_in::<Z, R, EULER, MUSCLES, DRIVES>(self.0, self.1)
+        run_in::<Z, R, EULER, MUSCLES, DRIVES, DR>(self.0, self.1)
     }
 }
 
@@ -898,6 +909,9 @@ impl Compact {
             1 if one_drive_folds(self.driven, w, &rows.ledger.drive) => drives::ONE,
             _ => drives::MANY,
         };
+        // One drive whose nodes are all in the first register (the resonance experiments'
+        // tail, node 0): a loop that drives that register alone.
+        let first = self.driven >> w == 0;
         let job = Job {
             compact: self,
             k,
@@ -912,24 +926,28 @@ impl Compact {
         macro_rules! registers {
             ($token:expr, $z:ty, $w:expr) => {{
                 let s = $token;
+                // (`$dr`: the registers that hold the driven nodes, the first `$dr`.)
                 macro_rules! with {
-                    ($r:expr, $d:expr) => {
-                        s.vectorize(Run::<'_, $z, $r, EULER, MUSCLES, { $d }>(job, s))
+                    ($r:expr, $d:expr, $dr:expr) => {
+                        s.vectorize(Run::<'_, $z, $r, EULER, MUSCLES, { $d }, { $dr }>(job, s))
                     };
                 }
-                match (self.n.div_ceil($w), drives) {
-                    (1, drives::NONE) => with!(1, drives::NONE),
-                    (2, drives::NONE) => with!(2, drives::NONE),
-                    (3, drives::NONE) => with!(3, drives::NONE),
-                    (_, drives::NONE) => with!(4, drives::NONE),
-                    (1, drives::ONE) => with!(1, drives::ONE),
-                    (2, drives::ONE) => with!(2, drives::ONE),
-                    (3, drives::ONE) => with!(3, drives::ONE),
-                    (_, drives::ONE) => with!(4, drives::ONE),
-                    (1, _) => with!(1, drives::MANY),
-                    (2, _) => with!(2, drives::MANY),
-                    (3, _) => with!(3, drives::MANY),
-                    (_, _) => with!(4, drives::MANY),
+                match (self.n.div_ceil($w), drives, first) {
+                    (1, drives::NONE, _) => with!(1, drives::NONE, 0),
+                    (2, drives::NONE, _) => with!(2, drives::NONE, 0),
+                    (3, drives::NONE, _) => with!(3, drives::NONE, 0),
+                    (_, drives::NONE, _) => with!(4, drives::NONE, 0),
+                    (1, drives::ONE, _) => with!(1, drives::ONE, 1),
+                    (2, drives::ONE, true) => with!(2, drives::ONE, 1),
+                    (3, drives::ONE, true) => with!(3, drives::ONE, 1),
+                    (_, drives::ONE, true) => with!(4, drives::ONE, 1),
+                    (2, drives::ONE, false) => with!(2, drives::ONE, 2),
+                    (3, drives::ONE, false) => with!(3, drives::ONE, 3),
+                    (_, drives::ONE, false) => with!(4, drives::ONE, 4),
+                    (1, _, _) => with!(1, drives::MANY, 1),
+                    (2, _, _) => with!(2, drives::MANY, 2),
+                    (3, _, _) => with!(3, drives::MANY, 3),
+                    (_, _, _) => with!(4, drives::MANY, 4),
                 }
             }};
         }
@@ -942,7 +960,14 @@ impl Compact {
 
 /// [`Compact::run`] on `R` registers of type `Z`.
 #[inline(always)]
-fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
+fn run_in<
+    Z: Register,
+    const R: usize,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const DRIVES: u8,
+    const DR: usize,
+>(
     job: Job<'_>,
     s: Z::Ctx,
 ) -> Ended {
@@ -1060,11 +1085,11 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
                 // (A pinned node's velocity is 0.)
                 let sliding = body.v.ne(zero).any();
                 let at_rest = !sliding
-                    && forces::<Z, R, MUSCLES, DRIVES>(
+                    && forces::<Z, R, MUSCLES, DRIVES, DR>(
                         &c,
                         &next,
                         &prev,
-                        drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock),
+                        drive_at::<Z, R, DRIVES, DR>(s, &nodes, &drive_lanes, &one, clock),
                         &body,
                     )
                     .at_rest;
@@ -1075,13 +1100,13 @@ fn run_in<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, con
                     Ended::Reached
                 });
             }
-            let drive = drive_at::<Z, R, DRIVES>(s, &nodes, &drive_lanes, &one, clock);
-            let forces = forces::<Z, R, MUSCLES, DRIVES>(&c, &next, &prev, drive, &body);
+            let drive = drive_at::<Z, R, DRIVES, DR>(s, &nodes, &drive_lanes, &one, clock);
+            let forces = forces::<Z, R, MUSCLES, DRIVES, DR>(&c, &next, &prev, drive, &body);
             note(&mut rest_since, step_count, forces.at_rest);
             if stop_at_rest && forces.at_rest {
                 break Some(Ended::AtRest);
             }
-            let stepped = step::<Z, R, EULER, MUSCLES, DRIVES>(&c, &next, drive, &body, forces);
+            let stepped = step::<Z, R, EULER, MUSCLES, DRIVES, DR>(&c, &next, drive, &body, forces);
             // The step's terms into the buffer now, before the tests (they are the ledgers' only
             // if the step is taken: `k += 1` below), so that they are computed where the values
             // they need are, not sunk past the tests.
@@ -1249,19 +1274,20 @@ fn pinned_band<Z: Register, const R: usize>(
 /// (`F + -0` is `F`, a `-0` force included; a select kept the driven lanes' masks live). A
 /// function, not a closure, so that it is compiled inside the vectorised function.
 #[inline(always)]
-fn drive_at<Z: Register, const R: usize, const DRIVES: u8>(
+fn drive_at<Z: Register, const R: usize, const DRIVES: u8, const DR: usize>(
     s: Z::Ctx,
     nodes: &Nodes<Z, R>,
     lanes: &[Flags<Z, R>],
     one: &One,
     clock: &Clock,
 ) -> Pair<Z, R> {
+    // (The registers after the first `DR` are never read.)
     let on = |f: Pair<Z, R>| {
-        Pair(each!(f.0, |r| Z::or_neg_zero(
-            nodes.driven.0[r],
-            f.0[r],
-            nodes.off.0[r]
-        )))
+        let mut out = f;
+        for r in 0..DR {
+            out.0[r] = Z::or_neg_zero(nodes.driven.0[r], f.0[r], nodes.off.0[r]);
+        }
+        out
     };
     match DRIVES {
         drives::NONE => Pair::<Z, R>::splat(s, -0.0),
@@ -1307,7 +1333,7 @@ struct Forces<Z: Register, const R: usize> {
 /// `kernel::step`'s operations, lane by lane, the laws being `crate::laws`'s on `R` registers.
 /// `drive` is the drive force on each lane (`-0` on the undriven ones, [`drive_at`]).
 #[inline(always)]
-fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
+fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8, const DR: usize>(
     c: &Broadcast<Z, R>,
     next: &Z::Stencil<R, true>,
     prev: &Z::Stencil<R, false>,
@@ -1333,10 +1359,10 @@ fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
     }
     // Node i's force: T_i - T_{i-1}, the tail's previous segment being the link.
     let mut f = tension - tension.permute(prev);
-    if DRIVES != drives::NONE {
-        // Only driven nodes get the sum: the others add `-0`, which leaves any force as it is
-        // (`+ 0` would turn a -0 into +0).
-        f = f + drive;
+    // Only driven nodes get the sum: the others add `-0`, which leaves any force as it is
+    // (`+ 0` would turn a -0 into +0); the registers after the first `DR` have no driven node.
+    for r in 0..DR {
+        f.0[r] = f.0[r] + drive.0[r];
     }
     if let Some((lanes, tail)) = c.pair {
         // The rigid pair: both ends see the mean of their forces. The tail is read from the
@@ -1378,7 +1404,14 @@ fn forces<Z: Register, const R: usize, const MUSCLES: u8, const DRIVES: u8>(
 
 /// The rest of the step from its [`Forces`]: the new state and the ledgers' terms.
 #[inline(always)]
-fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const DRIVES: u8>(
+fn step<
+    Z: Register,
+    const R: usize,
+    const EULER: bool,
+    const MUSCLES: u8,
+    const DRIVES: u8,
+    const DR: usize,
+>(
     c: &Broadcast<Z, R>,
     next: &Z::Stencil<R, true>,
     drive: Pair<Z, R>,
@@ -1432,13 +1465,13 @@ fn step<Z: Register, const R: usize, const EULER: bool, const MUSCLES: u8, const
     // it (a sum that is not finite is never taken: the step is a divergence).
     let drive = match DRIVES {
         drives::NONE => zero,
-        // One drive: every register's term summed into register 0 ([`fold_driven`]), lane
-        // `l`'s in register order; one term is the driven node's, the others are `±0`, so the
-        // sum is that term, which the ledger gets as the kernel adds it.
+        // One drive: every driven register's term summed into register 0 ([`fold_driven`]),
+        // lane `l`'s in register order; one term is the driven node's, the others are `±0`, so
+        // the sum is that term, which the ledger gets as the kernel adds it.
         drives::ONE => {
             let mut folded = zero;
             folded.0[0] = drive.0[0] * sum.0[0];
-            for r in 1..R {
+            for r in 1..DR {
                 folded.0[0] = folded.0[0] + drive.0[r] * sum.0[r];
             }
             folded

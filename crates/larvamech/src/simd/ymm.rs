@@ -369,15 +369,18 @@ impl Y4 {
         let held = Y4M { s: f.s, v: held };
         (f.with(acc), held, breaking, f.with(way))
     }
-    /// `drive::turn` of one phasor: `[c, s]·cos ωh` and `[s, c]·sin ωh`, then `vaddsubpd`
-    /// (`c cos ωh - s sin ωh`, `s cos ωh + c sin ωh`, each rounded once, as there).
+    /// `drive::turn` of one phasor: `[c, s]·cos ωh + [s, c]·[-sin ωh, sin ωh]`, each lane
+    /// rounded as there (`x - y` is `x + (-y)`, and a product's rounding is symmetric, so
+    /// `s·(-sin ωh)` is `-(s sin ωh)`): a multiply, a multiply by a constant of the loop and an
+    /// add (`vaddsubpd`, which the same would take, LLVM splits into an add, a subtract and a
+    /// blend).
     #[inline(always)]
     pub(crate) fn turn(s: V3, p: Phasor<f64>, r: Turn<f64>) -> Phasor<f64> {
         let cs: __m128d = cast([p.cos, p.sin]);
         let sc = s.avx._mm_permute_pd::<1>(cs);
         let a = s.sse2._mm_mul_pd(cs, s.sse2._mm_set1_pd(r.cos));
-        let b = s.sse2._mm_mul_pd(sc, s.sse2._mm_set1_pd(r.sin));
-        let [cos, sin]: [f64; 2] = cast(s.sse3._mm_addsub_pd(a, b));
+        let b = s.sse2._mm_mul_pd(sc, cast([-r.sin, r.sin]));
+        let [cos, sin]: [f64; 2] = cast(s.sse2._mm_add_pd(a, b));
         Phasor { cos, sin }
     }
     /// `t` where `m` is set, else the lane of `off`, given that `off` is `+0` where `m` is
