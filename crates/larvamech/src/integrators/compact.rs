@@ -999,7 +999,13 @@ fn run_in<
     let driven = Flags::<Z, R>::from_bits(s, compact.driven);
     let nodes = Nodes {
         driven,
-        off: Pair::select(driven, Pair::splat(s, 0.0), Pair::splat(s, -0.0)),
+        // (Opaque to LLVM, which would otherwise turn `Y4::keep_or`'s `and` and `or`, each
+        // with an operand from memory, back into a blend of a mask and a `-0` in registers.)
+        off: std::hint::black_box(Pair::select(
+            driven,
+            Pair::splat(s, 0.0),
+            Pair::splat(s, -0.0),
+        )),
     };
     let drive_lanes: Vec<Flags<Z, R>> = compact
         .drives
