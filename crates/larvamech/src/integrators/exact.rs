@@ -236,6 +236,10 @@ pub struct Exact {
     muscle: Vec<MuscleMode>,
     /// Whether the current sliding episode of each node has been counted as a movement.
     counted: Vec<bool>,
+    /// The nodes switched since the last [`Exact::count_movements`] (repeats allowed), which
+    /// are the only ones whose count can change; `None` after [`Exact::classify`], whose modes
+    /// all need looking at.
+    moved: Option<Vec<usize>>,
     initialised: bool,
     stalled: u32,
     /// Whether the last [`Exact::resolve`] skipped its confirming round (see there).
@@ -388,6 +392,7 @@ impl Exact {
             node: vec![NodeMode::Stuck; n],
             muscle: vec![MuscleMode::Off; segments],
             counted: vec![false; n],
+            moved: None,
             initialised: false,
             stalled: 0,
             unconfirmed: false,
@@ -1028,6 +1033,8 @@ impl Exact {
         for i in 0..n {
             self.counted[i] = state.v[i] != 0.0;
         }
+        // A node at rest that the friction table sets sliding is not counted yet.
+        self.moved = None;
         self.events_valid = false;
         self.masks_valid = false;
     }
@@ -1136,9 +1143,13 @@ impl Exact {
     }
 
     /// Counts the nodes that started sliding into `tally` (at the end of a resolution).
+    ///
+    /// Every node not switched since the last count keeps the mode that count saw, and the
+    /// count leaves each node's `counted` as its mode says, so only the switched nodes are
+    /// looked at (at most events, a muscle's switch: none); once more is the same.
     fn count_movements(&mut self, tally: &mut Tally) {
-        let n = self.n;
-        for i in 0..n {
+        let mut moved = self.moved.take().unwrap_or_else(|| (0..self.n).collect());
+        for &i in &moved {
             if self.node[i].sliding() {
                 if !self.counted[i] {
                     tally.movements[i] += 1;
@@ -1148,6 +1159,8 @@ impl Exact {
                 self.counted[i] = false;
             }
         }
+        moved.clear();
+        self.moved = Some(moved);
     }
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
@@ -1293,6 +1306,9 @@ impl Exact {
 
     fn set_node(&mut self, i: usize, mode: NodeMode, state: &mut State) {
         for k in self.pair_of(i) {
+            if let Some(moved) = &mut self.moved {
+                moved.push(k);
+            }
             self.node[k] = mode;
             if mode == NodeMode::Stuck {
                 state.v[k] = 0.0;
