@@ -297,7 +297,8 @@ pub struct Exact {
     /// Whether `node_fns` and `muscle_fns` are those of the current modes.
     events_valid: bool,
     /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
-    /// modes (cleared with `events_valid`).
+    /// modes (cleared where every mode is set anew; [`Exact::switch`] updates the entries of
+    /// what it switches).
     masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
@@ -1236,9 +1237,10 @@ impl Exact {
         let n = self.n;
         let mut changes = 0;
         let flips = std::mem::take(&mut self.list);
-        // Modes change: the event functions are listed again.
+        // Modes change: the event functions are listed again. The series' masks are kept
+        // valid here, entry by entry for the components switched (a round switches one or two
+        // of them; recomputing every node's and muscle's cost more than the switch itself).
         self.events_valid = false;
-        self.masks_valid = false;
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1282,11 +1284,16 @@ impl Exact {
                     if std::mem::replace(&mut touched_muscles[j], true) {
                         continue;
                     }
-                    self.muscle[j] = match e {
+                    let mode = match e {
                         EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
                         EventFn::MuscleOff(_) => MuscleMode::Off,
                         _ => MuscleMode::Saturated,
                     };
+                    self.muscle[j] = mode;
+                    // As `series_in` sets them from the modes.
+                    let mask = |b: bool| if b { u64::MAX } else { 0 };
+                    self.linear[j] = mask(mode == MuscleMode::Linear);
+                    self.saturated[j] = mask(mode == MuscleMode::Saturated);
                 }
             }
             changes += 1;
@@ -1310,6 +1317,9 @@ impl Exact {
                 moved.push(k);
             }
             self.node[k] = mode;
+            // As `series_in` sets them from the modes.
+            self.moving[k] = if mode.moving() { u64::MAX } else { 0 };
+            self.kinetic_of_node[k] = self.kinetic(mode);
             if mode == NodeMode::Stuck {
                 state.v[k] = 0.0;
             }
