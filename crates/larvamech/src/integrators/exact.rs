@@ -236,6 +236,10 @@ pub struct Exact {
     muscle: Vec<MuscleMode>,
     /// Whether the current sliding episode of each node has been counted as a movement.
     counted: Vec<bool>,
+    /// The nodes switched since the last [`Exact::count_movements`] (repeats allowed), which
+    /// are the only ones whose count can change; `None` after [`Exact::classify`], whose modes
+    /// all need looking at.
+    moved: Option<Vec<usize>>,
     initialised: bool,
     stalled: u32,
     /// Whether the last [`Exact::resolve`] skipped its confirming round (see there).
@@ -293,7 +297,8 @@ pub struct Exact {
     /// Whether `node_fns` and `muscle_fns` are those of the current modes.
     events_valid: bool,
     /// Whether `kinetic_of_node`, `moving`, `linear` and `saturated` are those of the current
-    /// modes (cleared with `events_valid`).
+    /// modes (cleared where every mode is set anew; [`Exact::switch`] updates the entries of
+    /// what it switches).
     masks_valid: bool,
     /// The event functions of a round of [`Exact::resolve`] that head out.
     list: Vec<EventFn>,
@@ -388,6 +393,7 @@ impl Exact {
             node: vec![NodeMode::Stuck; n],
             muscle: vec![MuscleMode::Off; segments],
             counted: vec![false; n],
+            moved: None,
             initialised: false,
             stalled: 0,
             unconfirmed: false,
@@ -1028,6 +1034,8 @@ impl Exact {
         for i in 0..n {
             self.counted[i] = state.v[i] != 0.0;
         }
+        // A node at rest that the friction table sets sliding is not counted yet.
+        self.moved = None;
         self.events_valid = false;
         self.masks_valid = false;
     }
@@ -1136,9 +1144,13 @@ impl Exact {
     }
 
     /// Counts the nodes that started sliding into `tally` (at the end of a resolution).
+    ///
+    /// Every node not switched since the last count keeps the mode that count saw, and the
+    /// count leaves each node's `counted` as its mode says, so only the switched nodes are
+    /// looked at (at most events, a muscle's switch: none); once more is the same.
     fn count_movements(&mut self, tally: &mut Tally) {
-        let n = self.n;
-        for i in 0..n {
+        let mut moved = self.moved.take().unwrap_or_else(|| (0..self.n).collect());
+        for &i in &moved {
             if self.node[i].sliding() {
                 if !self.counted[i] {
                     tally.movements[i] += 1;
@@ -1148,6 +1160,8 @@ impl Exact {
                 self.counted[i] = false;
             }
         }
+        moved.clear();
+        self.moved = Some(moved);
     }
 
     /// Decides a round of [`Exact::resolve`] from the first two Taylor terms of the probe,
@@ -1223,9 +1237,10 @@ impl Exact {
         let n = self.n;
         let mut changes = 0;
         let flips = std::mem::take(&mut self.list);
-        // Modes change: the event functions are listed again.
+        // Modes change: the event functions are listed again. The series' masks are kept
+        // valid here, entry by entry for the components switched (a round switches one or two
+        // of them; recomputing every node's and muscle's cost more than the switch itself).
         self.events_valid = false;
-        self.masks_valid = false;
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1269,11 +1284,16 @@ impl Exact {
                     if std::mem::replace(&mut touched_muscles[j], true) {
                         continue;
                     }
-                    self.muscle[j] = match e {
+                    let mode = match e {
                         EventFn::MuscleOn(_) | EventFn::MuscleRelease(_) => MuscleMode::Linear,
                         EventFn::MuscleOff(_) => MuscleMode::Off,
                         _ => MuscleMode::Saturated,
                     };
+                    self.muscle[j] = mode;
+                    // As `series_in` sets them from the modes.
+                    let mask = |b: bool| if b { u64::MAX } else { 0 };
+                    self.linear[j] = mask(mode == MuscleMode::Linear);
+                    self.saturated[j] = mask(mode == MuscleMode::Saturated);
                 }
             }
             changes += 1;
@@ -1293,7 +1313,13 @@ impl Exact {
 
     fn set_node(&mut self, i: usize, mode: NodeMode, state: &mut State) {
         for k in self.pair_of(i) {
+            if let Some(moved) = &mut self.moved {
+                moved.push(k);
+            }
             self.node[k] = mode;
+            // As `series_in` sets them from the modes.
+            self.moving[k] = if mode.moving() { u64::MAX } else { 0 };
+            self.kinetic_of_node[k] = self.kinetic(mode);
             if mode == NodeMode::Stuck {
                 state.v[k] = 0.0;
             }
