@@ -141,6 +141,21 @@ enum MuscleMode {
     Saturated,
 }
 
+impl MuscleMode {
+    /// The series' `linear` and `saturated` lane masks of a muscle in this mode.
+    fn masks(self) -> (u64, u64) {
+        (
+            mask(self == MuscleMode::Linear),
+            mask(self == MuscleMode::Saturated),
+        )
+    }
+}
+
+/// A lane mask of the series: all ones where `b`, zero elsewhere.
+fn mask(b: bool) -> u64 {
+    if b { u64::MAX } else { 0 }
+}
+
 /// An event function of the current modes, positive inside its mode's region.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum EventFn {
@@ -614,7 +629,6 @@ impl Exact {
         self.speeds_valid = false;
         if !self.masks_valid {
             // Between changes of modes (most calls), the masks are those of the last call.
-            let mask = |b: bool| if b { u64::MAX } else { 0 };
             for ((k, m), &mode) in kinetic.iter_mut().zip(moving.iter_mut()).zip(&self.node) {
                 *m = mask(mode.moving());
                 *k = self.kinetic(mode);
@@ -624,8 +638,7 @@ impl Exact {
                 .zip(saturated.iter_mut())
                 .zip(&self.muscle)
             {
-                *l = mask(mode == MuscleMode::Linear);
-                *s = mask(mode == MuscleMode::Saturated);
+                (*l, *s) = mode.masks();
             }
             self.masks_valid = true;
         }
@@ -1290,10 +1303,7 @@ impl Exact {
                         _ => MuscleMode::Saturated,
                     };
                     self.muscle[j] = mode;
-                    // As `series_in` sets them from the modes.
-                    let mask = |b: bool| if b { u64::MAX } else { 0 };
-                    self.linear[j] = mask(mode == MuscleMode::Linear);
-                    self.saturated[j] = mask(mode == MuscleMode::Saturated);
+                    (self.linear[j], self.saturated[j]) = mode.masks();
                 }
             }
             changes += 1;
@@ -1318,7 +1328,7 @@ impl Exact {
             }
             self.node[k] = mode;
             // As `series_in` sets them from the modes.
-            self.moving[k] = if mode.moving() { u64::MAX } else { 0 };
+            self.moving[k] = mask(mode.moving());
             self.kinetic_of_node[k] = self.kinetic(mode);
             if mode == NodeMode::Stuck {
                 state.v[k] = 0.0;
