@@ -21,5 +21,6 @@ pub mod run_cmd;
 #[cfg(feature = "serve")]
 pub mod serve;
 pub mod signal;
+pub mod stdout;
 pub mod sweep_cmd;
 mod sweep_identity;

@@ -1,5 +1,6 @@
 //! `larvamech modes`: normal modes of a body (docs/model.md §5).
 
+use crate::say;
 use larvamech::{BodyParams, Model, ModelParams, Topology, normal_modes};
 use miette::{Result, miette};
 use std::process::ExitCode;
@@ -33,26 +34,26 @@ pub fn modes(nodes: usize, topology: Topology, pinned: Vec<usize>, json: bool) -
     let modes = normal_modes(&model);
     if json {
         let doc = serde_json::json!({ "omega": modes.omega, "shapes": modes.shapes });
-        println!("{doc}");
+        say!("{doc}")?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("normal modes of a {nodes}-node {topology} body (frequencies in units of 1/t_c)");
-    print!("{:>4} {:>10} {:>10} |", "k", "omega", "period");
+    say!("normal modes of a {nodes}-node {topology} body (frequencies in units of 1/t_c)")?;
+    let mut header = format!("{:>4} {:>10} {:>10} |", "k", "omega", "period");
     for i in 0..nodes {
-        print!(" {:>6}", format!("x{i}"));
+        header += &format!(" {:>6}", format!("x{i}"));
     }
-    println!();
+    say!("{header}")?;
     for (k, (w, shape)) in modes.omega.iter().zip(&modes.shapes).enumerate() {
         let period = if *w > 0.0 {
             format!("{:10.4}", std::f64::consts::TAU / w)
         } else {
             format!("{:>10}", "inf")
         };
-        print!("{k:>4} {w:10.6} {period} |");
+        let mut row = format!("{k:>4} {w:10.6} {period} |");
         for v in shape {
-            print!(" {v:6.3}");
+            row += &format!(" {v:6.3}");
         }
-        println!();
+        say!("{row}")?;
     }
     Ok(ExitCode::SUCCESS)
 }

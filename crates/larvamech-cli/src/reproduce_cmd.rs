@@ -3,6 +3,7 @@
 
 use crate::output::OutDir;
 use crate::plot;
+use crate::say;
 use base64::Engine;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larvamech_experiments::{Error, Figure, ReproduceParams, Reproduction, Table, figure_ids};
@@ -212,25 +213,25 @@ fn produce(
     write_report(&dir, &figures, params, &timings, elapsed)?;
     if !quiet {
         let claims: Vec<_> = figures.iter().flat_map(|f| &f.claims).collect();
-        println!(
+        say!(
             "{} figure(s) in {:.1} s; {} of {} claims confirmed",
             figures.len(),
             elapsed,
             claims.iter().filter(|c| c.holds).count(),
             claims.len()
-        );
+        )?;
         for c in claims {
-            println!(
+            say!(
                 "  [{}] {}: {}",
                 if c.holds { "holds" } else { "fails" },
                 c.id,
                 c.measured
-            );
+            )?;
         }
         if let [only] = &figures[..] {
-            println!("  {}", only.comparison);
+            say!("  {}", only.comparison)?;
         }
-        println!("report: {}", dir.path().join("report.html").display());
+        say!("report: {}", dir.path().join("report.html").display())?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 
 use crate::config::{Config, Resolved};
 use crate::output::OutDir;
+use crate::say;
 use larvamech::{RunResult, Simulation, Termination, Trajectory};
 use miette::{IntoDiagnostic, Result};
 use ndarray::{Array1, Array2};
@@ -70,7 +71,7 @@ pub fn run(config_path: &Path, out: &Path, force: bool, quiet: bool) -> Result<E
         }
         _ => {
             if !quiet {
-                print_report(&result, dir.path());
+                print_report(&result, dir.path())?;
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -95,39 +96,47 @@ pub fn check_recording_size(r: &Resolved) -> Result<()> {
     Ok(())
 }
 
-fn print_report(r: &RunResult, dir: &Path) {
+fn print_report(r: &RunResult, dir: &Path) -> Result<()> {
     let how = match r.termination {
         Termination::AtRest => "stopped at rest",
         _ => "completed",
     };
     if r.events > 0 {
-        println!(
+        say!(
             "run {how} at t = {} after {} closed-form spans and {} events",
-            r.state.t, r.steps, r.events
-        );
+            r.state.t,
+            r.steps,
+            r.events
+        )?;
     } else {
-        println!("run {how} at t = {} after {} steps", r.state.t, r.steps);
+        say!("run {how} at t = {} after {} steps", r.state.t, r.steps)?;
     }
-    println!(
+    say!(
         "  movements: {} in all, per node {:?}",
         r.movements(),
         r.movements_per_node
-    );
+    )?;
     match r.rest_time {
-        Some(t) => println!("  at rest since t = {t}"),
-        None => println!("  not at rest at the end"),
+        Some(t) => say!("  at rest since t = {t}")?,
+        None => say!("  not at rest at the end")?,
     }
-    println!(
+    say!(
         "  centre of mass moved {:+.6}",
         r.centre_of_mass_displacement
-    );
+    )?;
     let e = &r.energy;
-    println!(
+    say!(
         "  energy: K = {:.6}, U = {:.6}, viscous {:.6}, friction {:.6}, muscle work {:.6}, drive work {:.6}, initial {:.6}",
-        e.kinetic, e.elastic, e.viscous, e.friction, e.muscle_work, e.drive_work, e.initial
-    );
-    println!("  ledger balance error {:.3e} (relative)", e.balance_error);
-    println!("results in {}", dir.display());
+        e.kinetic,
+        e.elastic,
+        e.viscous,
+        e.friction,
+        e.muscle_work,
+        e.drive_work,
+        e.initial
+    )?;
+    say!("  ledger balance error {:.3e} (relative)", e.balance_error)?;
+    say!("results in {}", dir.display())
 }
 
 /// Writes a run's files into `dir`: `summary.json`, `trajectory.csv`, `tensions.csv` and

@@ -9,6 +9,7 @@
 
 use crate::config::{Config, Resolved};
 use crate::output::{OutDir, number};
+use crate::say;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use larvamech::{Cancel, NoRecord, RunResult, Simulation, Termination, Trajectory};
 use miette::{Result, WrapErr, miette};
@@ -939,11 +940,11 @@ pub fn sweep(opts: Options<'_>) -> Result<ExitCode> {
             .iter()
             .filter(|r| r[header.len() - 2] == "true")
             .count();
-        println!(
+        say!(
             "{total} runs ({} now), {diverged} diverged; table in {}",
             done - start,
             dir.path().join("runs.csv").display()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

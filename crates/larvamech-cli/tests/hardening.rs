@@ -1039,3 +1039,60 @@ mod reproduce_params {
         assert!(message.contains("fig5_points"), "{message}");
     }
 }
+
+/// A command's stdout whose reader has already gone, as `larvamech modes | head -1` leaves it
+/// once `head` exits: every write fails with a broken pipe (the read end is closed before the
+/// command starts, so no write can slip into the pipe's buffer first).
+fn closed_pipe() -> std::io::PipeWriter {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    writer
+}
+
+#[test]
+fn a_reader_that_leaves_early_ends_the_output_not_the_command() {
+    // `modes` prints its result; `run` prints a report after its files are written.
+    let tmp = tempfile::tempdir().unwrap();
+    let config = write(tmp.path(), "c.toml", SHORT);
+    let out = tmp.path().join("out");
+    let modes = std::process::Command::new(common::bin())
+        .arg("modes")
+        .stdout(closed_pipe())
+        .output()
+        .unwrap();
+    let run = std::process::Command::new(common::bin())
+        .arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .stdout(closed_pipe())
+        .output()
+        .unwrap();
+    for (what, o) in [("modes", &modes), ("run", &run)] {
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+        assert_eq!(o.status.code(), Some(0), "{what}: {stderr}");
+    }
+    // The run's results are whole.
+    let summary = fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(serde_json::from_str::<serde_json::Value>(&summary).is_ok());
+}
+
+#[test]
+fn a_full_standard_output_is_an_error_that_says_so() {
+    let full = match fs::OpenOptions::new().write(true).open("/dev/full") {
+        Ok(f) => f,
+        Err(_) => return, // Not Linux.
+    };
+    let o = std::process::Command::new(common::bin())
+        .arg("modes")
+        .stdout(full)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("cannot write to standard output") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+}

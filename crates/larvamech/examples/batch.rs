@@ -4,7 +4,12 @@
 use larvamech::batch::run_batch;
 use larvamech::*;
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{Args, say};
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::new("batch", 0);
     let models: Vec<Model> = (0..64)
         .map(|k| {
             Model::new(ModelParams {
@@ -33,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .zip(run_batch(&refs, &controllers, &states, settings)?)
     {
-        println!(
+        say!(
             "zeta = {:.2}: {} movements, centre of mass {:+.3}",
             m.zeta(),
             r.movements(),

@@ -4,11 +4,15 @@
 
 use larvamech::*;
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{Args, say};
+
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let repeats: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
-    let scheme = match args.next().as_deref() {
-        Some("symplectic") => Scheme::Symplectic,
+    let args = Args::new("exact_fig6 [REPEATS] [exact|symplectic]", 2);
+    let repeats: u32 = args.get(0, "REPEATS", 1, "a whole number of at least 1", |r| *r >= 1);
+    let scheme = match args.choice(1, "the scheme", "exact", &["exact", "symplectic"]) {
+        "symplectic" => Scheme::Symplectic,
         _ => Scheme::Exact,
     };
     let mut p = ModelParams::default();
@@ -36,6 +40,6 @@ fn main() {
     }
     let elapsed = start.elapsed();
     let r = last.unwrap();
-    println!("{:?} per run", elapsed / repeats as u32);
-    println!("{r:#?}");
+    say!("{:?} per run", elapsed / repeats);
+    say!("{r:#?}");
 }

@@ -10,11 +10,18 @@
 
 use larvamech::*;
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{Args, say};
+
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let cases: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(3000);
-    let mut seed: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(12345);
-    let digest = args.next().as_deref() == Some("digest");
+    let args = Args::new("exact_stress [CASES] [SEED] [digest]", 3);
+    let cases: usize = args.get(0, "CASES", 3000, "a whole number", |_| true);
+    // (xorshift from 0 stays at 0.)
+    let mut seed: u64 = args.get(1, "SEED", 12345, "a whole number of at least 1", |s| {
+        *s >= 1
+    });
+    let digest = args.choice(2, "the third argument", "none", &["digest"]) == "digest";
     // xorshift64: deterministic, no dependency.
     let mut rnd = move || {
         seed ^= seed << 13;
@@ -79,7 +86,7 @@ fn main() {
         };
         let r = run(&model, &controller, initial, settings, &mut NoRecord).expect("valid");
         if digest {
-            println!("case {case}: {r:?}");
+            say!("case {case}: {r:?}");
         }
         events += r.events;
         let limit = matches!(r.termination, Termination::TooManyEvents { .. });
@@ -88,11 +95,13 @@ fn main() {
         }
         if limit || r.energy.balance_error > 1e-9 {
             flagged += 1;
-            println!(
+            say!(
                 "case {case}: {:?}, ledger {:.2e}, {} events, beta {beta}, {p:?}",
-                r.termination, r.energy.balance_error, r.events
+                r.termination,
+                r.energy.balance_error,
+                r.events
             );
         }
     }
-    println!("{cases} cases, {flagged} flagged, {events} events, worst ledger {worst:.2e}");
+    say!("{cases} cases, {flagged} flagged, {events} events, worst ledger {worst:.2e}");
 }

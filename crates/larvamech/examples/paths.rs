@@ -22,11 +22,32 @@ use larvamech::*;
 mod bodies;
 use bodies::{fixed_steps, moving_start, ring, start};
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{Args, say};
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let what = args.get(1).map_or("driven", String::as_str);
-    let steps: u64 = args.get(2).map_or(20_000, |s| s.parse().unwrap());
-    let nodes: usize = args.get(3).map_or(101, |s| s.parse().unwrap());
+    let args = Args::new(
+        "paths [driven|plain|long|long_batched|scaling|scaling_batched] [STEPS] [NODES]",
+        3,
+    );
+    let what = args.choice(
+        0,
+        "the workload",
+        "driven",
+        &[
+            "driven",
+            "plain",
+            "long",
+            "long_batched",
+            "scaling",
+            "scaling_batched",
+        ],
+    );
+    let steps: u64 = args.get(1, "STEPS", 20_000, "a whole number of at least 1", |s| {
+        *s >= 1
+    });
+    let nodes: usize = args.get(2, "NODES", 101, "a whole number of at least 2", |n| *n >= 2);
     let settings = fixed_steps(steps);
     let bodies = 64;
     let models: Vec<Model> = match what {
@@ -49,9 +70,7 @@ fn main() {
         "long_batched" | "scaling_batched" => (0..bodies)
             .map(|k| ring(nodes, 0.01 + 1e-4 * k as f64, 0.0, vec![]))
             .collect(),
-        other => panic!(
-            "unknown workload {other}: driven, plain, long, long_batched, scaling or scaling_batched"
-        ),
+        _ => unreachable!("`Args::choice` accepts only the workloads above"),
     };
     let first = if what.starts_with("scaling") {
         moving_start
@@ -78,5 +97,5 @@ fn main() {
             .map(|r| r.steps * r.state.x.len() as u64)
             .sum()
     };
-    println!("{what}: {node_steps} node-steps");
+    say!("{what}: {node_steps} node-steps");
 }

@@ -18,6 +18,10 @@ use std::time::Instant;
 mod bodies;
 use bodies::{fixed_steps, moving_start, ring, start};
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{Args, say};
+
 /// The state values whose square underflows (nonzero, below `sqrt(f64::MIN_POSITIVE)`), and the
 /// velocities exactly zero.
 fn tiny_and_still(s: &State) -> (usize, usize) {
@@ -37,28 +41,20 @@ fn best_of(m: &Model, s: &State, steps: u64, rounds: &mut Vec<f64>) {
 }
 
 fn main() {
-    let nodes: usize = match std::env::args().nth(1) {
-        None => 101,
-        Some(a) => match a.parse() {
-            Ok(n) if n >= 2 => n,
-            _ => {
-                eprintln!("error: nodes must be a whole number of at least 2, got {a:?}");
-                std::process::exit(2);
-            }
-        },
-    };
+    let args = Args::new("start_transient [NODES]", 1);
+    let nodes: usize = args.get(0, "NODES", 101, "a whole number of at least 2", |n| *n >= 2);
     let m = ring(nodes, 0.01, 0.0, vec![]);
     let (local, moving) = (start(&m), moving_start(&m));
-    println!("{nodes}-node frictionless ring, symplectic dt = 1e-3");
-    println!("steps | from start: tiny values, still nodes | moving start: tiny, still");
+    say!("{nodes}-node frictionless ring, symplectic dt = 1e-3");
+    say!("steps | from start: tiny values, still nodes | moving start: tiny, still");
     for k in [10u64, 50, 100, 200, 500, 1000, 2000, 5000] {
         let a = run(&m, &Passive, local.clone(), fixed_steps(k), &mut NoRecord).unwrap();
         let b = run(&m, &Passive, moving.clone(), fixed_steps(k), &mut NoRecord).unwrap();
         let (ta, sa) = tiny_and_still(&a.state);
         let (tb, sb) = tiny_and_still(&b.state);
-        println!("{k:5} | {ta:5} {sa:5} | {tb:5} {sb:5}");
+        say!("{k:5} | {ta:5} {sa:5} | {tb:5} {sb:5}");
     }
-    println!("steps | best of 40, µs: from start, moving start, difference");
+    say!("steps | best of 40, µs: from start, moving start, difference");
     for k in [100u64, 500, 1000, 2000] {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         for _ in 0..40 {
@@ -69,7 +65,7 @@ fn main() {
             a.into_iter().fold(f64::INFINITY, f64::min),
             b.into_iter().fold(f64::INFINITY, f64::min),
         );
-        println!(
+        say!(
             "{k:5} | {:9.1} {:9.1} {:9.1}",
             a * 1e6,
             b * 1e6,
