@@ -495,37 +495,20 @@ impl Register for Z8 {
 /// instructions whatever the body, their lanes chosen by the masks and index vectors here, so
 /// that the loop has no branch and reads no register by a runtime index:
 ///
-/// * `next`, one register: one `vpermps` that gives each lane its neighbour or itself;
-/// * `next`, the last of more: the register shifted down by one lane (lane `l` gets lane
-///   `l + 1`), its lanes that take themselves (padding, the `open` head) blended back, and the
-///   ring's tail blended with the head (the first register's lane 0, broadcast);
+/// * `next`, the last register: the first register's lane 0 blended into its lane 0 (the
+///   ring's wrap; no lane for any other body, or for one register), then one `vpermps` that gives
+///   each lane its neighbour, itself (padding, the `open` head) or the wrapped head;
 /// * `prev`, one register: one `vpermps`;
-/// * `prev`, more: the first register's shift takes as the register before it the last one
-///   (its lane 3 into lane 0), and lane 0 is then blended with the tail when that is another
-///   lane, brought to lane 0 by a swap of lanes within halves (lane 1) or by the shift's
-///   `vperm2f128` (lane 2); the last register's shift has its padding lanes blended back to
-///   their own values.
-///
-/// No `vpermps` where there is more than one register: the ends are on the step's loop-carried
-/// chain (`x` and `ẋ` into the segments, the tensions into the forces), and on Zen 3 a
-/// `vpermps` or `vpermpd` takes 6–8 cycles where a `vperm2f128` takes 3, an in-lane shuffle or
-/// blend 1, a broadcast from lane 0 about 3 (measured; docs/benchmarks-history.md, session 14).
-/// Every instruction here takes two different registers or works within halves: the compiler
-/// folds a one-register lane shuffle into a `vpermpd`.
+/// * `prev`, more: the first register's shift takes as the register before it the last one with
+///   the tail's lane in lane 3 (a `vpermps`), and the last register's shift has its padding
+///   lanes blended back to their own values.
 #[derive(Clone, Copy)]
 pub(crate) struct Shift<const R: usize, const NEXT: bool> {
-    /// `next`: the last register's lanes that keep their own value (padding, the `open` head);
+    /// `next`: the last register's lanes that take the first register's (the ring's head);
     /// `prev`: the last register's lanes that keep their own value (padding).
     blend: __m256d,
-    /// `next`, more than one register: the last register's lanes that take the first register's
-    /// lane 0 (the ring's wrap). `prev`, more: lane 0 set if the tail is lane 1 of the last
-    /// register.
-    wrap: __m256d,
-    /// `prev`, more than one register: lane 0 set if the tail is lane 2 of the last register;
-    /// `tail_low`: lane 0 set if it is not lane 3 (where the shift itself brings it).
-    tail_high: __m256d,
-    tail_low: __m256d,
-    /// One register: the `vpermps` lanes.
+    /// The `vpermps` lanes: `next`, of the last register after the blend; `prev`, of the one
+    /// register, or of the last register for the first one's lane 3.
     index: __m256i,
 }
 
@@ -539,97 +522,60 @@ impl Register for Y4 {
         let to = |g: usize| to[g] as usize;
         let last = 4 * (R - 1);
         let mask = |lanes: [bool; 4]| pulp::cast(lanes.map(|b| if b { u64::MAX } else { 0u64 }));
-        let none = mask([false; 4]);
+        // The lane of `have` (the global lanes a `vpermps` permutes) that holds global lane `g`.
+        let pick = |have: [usize; 4], g: usize| {
+            have.iter()
+                .position(|&h| h == g)
+                .expect("a neighbour the AVX2 stencil cannot bring")
+        };
         let shifted = |g: usize, from: usize| {
             assert_eq!(to(g), if g < n { from } else { g }, "lane {g}: not a shift");
         };
-        if R == 1 {
-            // The one register's `vpermps`: every lane's source is in it.
-            let pick = |l: usize| {
-                assert!(to(l) < 4, "a neighbour the AVX2 stencil cannot bring");
-                to(l)
-            };
-            return Shift {
-                blend: none,
-                wrap: none,
-                tail_high: none,
-                tail_low: none,
-                index: Y4::index(std::array::from_fn(pick)),
-            };
-        }
-        let index = Y4::index([0, 1, 2, 3]);
         if NEXT {
             (0..last).for_each(|g| shifted(g, g + 1));
-            // The last register's lanes: the rotation's lane `l + 1`, themselves, or the head
-            // (global lane 0, in the first register).
-            let own = std::array::from_fn(|l| to(last + l) == last + l);
-            let wraps = std::array::from_fn(|l| to(last + l) == 0);
-            for l in 0..4 {
-                assert!(
-                    own[l] || wraps[l] || (l < 3 && to(last + l) == last + l + 1),
-                    "a neighbour the AVX2 stencil cannot bring"
-                );
-            }
-            // (Lane 3 is the tail or padding: it takes the head or itself, never the shift's.)
-            assert!(
-                own[3] || wraps[3],
-                "lane 3 of the last register takes the shift's lane"
-            );
+            // The ring's tail takes the head, global lane 0: it comes in as the last register's
+            // lane 0, which no lane of that register takes (its own lane 0 goes to the register
+            // before; an `open` head there takes itself, but then nothing wraps).
+            let wraps = R > 1 && (last..last + 4).any(|g| to(g) == 0);
+            let have = std::array::from_fn(|j| if j == 0 && wraps { 0 } else { last + j });
             Shift {
-                blend: mask(own),
-                wrap: mask(wraps),
-                tail_high: none,
-                tail_low: none,
-                index,
+                blend: mask([wraps, false, false, false]),
+                index: Y4::index(std::array::from_fn(|l| pick(have, to(last + l)))),
+            }
+        } else if R == 1 {
+            Shift {
+                blend: mask([false; 4]),
+                index: Y4::index(std::array::from_fn(|l| pick([0, 1, 2, 3], to(l)))),
             }
         } else {
             // Lane 0 takes the tail, which is in the last register.
             let tail = to(0);
             assert!((last..n).contains(&tail), "the head's prev is not the tail");
             (1..last + 4).for_each(|g| shifted(g, g - 1));
-            let k = tail - last;
-            let lane0 = |b: bool| mask([b, false, false, false]);
             Shift {
                 blend: mask(std::array::from_fn(|l| last + l >= n)),
-                wrap: lane0(k == 1),
-                tail_high: lane0(k == 2),
-                tail_low: lane0(k < 3),
-                index,
+                index: Y4::index([tail - last; 4]),
             }
         }
     }
     #[inline(always)]
     fn permute<const R: usize, const NEXT: bool>(regs: &[Y4; R], p: &Shift<R, NEXT>) -> [Y4; R] {
-        let s = regs[0].ctx();
-        let m = |v: __m256d| Y4M::from_pattern(s, v);
+        let blend = Y4M::from_pattern(regs[0].ctx(), p.blend);
         let last = R - 1;
         let mut out = *regs;
-        if R == 1 {
-            out[0] = regs[0].permute(p.index);
-        } else if NEXT {
+        if NEXT {
             for r in 0..last {
                 out[r] = Y4::down(regs[r], regs[r + 1]);
             }
-            // The shift's lane 3 (from the second register) is always blended over, with the
-            // lane itself or the head: a second register that is ready before the step, so that
-            // the register's lanes wait for it alone (the pattern of `blend`, which the compiler
-            // cannot see through and fold into a one-register `vpermpd`). The head's broadcast
-            // (from lane 0: no lane crossing) is the wrap's only input from the first register.
-            let filler = Y4::from_lanes(s, pulp::cast(p.blend));
-            let own = Y4::select(m(p.blend), regs[last], Y4::down(regs[last], filler));
-            out[last] = Y4::select(m(p.wrap), regs[0].broadcast_first(), own);
+            out[last] = Y4::select(blend, regs[0], regs[last]).permute(p.index);
+        } else if R == 1 {
+            out[0] = regs[0].permute(p.index);
         } else {
-            let (l, head) = (regs[last], regs[0]);
-            // The tail in lane 0: lane 0 of the last register itself, of its lanes swapped within
-            // halves (lane 1), of the shift's first instruction (lane 2); lane 3 comes with the
-            // shift (two-register instructions, which the compiler keeps as they are).
-            let low = Y4::select(m(p.wrap), l.swap_in_halves(), l);
-            let tail = Y4::select(m(p.tail_high), Y4::halves_across(l, head), low);
-            out[0] = Y4::select(m(p.tail_low), tail, Y4::up(l, head));
+            out[0] = Y4::up(regs[last].permute(p.index), regs[0]);
             for r in 1..R {
                 out[r] = Y4::up(regs[r - 1], regs[r]);
             }
-            out[last] = Y4::select(m(p.blend), regs[last], out[last]);
+            out[last] = Y4::select(blend, regs[last], out[last]);
         }
         out
     }

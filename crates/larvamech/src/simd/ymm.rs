@@ -314,26 +314,6 @@ impl Y4 {
     pub(crate) fn up(a: Y4, b: Y4) -> Y4 {
         b.with(Y8::up(b.s, a.v, b.v))
     }
-    /// `[a2, a3, b0, b1]`: the high half of `a`, then the low half of `b` (one `vperm2f128`,
-    /// the first instruction of [`Y4::down`] and [`Y4::up`]).
-    #[inline(always)]
-    pub(crate) fn halves_across(a: Y4, b: Y4) -> Y4 {
-        a.with(a.s.avx._mm256_permute2f128_pd::<0x21>(a.v, b.v))
-    }
-    /// `[a1, a0, a3, a2]`: the lanes of each half swapped (one `vpermilpd`, no lane crossing).
-    #[inline(always)]
-    pub(crate) fn swap_in_halves(self) -> Y4 {
-        self.with(self.s.avx._mm256_permute_pd::<0b0101>(self.v))
-    }
-    /// Lane 0 in every lane (one `vbroadcastsd` from the register's low half).
-    #[inline(always)]
-    pub(crate) fn broadcast_first(self) -> Y4 {
-        let s = self.s;
-        self.with(
-            s.avx2
-                ._mm256_broadcastsd_pd(s.avx._mm256_castpd256_pd128(self.v)),
-        )
-    }
     /// Lane `l` of the result is the lane of `self` that lane `l` of `index` names (an index
     /// vector of [`Y4::index`]): one `vpermps`, which moves the bits as they are.
     #[inline(always)]
