@@ -3,8 +3,13 @@
 # package installed into it the way the README says (`pip install ./crates/larvamech-py`, a
 # release build), then its pytest suite against the command line built by `cargo test`.
 #
-#   crates/larvamech-py/ci.sh [--setup-only]   (--setup-only: the environment and its packages,
-#                                              no build, no tests; .ci/run starts it early)
+#   crates/larvamech-py/ci.sh [--setup-only | --build-only]
+#
+# --setup-only: the environment and its packages, no build, no tests. --build-only: those and
+# the package's build and install, no tests. .ci/run starts both in the background, beside the
+# workspace's build (which leaves a core idle while it compiles the engine), and runs this script
+# again in full once the workspace's tests have passed: the install then finds the extension
+# built and only repackages it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -21,6 +26,9 @@ fi
 export CARGO_TARGET_DIR="$PWD/target/py"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
   ./crates/larvamech-py
+if [ "${1:-}" = --build-only ]; then
+  exit 0
+fi
 # The tests compare with the command line: the binary `cargo test --workspace` built.
 if [ ! -x target/debug/larvamech ]; then
   cargo build --locked -p larvamech-cli
