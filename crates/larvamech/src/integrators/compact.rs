@@ -57,7 +57,7 @@ use crate::laws::{self, Band};
 use crate::ledger::Tally;
 use crate::model::first_non_finite;
 use crate::simd::Lane;
-use crate::simd::ymm::{LaneAt, Y4, Y4M};
+use crate::simd::ymm::{Y4, Y4M};
 use crate::simd::zmm::{K8, Z8};
 use pulp::x86::{V3, V4};
 use std::arch::x86_64::{__m256d, __m256i, __m512i};
@@ -499,20 +499,17 @@ impl Register for Z8 {
 ///   ring's wrap; no lane for any other body, or for one register), then one `vpermps` that gives
 ///   each lane its neighbour, itself (padding, the `open` head) or the wrapped head;
 /// * `prev`, one register: one `vpermps`;
-/// * `prev`, more: the first register's shift takes the tail's lane of the last register as the
-///   lane before its own ([`Y4::up_lane`]: in-lane and half moves, not a `vpermps`, since the
-///   tail's tension there is on the ring wrap's chain), and the last register's shift has its
-///   padding lanes blended back to their own values.
+/// * `prev`, more: the first register's shift takes as the register before it the last one with
+///   the tail's lane in lane 3 (a `vpermps`), and the last register's shift has its padding
+///   lanes blended back to their own values.
 #[derive(Clone, Copy)]
 pub(crate) struct Shift<const R: usize, const NEXT: bool> {
     /// `next`: the last register's lanes that take the first register's (the ring's head);
     /// `prev`: the last register's lanes that keep their own value (padding).
     blend: __m256d,
     /// The `vpermps` lanes: `next`, of the last register after the blend; `prev`, of the one
-    /// register.
+    /// register, or of the last register for the first one's lane 3.
     index: __m256i,
-    /// `prev` of more than one register: the tail's lane in the last register.
-    tail: LaneAt,
 }
 
 impl Register for Y4 {
@@ -544,13 +541,11 @@ impl Register for Y4 {
             Shift {
                 blend: mask([wraps, false, false, false]),
                 index: Y4::index(std::array::from_fn(|l| pick(have, to(last + l)))),
-                tail: Y4::lane_at(0),
             }
         } else if R == 1 {
             Shift {
                 blend: mask([false; 4]),
                 index: Y4::index(std::array::from_fn(|l| pick([0, 1, 2, 3], to(l)))),
-                tail: Y4::lane_at(0),
             }
         } else {
             // Lane 0 takes the tail, which is in the last register.
@@ -559,8 +554,7 @@ impl Register for Y4 {
             (1..last + 4).for_each(|g| shifted(g, g - 1));
             Shift {
                 blend: mask(std::array::from_fn(|l| last + l >= n)),
-                index: Y4::index([0; 4]),
-                tail: Y4::lane_at(tail - last),
+                index: Y4::index([tail - last; 4]),
             }
         }
     }
@@ -577,7 +571,7 @@ impl Register for Y4 {
         } else if R == 1 {
             out[0] = regs[0].permute(p.index);
         } else {
-            out[0] = Y4::up_lane(regs[last], regs[0], p.tail);
+            out[0] = Y4::up(regs[last].permute(p.index), regs[0]);
             for r in 1..R {
                 out[r] = Y4::up(regs[r - 1], regs[r]);
             }

@@ -275,14 +275,6 @@ pub(crate) struct Y4 {
     v: __m256d,
 }
 
-/// A lane of a register for [`Y4::up_lane`]: its `vpermilpd` control and the half it is in.
-#[derive(Clone, Copy)]
-pub(crate) struct LaneAt {
-    control: __m256i,
-    /// All set if the lane is in the upper half.
-    upper: __m256d,
-}
-
 /// Four flags as the all-ones or all-zeros lanes of one `ymm` register.
 #[derive(Clone, Copy)]
 pub(crate) struct Y4M {
@@ -333,30 +325,6 @@ impl Y4 {
                     ._mm256_permutevar8x32_ps(s.avx._mm256_castpd_ps(self.v), index),
             ),
         )
-    }
-    /// `[a_l, b0, b1, b2]`: [`Y4::up`] with lane `l` of `a` (given by `at`, a [`Y4::lane_at`])
-    /// as the lane before `b`'s. No instruction crosses the 128-bit halves but as a whole half:
-    /// an in-lane `vpermilpd` (lane `l % 2` of each half into the half's second lane), each
-    /// half of that in front of `b`'s first half (two `vperm2f128`, independent), a blend of
-    /// the one with `a_l` (`l >= 2`: the upper), and `up`'s `vshufpd`; 8 cycles on Zen 3 where
-    /// a `vpermps` and `up` take 11.5 (`bench/latency.sh`). Only moves: the lanes keep their bits.
-    #[inline(always)]
-    pub(crate) fn up_lane(a: Y4, b: Y4, at: LaneAt) -> Y4 {
-        let avx = b.s.avx;
-        let p = avx._mm256_permutevar_pd(a.v, at.control);
-        let upper = avx._mm256_permute2f128_pd::<0x21>(p, b.v);
-        let lower = avx._mm256_permute2f128_pd::<0x20>(p, b.v);
-        let t = avx._mm256_blendv_pd(lower, upper, at.upper);
-        b.with(avx._mm256_shuffle_pd::<0b0101>(t, b.v))
-    }
-    /// [`Y4::up_lane`]'s lane `l` (`0..4`).
-    pub(crate) fn lane_at(l: usize) -> LaneAt {
-        assert!(l < 4, "lane {l} of four");
-        LaneAt {
-            // (`vpermilpd` reads bit 1 of each 64-bit control.)
-            control: cast([((l % 2) << 1) as u64; 4]),
-            upper: cast([if l >= 2 { u64::MAX } else { 0 }; 4]),
-        }
     }
     /// The index vector that gives lane `l` the lane `lanes[l]` (its two 32-bit halves).
     pub(crate) fn index(lanes: [usize; 4]) -> __m256i {
