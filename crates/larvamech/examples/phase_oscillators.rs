@@ -22,6 +22,14 @@ use larvamech::{
     Trajectory, run,
 };
 
+// Standard output through `cli::line`, which ends the example quietly when its reader has gone
+// (`| head -1`). (Called by path, not through `say!`: this file is also a module of
+// tests/controller_memory.rs, where the macro's `$crate::cli` does not exist and the rest of the
+// helpers go unused.)
+#[allow(dead_code, unused_imports)]
+#[path = "support/cli.rs"]
+mod cli;
+
 /// The oscillator chain (see the module docs).
 #[derive(Debug, Clone, Copy)]
 pub struct PhaseChain {
@@ -107,21 +115,21 @@ pub const CHAIN: PhaseChain = PhaseChain {
 #[allow(dead_code)]
 fn main() -> Result<(), ParamError> {
     let result = crawl(CHAIN, 200.0, None)?;
-    println!(
+    cli::line(format_args!(
         "over {} time units the body moved {:.3} forward ({} node movements, ledger error {:.1e})",
         result.state.t,
         result.centre_of_mass_displacement,
         result.movements(),
         result.energy.balance_error,
-    );
+    ));
     let phases = &result.state.memory;
     let lags: Vec<String> = phases
         .windows(2)
         .map(|w| format!("{:.3}", w[0] - w[1]))
         .collect();
-    println!(
+    cli::line(format_args!(
         "phase lags between neighbours at the end: {}",
         lags.join(" ")
-    );
+    ));
     Ok(())
 }
