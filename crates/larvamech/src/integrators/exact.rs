@@ -151,6 +151,17 @@ impl MuscleMode {
     }
 }
 
+/// The sign of a node's velocity function in `mode` (`0` for a stuck node, which has its two
+/// band functions instead), `None` for a node without event functions.
+fn velocity_sign(mode: NodeMode) -> Option<f64> {
+    match mode {
+        NodeMode::Forward => Some(1.0),
+        NodeMode::Backward => Some(-1.0),
+        NodeMode::Stuck => Some(0.0),
+        NodeMode::Pinned | NodeMode::Free => None,
+    }
+}
+
 /// A lane mask of the series: all ones where `b`, zero elsewhere.
 fn mask(b: bool) -> u64 {
     if b { u64::MAX } else { 0 }
@@ -323,6 +334,11 @@ pub struct Exact {
     /// that can pull with its mode.
     node_fns: Vec<(usize, f64)>,
     muscle_fns: Vec<(usize, MuscleMode)>,
+    /// Where each node's and muscle's entry is in `node_fns` and `muscle_fns` (`usize::MAX`
+    /// where it has none), so that [`Exact::switch`] updates the entries of what it switches
+    /// instead of listing every component again.
+    node_slot: Vec<usize>,
+    muscle_slot: Vec<usize>,
     /// Components already switched in this round of [`Exact::resolve`] (nodes, then muscles).
     touched: Vec<bool>,
 }
@@ -441,6 +457,8 @@ impl Exact {
             list: Vec::with_capacity(2 * n + 2 * segments),
             node_fns: Vec::with_capacity(n),
             muscle_fns: Vec::with_capacity(segments),
+            node_slot: vec![usize::MAX; n],
+            muscle_slot: vec![usize::MAX; segments],
             touched: vec![false; n + segments],
         })
     }
@@ -889,22 +907,23 @@ impl Exact {
             let mut muscles = std::mem::take(&mut self.muscle_fns);
             nodes.clear();
             muscles.clear();
+            self.node_slot.fill(usize::MAX);
+            self.muscle_slot.fill(usize::MAX);
             // As `for_each_event`.
             let skip = self.pair.map(|(_, q)| q);
             for (i, &mode) in self.node.iter().enumerate() {
-                let sign = match mode {
-                    NodeMode::Forward => 1.0,
-                    NodeMode::Backward => -1.0,
-                    NodeMode::Stuck => 0.0,
-                    NodeMode::Pinned | NodeMode::Free => continue,
+                let Some(sign) = velocity_sign(mode) else {
+                    continue;
                 };
                 if Some(i) != skip {
+                    self.node_slot[i] = nodes.len();
                     nodes.push((i, sign));
                 }
             }
             if self.muscles {
                 for (j, (&mode, &has)) in self.muscle.iter().zip(&self.has_muscle).enumerate() {
                     if has {
+                        self.muscle_slot[j] = muscles.len();
                         muscles.push((j, mode));
                     }
                 }
@@ -1250,10 +1269,11 @@ impl Exact {
         let n = self.n;
         let mut changes = 0;
         let flips = std::mem::take(&mut self.list);
-        // Modes change: the event functions are listed again. The series' masks are kept
-        // valid here, entry by entry for the components switched (a round switches one or two
-        // of them; recomputing every node's and muscle's cost more than the switch itself).
-        self.events_valid = false;
+        // Modes change. The lists of event functions and the series' masks are kept valid
+        // here, entry by entry for the components switched (a round switches one or two of
+        // them; listing or recomputing every node's and muscle's cost more than the switch
+        // itself): a switched node goes between stuck and sliding, which keeps its place in
+        // `node_fns`, and a muscle keeps its place in `muscle_fns`.
         let mut touched = std::mem::take(&mut self.touched);
         touched.fill(false);
         let (touched_nodes, touched_muscles) = touched.split_at_mut(n);
@@ -1304,6 +1324,9 @@ impl Exact {
                     };
                     self.muscle[j] = mode;
                     (self.linear[j], self.saturated[j]) = mode.masks();
+                    if let Some(entry) = self.muscle_fns.get_mut(self.muscle_slot[j]) {
+                        entry.1 = mode;
+                    }
                 }
             }
             changes += 1;
@@ -1327,6 +1350,15 @@ impl Exact {
                 moved.push(k);
             }
             self.node[k] = mode;
+            // As `refresh_events` lists them (the pair's partner has no entry).
+            match velocity_sign(mode) {
+                Some(sign) => {
+                    if let Some(entry) = self.node_fns.get_mut(self.node_slot[k]) {
+                        entry.1 = sign;
+                    }
+                }
+                None => self.events_valid = false,
+            }
             // As `series_in` sets them from the modes.
             self.moving[k] = mask(mode.moving());
             self.kinetic_of_node[k] = self.kinetic(mode);
