@@ -1324,8 +1324,9 @@ impl Exact {
                     };
                     self.muscle[j] = mode;
                     (self.linear[j], self.saturated[j]) = mode.masks();
-                    if let Some(entry) = self.muscle_fns.get_mut(self.muscle_slot[j]) {
-                        entry.1 = mode;
+                    match self.muscle_fns.get_mut(self.muscle_slot[j]) {
+                        Some(entry) => entry.1 = mode,
+                        None => self.events_valid = false,
                     }
                 }
             }
@@ -1350,14 +1351,13 @@ impl Exact {
                 moved.push(k);
             }
             self.node[k] = mode;
-            // As `refresh_events` lists them (the pair's partner has no entry).
-            match velocity_sign(mode) {
-                Some(sign) => {
-                    if let Some(entry) = self.node_fns.get_mut(self.node_slot[k]) {
-                        entry.1 = sign;
-                    }
-                }
-                None => self.events_valid = false,
+            // As `refresh_events` lists them. A node that keeps its entry has its sign updated;
+            // any other change (a node gaining or losing its functions, or the pair's partner,
+            // which has no entry) has the lists made again, so their validity never rests on
+            // which modes a node can go between.
+            match (velocity_sign(mode), self.node_fns.get_mut(self.node_slot[k])) {
+                (Some(sign), Some(entry)) => entry.1 = sign,
+                _ => self.events_valid = false,
             }
             // As `series_in` sets them from the modes.
             self.moving[k] = mask(mode.moving());
