@@ -1355,7 +1355,10 @@ impl Exact {
             // any other change (a node gaining or losing its functions, or the pair's partner,
             // which has no entry) has the lists made again, so their validity never rests on
             // which modes a node can go between.
-            match (velocity_sign(mode), self.node_fns.get_mut(self.node_slot[k])) {
+            match (
+                velocity_sign(mode),
+                self.node_fns.get_mut(self.node_slot[k]),
+            ) {
                 (Some(sign), Some(entry)) => entry.1 = sign,
                 _ => self.events_valid = false,
             }
