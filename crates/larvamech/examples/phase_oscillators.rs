@@ -26,7 +26,7 @@ use larvamech::{
 // (`| head -1`). (Called by path, not through `say!`: this file is also a module of
 // tests/controller_memory.rs, where the macro's `$crate::cli` does not exist and the rest of the
 // helpers go unused.)
-#[allow(dead_code, unused_imports)]
+#[allow(unused_imports, unused_macros)]
 #[path = "support/cli.rs"]
 mod cli;
 
