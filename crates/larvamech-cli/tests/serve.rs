@@ -589,13 +589,14 @@ fn a_run_whose_client_goes_away_frees_its_slot() {
         "--max-queue",
         "1",
         "--max-steps",
-        "100000000",
+        "10000000000",
         "--max-samples",
         "100000000",
     ]);
     let url = format!("{}/api/run", s.url);
-    // A run of minutes, abandoned after half a second.
-    let long = json!({"run": {"t_end": 100000.0, "record_every": 100000}});
+    // A run of minutes (10^10 steps: the compact path takes 20-30 ns a step, so 10^8 would be
+    // over in seconds), abandoned after half a second.
+    let long = json!({"run": {"t_end": 1.0e7, "record_every": 10000000}});
     abandoned_run(&url, &long, 500);
     // The next run gets the slot at once: the abandoned one stopped.
     let started = Instant::now();
@@ -614,15 +615,15 @@ fn a_cancelled_sweep_frees_its_slot_at_once_not_after_its_chunk() {
         "--max-jobs",
         "1",
         "--max-steps",
-        "1000000000",
+        "10000000000",
         "--max-sweep-work",
         "1e12",
     ]);
     let sweeps = format!("{}/api/sweep", s.url);
-    // One chunk of two runs of 10^8 steps each (minutes of work): a cancel that waited for the
+    // One chunk of two runs of 10^10 steps each (minutes of work): a cancel that waited for the
     // chunk to end would hold the only slot that long.
     let long = json!({
-        "run": { "t_end": 100000.0 },
+        "run": { "t_end": 1.0e7 },
         "sweep": { "damping.zeta": [0.0, 0.1] },
     });
     let (status, job) = post_json(&sweeps, &long);
@@ -660,12 +661,12 @@ fn a_full_queue_is_a_503_and_a_flood_of_bad_requests_is_survived() {
         "--max-queue",
         "0",
         "--max-steps",
-        "100000000",
+        "10000000000",
         "--max-samples",
         "100000000",
     ]);
     let url = format!("{}/api/run", s.url);
-    let long = json!({"run": {"t_end": 100000.0, "record_every": 100000}});
+    let long = json!({"run": {"t_end": 1.0e7, "record_every": 10000000}});
     let busy = std::thread::spawn({
         let url = url.clone();
         move || abandoned_run(&url, &long, 3000)
